@@ -1,0 +1,62 @@
+%YAML:1.0
+# r2d default configuration: a Mawson-like six-wheel rocker-bogie rover with a
+# Kinect-like depth camera on its mast, tilted 25 degrees down.
+# Units: metres, seconds, radians. Frames: body x forward, y left, z up; the
+# body origin is the midpoint of the two rocker pivots (the differential axis).
+# Every field is required; see README.md "Configuration reference".
+---
+rover:
+  wheel_radius: 0.06          # m
+  wheel_width: 0.05           # m
+  half_track: 0.28            # m, body centre to each wheel's mid-plane
+  # Joint and axle positions at the nominal pose (flat ground, all joints 0),
+  # x along the body, z relative to the rocker pivot.
+  front_wheel_x: 0.30         # m, front axle (on the rocker)
+  bogie_pivot_x: -0.12        # m
+  bogie_pivot_z: -0.07        # m
+  middle_wheel_x: 0.02        # m, bogie front axle
+  rear_wheel_x: -0.26         # m, bogie rear axle
+  axle_z: -0.16               # m, every axle at the nominal pose
+  body_length: 0.50           # m, belly footprint (centred on the body origin)
+  body_width: 0.36            # m
+  belly_z: -0.05              # m, underside of the body
+  mass: 25.0                  # kg
+camera:
+  width: 640                  # px
+  height: 480                 # px
+  fx: 525.0                   # px
+  fy: 525.0                   # px
+  cx: 319.5                   # px
+  cy: 239.5                   # px
+  metres_per_unit: 0.001      # m per depth count
+  min_range: 0.5              # m, nearest usable depth
+  max_range: 4.5              # m, farthest usable depth
+  rate: 30.0                  # Hz, nominal frame rate
+  # Camera mount in the body frame: position and roll/pitch/yaw (Z-Y-X) of a
+  # frame with x along the optical axis, y left, z up. Positive pitch looks down.
+  mount_xyz: [ 0.20, 0.0, 0.70 ]
+  mount_rpy: [ 0.0, 0.4363, 0.0 ]
+map:
+  resolution: 0.05            # m, grid cell edge
+  size_cells: 256             # cells along each side (256 x 0.05 = 12.8 m)
+  pose_max_gap: 0.1           # s, widest pose gap a depth frame may be interpolated across
+headings:
+  bins: 32                    # heading discretisation of 2*pi
+channels:
+  depth: R2D_DEPTH
+  pose: R2D_POSE
+  chassis: R2D_CHASSIS
+  elevation: R2D_ELEVATION
+  traversability: R2D_TRAVERSABILITY
+  query: R2D_POSE_QUERY
+  reply: R2D_POSE_REPLY
+  status: R2D_STATUS
+  truth: R2D_SIM_TRUTH
+onboard:
+  lcm_url: "udpm://239.255.76.67:7667?ttl=0"
+  status_period: 1.0          # s
+  max_depth_width: 1280       # px, larger frames are rejected
+  max_depth_height: 1024      # px
+  max_query_poses: 1000       # poses per pose query
+model:
+  path: ""                    # model directory; "" runs rigid predictions only

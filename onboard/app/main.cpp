@@ -1,0 +1,89 @@
+// r2d-onboard: the rover-side process. See --help.
+#include "core/config.hpp"
+#include "runners.hpp"
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+namespace {
+
+const char* kUsage =
+    "usage: r2d-onboard --config FILE [options]\n"
+    "\n"
+    "Consumes depth frames, poses and chassis encoders over LCM, validates every\n"
+    "message, and publishes status (counts of accepted and rejected messages by\n"
+    "reason, stage timings) every onboard.status_period seconds and once more on\n"
+    "exit.\n"
+    "\n"
+    "modes:\n"
+    "  (default)            live: subscribe on the LCM URL until SIGINT/SIGTERM\n"
+    "  --replay IN.log      replay IN.log in-process (deterministic: log time drives\n"
+    "                       the clock) and write the outputs to --out\n"
+    "\n"
+    "options:\n"
+    "  --config FILE        configuration (YAML or JSON), e.g. config/r2d-default.yaml\n"
+    "  --lcm-url URL        live mode: LCM URL (default: onboard.lcm_url from config)\n"
+    "  --out OUT.log        replay mode: output log (written atomically)\n"
+    "  --force              replay mode: replace an existing --out\n"
+    "  --quiet              no start-up, rejection or summary messages\n"
+    "  -h, --help           this text\n"
+    "\n"
+    "exit codes: 0 ok, 1 usage, 2 configuration or I/O error,\n"
+    "            3 replay input log ended early (corrupt record)\n";
+
+int usage_error(const char* msg) {
+  std::fprintf(stderr, "r2d-onboard: %s\n(see r2d-onboard --help)\n", msg);
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path, lcm_url, replay_in, replay_out;
+  bool force = false, quiet = false, have_url = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string* dst) {
+      if (i + 1 >= argc) return false;
+      *dst = argv[++i];
+      return true;
+    };
+    if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a == "--config") {
+      if (!value(&config_path)) return usage_error("--config needs a file");
+    } else if (a == "--lcm-url") {
+      if (!value(&lcm_url)) return usage_error("--lcm-url needs a URL");
+      have_url = true;
+    } else if (a == "--replay") {
+      if (!value(&replay_in)) return usage_error("--replay needs a log file");
+    } else if (a == "--out") {
+      if (!value(&replay_out)) return usage_error("--out needs a file");
+    } else if (a == "--force") {
+      force = true;
+    } else if (a == "--quiet") {
+      quiet = true;
+    } else {
+      return usage_error(("unknown argument '" + a + "'").c_str());
+    }
+  }
+  if (config_path.empty()) return usage_error("--config is required");
+  if (!replay_in.empty() && replay_out.empty()) return usage_error("--replay needs --out");
+  if (replay_in.empty() && !replay_out.empty()) return usage_error("--out is only for --replay");
+  if (!replay_in.empty() && have_url) return usage_error("--lcm-url is only for live mode");
+
+  r2d::Config cfg;
+  try {
+    cfg = r2d::load_config(config_path);
+  } catch (const r2d::ConfigError& e) {
+    std::fprintf(stderr, "r2d-onboard: config error: %s\n", e.what());
+    return 2;
+  }
+
+  if (!replay_in.empty()) {
+    return r2d::run_replay(cfg, r2d::ReplayOptions{replay_in, replay_out, force, quiet});
+  }
+  return r2d::run_live(cfg, r2d::LiveOptions{have_url ? lcm_url : cfg.onboard.lcm_url, quiet});
+}

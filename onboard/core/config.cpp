@@ -1,0 +1,225 @@
+#include "config.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+namespace r2d {
+
+ConfigError::ConfigError(const std::string& file, const std::string& field,
+                         const std::string& problem)
+    : std::runtime_error(file + ": " + (field.empty() ? "" : field + ": ") + problem),
+      file_(file),
+      field_(field) {}
+
+namespace {
+
+// Reads typed, range-checked fields by dotted path and turns every failure
+// into a ConfigError that names the file and the field.
+class FieldReader {
+ public:
+  FieldReader(const cv::FileStorage& fs, std::string file) : fs_(fs), file_(std::move(file)) {}
+
+  double number(const std::string& path, double lo, double hi) const {
+    const cv::FileNode n = node(path);
+    if (!n.isReal() && !n.isInt()) fail(path, "expected a number");
+    const double v = n.real();
+    check_range(path, v, lo, hi);
+    return v;
+  }
+
+  int integer(const std::string& path, int lo, int hi) const {
+    const cv::FileNode n = node(path);
+    if (!n.isInt()) fail(path, "expected an integer");
+    const int v = static_cast<int>(n);
+    check_range(path, v, lo, hi);
+    return v;
+  }
+
+  std::string text(const std::string& path, bool allow_empty) const {
+    const cv::FileNode n = node(path);
+    if (!n.isString()) fail(path, "expected a string");
+    std::string s = n.string();
+    if (!allow_empty && s.empty()) fail(path, "must not be empty");
+    return s;
+  }
+
+  std::array<double, 3> vec3(const std::string& path, double lo, double hi) const {
+    const cv::FileNode n = node(path);
+    if (!n.isSeq() || n.size() != 3) fail(path, "expected a list of 3 numbers");
+    std::array<double, 3> v{};
+    for (int i = 0; i < 3; ++i) {
+      const cv::FileNode e = n[i];
+      if (!e.isReal() && !e.isInt()) fail(path, "expected a list of 3 numbers");
+      v[i] = e.real();
+      check_range(path + "[" + std::to_string(i) + "]", v[i], lo, hi);
+    }
+    return v;
+  }
+
+  [[noreturn]] void fail(const std::string& path, const std::string& why) const {
+    throw ConfigError(file_, path, why);
+  }
+
+ private:
+  cv::FileNode node(const std::string& path) const {
+    cv::FileNode n = fs_.root();
+    size_t start = 0;
+    while (true) {
+      const size_t dot = path.find('.', start);
+      const std::string key = path.substr(start, dot == std::string::npos ? dot : dot - start);
+      if (!n.isMap()) fail(path, "missing (parent is not a mapping)");
+      n = n[key];
+      if (n.empty() || n.isNone()) fail(path, "missing");
+      if (dot == std::string::npos) return n;
+      start = dot + 1;
+    }
+  }
+
+  template <typename T>
+  void check_range(const std::string& path, T v, T lo, T hi) const {
+    if (!std::isfinite(static_cast<double>(v)) || v < lo || v > hi) {
+      fail(path, "value " + std::to_string(v) + " outside [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+    }
+  }
+
+  const cv::FileStorage& fs_;
+  std::string file_;
+};
+
+}  // namespace
+
+Config load_config(const std::string& path) {
+  {
+    std::ifstream probe(path);
+    if (!probe) throw ConfigError(path, "", "cannot open file");
+  }
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
+  } catch (const cv::Exception& e) {
+    throw ConfigError(path, "", std::string("not valid YAML/JSON: ") + e.what());
+  }
+  if (!fs.isOpened()) throw ConfigError(path, "", "not valid YAML/JSON");
+
+  const FieldReader r(fs, path);
+  Config c;
+  c.source = path;
+
+  RoverGeometry& g = c.rover;
+  g.wheel_radius = r.number("rover.wheel_radius", 0.01, 1.0);
+  g.wheel_width = r.number("rover.wheel_width", 0.005, 1.0);
+  g.half_track = r.number("rover.half_track", 0.05, 3.0);
+  g.front_wheel_x = r.number("rover.front_wheel_x", 0.0, 5.0);
+  g.bogie_pivot_x = r.number("rover.bogie_pivot_x", -5.0, 5.0);
+  g.bogie_pivot_z = r.number("rover.bogie_pivot_z", -5.0, 5.0);
+  g.middle_wheel_x = r.number("rover.middle_wheel_x", -5.0, 5.0);
+  g.rear_wheel_x = r.number("rover.rear_wheel_x", -5.0, 0.0);
+  g.axle_z = r.number("rover.axle_z", -5.0, 0.0);
+  g.body_length = r.number("rover.body_length", 0.05, 10.0);
+  g.body_width = r.number("rover.body_width", 0.05, 10.0);
+  g.belly_z = r.number("rover.belly_z", -5.0, 5.0);
+  g.mass = r.number("rover.mass", 0.1, 10000.0);
+  // The kinematics rely on this ordering along the body.
+  if (!(g.rear_wheel_x < g.bogie_pivot_x && g.bogie_pivot_x < g.middle_wheel_x &&
+        g.middle_wheel_x < g.front_wheel_x)) {
+    r.fail("rover", "need rear_wheel_x < bogie_pivot_x < middle_wheel_x < front_wheel_x");
+  }
+  if (g.bogie_pivot_z <= g.axle_z) r.fail("rover.bogie_pivot_z", "must be above axle_z");
+  if (g.belly_z <= g.axle_z - g.wheel_radius) {
+    r.fail("rover.belly_z", "belly below the bottom of the wheels");
+  }
+
+  CameraConfig& cam = c.camera;
+  cam.width = r.integer("camera.width", 8, 8192);
+  cam.height = r.integer("camera.height", 8, 8192);
+  cam.fx = r.number("camera.fx", 1.0, 1e5);
+  cam.fy = r.number("camera.fy", 1.0, 1e5);
+  cam.cx = r.number("camera.cx", 0.0, cam.width);
+  cam.cy = r.number("camera.cy", 0.0, cam.height);
+  cam.metres_per_unit = r.number("camera.metres_per_unit", 1e-5, 0.1);
+  cam.min_range = r.number("camera.min_range", 0.0, 100.0);
+  cam.max_range = r.number("camera.max_range", 0.1, 1000.0);
+  if (cam.max_range <= cam.min_range) r.fail("camera.max_range", "must exceed camera.min_range");
+  cam.rate = r.number("camera.rate", 0.1, 1000.0);
+  cam.mount_xyz = r.vec3("camera.mount_xyz", -10.0, 10.0);
+  cam.mount_rpy = r.vec3("camera.mount_rpy", -M_PI, M_PI);
+
+  c.map.resolution = r.number("map.resolution", 0.005, 1.0);
+  c.map.size_cells = r.integer("map.size_cells", 16, 8192);
+  c.map.pose_max_gap = r.number("map.pose_max_gap", 0.001, 10.0);
+
+  c.heading_bins = r.integer("headings.bins", 1, 1024);
+
+  Channels& ch = c.channels;
+  ch.depth = r.text("channels.depth", false);
+  ch.pose = r.text("channels.pose", false);
+  ch.chassis = r.text("channels.chassis", false);
+  ch.elevation = r.text("channels.elevation", false);
+  ch.traversability = r.text("channels.traversability", false);
+  ch.query = r.text("channels.query", false);
+  ch.reply = r.text("channels.reply", false);
+  ch.status = r.text("channels.status", false);
+  ch.truth = r.text("channels.truth", false);
+  const std::string* all[] = {&ch.depth,          &ch.pose,  &ch.chassis, &ch.elevation,
+                              &ch.traversability, &ch.query, &ch.reply,   &ch.status,
+                              &ch.truth};
+  for (size_t i = 0; i < std::size(all); ++i) {
+    for (size_t j = i + 1; j < std::size(all); ++j) {
+      if (*all[i] == *all[j]) r.fail("channels", "channel name '" + *all[i] + "' used twice");
+    }
+  }
+
+  OnboardConfig& ob = c.onboard;
+  ob.lcm_url = r.text("onboard.lcm_url", true);
+  ob.status_period = r.number("onboard.status_period", 0.01, 3600.0);
+  ob.max_depth_width = r.integer("onboard.max_depth_width", 8, 8192);
+  ob.max_depth_height = r.integer("onboard.max_depth_height", 8, 8192);
+  ob.max_query_poses = r.integer("onboard.max_query_poses", 1, 1000000);
+  if (ob.max_depth_width < cam.width || ob.max_depth_height < cam.height) {
+    r.fail("onboard.max_depth_width", "smaller than the configured camera image");
+  }
+
+  c.model_path = r.text("model.path", true);
+  return c;
+}
+
+namespace {
+struct Fnv1a {
+  uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= b[i];
+      h *= 1099511628211ull;
+    }
+  }
+  void num(double v) { bytes(&v, sizeof v); }
+  void num(int v) { bytes(&v, sizeof v); }
+};
+}  // namespace
+
+uint64_t model_relevant_hash(const Config& c) {
+  Fnv1a f;
+  const RoverGeometry& g = c.rover;
+  for (double v : {g.wheel_radius, g.wheel_width, g.half_track, g.front_wheel_x, g.bogie_pivot_x,
+                   g.bogie_pivot_z, g.middle_wheel_x, g.rear_wheel_x, g.axle_z, g.body_length,
+                   g.body_width, g.belly_z, g.mass}) {
+    f.num(v);
+  }
+  const CameraConfig& k = c.camera;
+  f.num(k.width);
+  f.num(k.height);
+  for (double v : {k.fx, k.fy, k.cx, k.cy, k.metres_per_unit, k.min_range, k.max_range}) f.num(v);
+  for (double v : k.mount_xyz) f.num(v);
+  for (double v : k.mount_rpy) f.num(v);
+  f.num(c.map.resolution);
+  f.num(c.map.size_cells);
+  f.num(c.heading_bins);
+  return f.h;
+}
+
+}  // namespace r2d

@@ -1,0 +1,97 @@
+// r2d configuration: one file, validated once at start-up.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace r2d {
+
+// Rocker-bogie geometry. x along the body, z relative to the rocker pivot,
+// both at the nominal pose (flat ground, every joint at zero).
+struct RoverGeometry {
+  double wheel_radius;
+  double wheel_width;
+  double half_track;
+  double front_wheel_x;
+  double bogie_pivot_x;
+  double bogie_pivot_z;
+  double middle_wheel_x;
+  double rear_wheel_x;
+  double axle_z;
+  double body_length;
+  double body_width;
+  double belly_z;
+  double mass;
+};
+
+struct CameraConfig {
+  int width;
+  int height;
+  double fx, fy, cx, cy;
+  double metres_per_unit;
+  double min_range;
+  double max_range;
+  double rate;
+  std::array<double, 3> mount_xyz;
+  std::array<double, 3> mount_rpy;
+};
+
+struct MapConfig {
+  double resolution;
+  int size_cells;
+  double pose_max_gap;
+};
+
+struct Channels {
+  std::string depth, pose, chassis;
+  std::string elevation, traversability;
+  std::string query, reply;
+  std::string status, truth;
+};
+
+struct OnboardConfig {
+  std::string lcm_url;
+  double status_period;
+  int max_depth_width;
+  int max_depth_height;
+  int max_query_poses;
+};
+
+struct Config {
+  std::string source;  // file it was read from
+  RoverGeometry rover;
+  CameraConfig camera;
+  MapConfig map;
+  int heading_bins;
+  Channels channels;
+  OnboardConfig onboard;
+  std::string model_path;
+
+  // Largest raw depth payload the onboard process accepts, in bytes.
+  int64_t max_depth_bytes() const {
+    return int64_t{2} * onboard.max_depth_width * onboard.max_depth_height;
+  }
+};
+
+// Thrown for any unreadable, missing or out-of-range field. what() names the
+// file and the dotted field path, e.g. "r2d.yaml: rover.wheel_radius: ...".
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(const std::string& file, const std::string& field, const std::string& problem);
+  const std::string& file() const { return file_; }
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string file_, field_;
+};
+
+Config load_config(const std::string& path);
+
+// 64-bit FNV-1a over the validated values that a trained model depends on
+// (rover geometry, camera, map, heading bins); comments, channel names and
+// onboard limits do not change it.
+uint64_t model_relevant_hash(const Config& c);
+
+}  // namespace r2d

@@ -1,0 +1,126 @@
+#include "input_validator.hpp"
+
+#include <cmath>
+
+namespace r2d {
+
+const char* reason_name(Reason r) {
+  switch (r) {
+    case Reason::kAccepted: return "accepted";
+    case Reason::kDecodeFailed: return "decode_failed";
+    case Reason::kSizeMismatch: return "size_mismatch";
+    case Reason::kTooLarge: return "too_large";
+    case Reason::kNonFinite: return "non_finite";
+    case Reason::kOutOfRange: return "out_of_range";
+    case Reason::kTimeBackwards: return "time_backwards";
+    case Reason::kUnknownEncoding: return "unknown_encoding";
+    case Reason::kBadImage: return "bad_image";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool all_finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+uint32_t be32(const uint8_t* p) {
+  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+}
+
+// Shared by every channel: utime must be positive and must not go back.
+Reason check_time(int64_t utime, int64_t last) {
+  if (utime <= 0) return Reason::kOutOfRange;
+  if (utime < last) return Reason::kTimeBackwards;
+  return Reason::kAccepted;
+}
+
+}  // namespace
+
+bool png_header_matches(const uint8_t* d, size_t n, int width, int height) {
+  static constexpr uint8_t kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  // signature(8) + IHDR length(4) + type(4) + width(4) + height(4) + depth(1) + colour(1)
+  if (n < 26) return false;
+  for (int i = 0; i < 8; ++i) {
+    if (d[i] != kSig[i]) return false;
+  }
+  if (be32(d + 8) != 13 || d[12] != 'I' || d[13] != 'H' || d[14] != 'D' || d[15] != 'R') {
+    return false;
+  }
+  const bool size_ok = be32(d + 16) == static_cast<uint32_t>(width) &&
+                       be32(d + 20) == static_cast<uint32_t>(height);
+  const bool grey16 = d[24] == 16 && d[25] == 0;
+  return size_ok && grey16;
+}
+
+Reason InputValidator::check(const DepthFrameView& f) {
+  if (f.width <= 0 || f.height <= 0) return Reason::kOutOfRange;
+  if (f.width > limits_.max_width || f.height > limits_.max_height) return Reason::kTooLarge;
+  if (static_cast<int64_t>(f.nbytes) > limits_.max_bytes) return Reason::kTooLarge;
+  const double intr[] = {f.fx, f.fy, f.cx, f.cy, f.metres_per_unit};
+  if (!all_finite(intr, 5)) return Reason::kNonFinite;
+  if (f.fx <= 0 || f.fy <= 0 || f.cx < 0 || f.cx > f.width || f.cy < 0 || f.cy > f.height ||
+      f.metres_per_unit <= 0 || f.metres_per_unit > 0.1) {
+    return Reason::kOutOfRange;
+  }
+  switch (static_cast<DepthEncoding>(f.encoding)) {
+    case DepthEncoding::kRawU16:
+      if (f.nbytes != size_t{2} * static_cast<size_t>(f.width) * static_cast<size_t>(f.height)) {
+        return Reason::kSizeMismatch;
+      }
+      break;
+    case DepthEncoding::kPngU16:
+      if (!png_header_matches(f.data, f.nbytes, f.width, f.height)) return Reason::kBadImage;
+      break;
+    default:
+      return Reason::kUnknownEncoding;
+  }
+  const Reason t = check_time(f.utime, last_depth_);
+  if (t == Reason::kAccepted) last_depth_ = f.utime;
+  return t;
+}
+
+Reason InputValidator::check(const PoseSample& p) {
+  if (!all_finite(p.position, 3) || !all_finite(p.orientation, 4) ||
+      !all_finite(p.position_std, 3) || !all_finite(p.attitude_std, 3)) {
+    return Reason::kNonFinite;
+  }
+  const double* q = p.orientation;
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (std::fabs(norm - 1.0) > 1e-3) return Reason::kOutOfRange;
+  for (int i = 0; i < 3; ++i) {
+    // 1e6 m: far beyond any traverse, near enough to keep float maps exact.
+    if (std::fabs(p.position[i]) > 1e6) return Reason::kOutOfRange;
+    if (p.position_std[i] < 0 || p.attitude_std[i] < 0) return Reason::kOutOfRange;
+  }
+  const Reason t = check_time(p.utime, last_pose_);
+  if (t == Reason::kAccepted) last_pose_ = p.utime;
+  return t;
+}
+
+Reason InputValidator::check(const ChassisSample& c) {
+  constexpr int8_t kAllValid = ChassisSample::kValidBogieLeft | ChassisSample::kValidBogieRight |
+                               ChassisSample::kValidRocker;
+  if ((c.valid & ~kAllValid) != 0) return Reason::kOutOfRange;
+  // A joint whose valid bit is clear is ignored, so it may carry NaN.
+  const struct {
+    int8_t bit;
+    double value;
+  } joints[] = {{ChassisSample::kValidBogieLeft, c.bogie_left},
+                {ChassisSample::kValidBogieRight, c.bogie_right},
+                {ChassisSample::kValidRocker, c.rocker_diff}};
+  for (const auto& j : joints) {
+    if ((c.valid & j.bit) == 0) continue;
+    if (!std::isfinite(j.value)) return Reason::kNonFinite;
+    if (std::fabs(j.value) > M_PI / 2) return Reason::kOutOfRange;
+  }
+  const Reason t = check_time(c.utime, last_chassis_);
+  if (t == Reason::kAccepted) last_chassis_ = c.utime;
+  return t;
+}
+
+}  // namespace r2d

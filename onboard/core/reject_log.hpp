@@ -1,0 +1,31 @@
+// Logs a rejected message at most once per (channel, reason) per interval,
+// then says how many more were suppressed when the interval closes, so a
+// flood of bad input cannot flood the log. Fixed memory.
+#pragma once
+
+#include "rejection.hpp"
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+
+namespace r2d {
+
+constexpr int kMaxInputChannels = 4;
+
+class RejectLog {
+ public:
+  explicit RejectLog(std::FILE* out) : out_(out) {}
+  void set_channel_name(int channel, const char* name) { names_[channel] = name; }
+
+  void note(int channel, Reason reason, const char* detail);
+  // Reports the suppressed counts and opens a new interval.
+  void close_interval();
+
+ private:
+  std::FILE* out_;
+  std::array<const char*, kMaxInputChannels> names_{};
+  std::array<std::array<int64_t, kNumReasons>, kMaxInputChannels> in_interval_{};
+};
+
+}  // namespace r2d

@@ -1,0 +1,49 @@
+// Decodes raw LCM payloads of the input channels into persistent,
+// preallocated message objects and exposes them as core views. Declared
+// array sizes are checked against the payload *before* the generated decoder
+// runs, so a hostile length can never make it allocate or read past the end.
+#pragma once
+
+#include "core/inputs.hpp"
+#include "core/rejection.hpp"
+
+#include <r2d/chassis_t.hpp>
+#include <r2d/depth_frame_t.hpp>
+#include <r2d/pose_t.hpp>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace r2d {
+
+// depth_frame_t on the wire: 8-byte type hash, then utime, width, height,
+// fx, fy, cx, cy, metres_per_unit, encoding, nbytes, data. All fields before
+// data have fixed size.
+constexpr size_t kDepthNbytesOffset = 8 + 8 + 4 + 4 + 5 * 8 + 1;
+constexpr size_t kDepthHeaderBytes = kDepthNbytesOffset + 4;
+
+class MessageDecoder {
+ public:
+  // Reserves room for the largest depth payload the limits allow.
+  explicit MessageDecoder(int64_t max_depth_bytes);
+
+  Reason decode_depth(const void* buf, size_t len, DepthFrameView* out);
+  Reason decode_pose(const void* buf, size_t len, PoseSample* out);
+  Reason decode_chassis(const void* buf, size_t len, ChassisSample* out);
+
+  // Human-readable cause of the last failure ("" after success).
+  const char* detail() const { return detail_; }
+  size_t reserved_bytes() const { return depth_.data.capacity(); }
+
+ private:
+  void set_detail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+  bool hash_matches(const void* buf, size_t len, int64_t hash);
+
+  int64_t max_depth_bytes_;
+  depth_frame_t depth_;
+  pose_t pose_;
+  chassis_t chassis_;
+  char detail_[160] = "";
+};
+
+}  // namespace r2d

@@ -1,0 +1,69 @@
+// The onboard process minus its transport: takes raw payloads by channel
+// name, decodes, validates and counts them, and encodes status reports. The
+// live (UDP) and replay (log file) runners both drive this one object, so
+// what is tested in-process is what runs on the rover.
+#pragma once
+
+#include "core/config.hpp"
+#include "core/input_validator.hpp"
+#include "core/perf_counter.hpp"
+#include "core/reject_log.hpp"
+#include "message_decoder.hpp"
+
+#include <r2d/status_t.hpp>
+
+#include <array>
+#include <cstdio>
+#include <vector>
+
+namespace r2d {
+
+enum InputChannel : int { kDepthChannel = 0, kPoseChannel = 1, kChassisChannel = 2 };
+constexpr int kNumInputChannels = 3;
+static_assert(kNumInputChannels <= kMaxInputChannels);
+
+struct EncodedMessage {
+  const uint8_t* data;
+  size_t size;
+};
+
+class OnboardProcess {
+ public:
+  // mode: status_t::MODE_LIVE or MODE_REPLAY. In replay, stage timings are
+  // left out of status so that the same log gives byte-identical output.
+  OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log);
+
+  // Starts the clock: the first status report is due at once.
+  void start(int64_t now_utime);
+
+  // Returns false when the channel is not an input of r2d (ignored, uncounted).
+  bool handle(const char* channel, const void* data, size_t len);
+
+  bool status_due(int64_t now_utime) const { return now_utime >= next_status_utime_; }
+  // Encodes a report for time now and schedules the next one.
+  EncodedMessage encode_status(int64_t now_utime, bool final_report);
+
+  const ChannelCounters& counters(InputChannel c) const { return counters_[c]; }
+  const PerfCounter& ingest_perf() const { return ingest_perf_; }
+  const Config& config() const { return cfg_; }
+  size_t preallocated_bytes() const;
+
+ private:
+  int channel_index(const char* channel) const;
+  Reason ingest(int ch, const void* data, size_t len);
+
+  const Config& cfg_;
+  const int8_t mode_;
+  MessageDecoder decoder_;
+  InputValidator validator_;
+  std::array<ChannelCounters, kNumInputChannels> counters_{};
+  RejectLog rejects_;
+  PerfCounter ingest_perf_;
+  int64_t start_utime_ = 0;
+  int64_t next_status_utime_ = 0;
+  int64_t status_period_us_;
+  status_t status_;
+  std::vector<uint8_t> status_buf_;
+};
+
+}  // namespace r2d

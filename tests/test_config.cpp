@@ -1,0 +1,176 @@
+// The configuration loader accepts the shipped default and refuses, naming
+// file and field, anything missing, malformed or out of range.
+#include <gtest/gtest.h>
+
+#include "core/camera_model.hpp"
+#include "core/config.hpp"
+#include "support/subprocess.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace {
+
+const std::string kDefault = R2D_SOURCE_DIR "/config/r2d-default.yaml";
+
+std::string default_text() { return r2d::test::read_file(kDefault); }
+
+// Writes `text` to a temp file and returns the ConfigError message ("" if
+// the file loads).
+std::string load_error(const std::string& text, std::string* path_out = nullptr) {
+  static const std::string dir = r2d::test::make_temp_dir("config");
+  static int n = 0;
+  const std::string path = dir + "/c" + std::to_string(n++) + ".yaml";
+  r2d::test::write_file(path, text);
+  if (path_out) *path_out = path;
+  try {
+    r2d::load_config(path);
+  } catch (const r2d::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string replace(std::string text, const std::string& from, const std::string& to) {
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+}  // namespace
+
+TEST(Config, DefaultLoadsWithDocumentedValues) {
+  const r2d::Config c = r2d::load_config(kDefault);
+  EXPECT_DOUBLE_EQ(c.rover.wheel_radius, 0.06);
+  EXPECT_EQ(c.camera.width, 640);
+  EXPECT_EQ(c.camera.height, 480);
+  EXPECT_NEAR(c.camera.mount_rpy[1], 25.0 * M_PI / 180.0, 1e-3);
+  EXPECT_DOUBLE_EQ(c.map.resolution, 0.05);
+  EXPECT_EQ(c.map.size_cells, 256);
+  EXPECT_EQ(c.heading_bins, 32);
+  EXPECT_EQ(c.channels.depth, "R2D_DEPTH");
+  EXPECT_EQ(c.channels.status, "R2D_STATUS");
+  EXPECT_EQ(c.onboard.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(c.model_path, "");
+  EXPECT_EQ(c.max_depth_bytes(), 2 * 1280 * 1024);
+}
+
+TEST(Config, MissingFieldNamesFileAndField) {
+  std::string path;
+  const std::string err =
+      load_error(replace(default_text(), "  wheel_radius: 0.06          # m\n", ""), &path);
+  EXPECT_NE(err.find(path), std::string::npos) << err;
+  EXPECT_NE(err.find("rover.wheel_radius"), std::string::npos) << err;
+  EXPECT_NE(err.find("missing"), std::string::npos) << err;
+}
+
+TEST(Config, MissingSectionNamesField) {
+  std::string t = default_text();
+  const size_t at = t.find("model:");
+  t = t.substr(0, at);
+  EXPECT_NE(load_error(t).find("model.path"), std::string::npos);
+}
+
+TEST(Config, OutOfRangeNamesFieldAndValue) {
+  const std::string err = load_error(replace(default_text(), "fx: 525.0", "fx: -3.0"));
+  EXPECT_NE(err.find("camera.fx"), std::string::npos) << err;
+  EXPECT_NE(err.find("outside"), std::string::npos) << err;
+}
+
+TEST(Config, WrongTypeIsRefused) {
+  EXPECT_NE(load_error(replace(default_text(), "width: 640", "width: 640.5")).find("camera.width"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(default_text(), "size_cells: 256", "size_cells: many"))
+                .find("map.size_cells"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(default_text(), "mount_xyz: [ 0.20, 0.0, 0.70 ]", "mount_xyz: [ 0.2 ]"))
+                .find("camera.mount_xyz"),
+            std::string::npos);
+}
+
+TEST(Config, InconsistentValuesAreRefused) {
+  EXPECT_NE(load_error(replace(default_text(), "max_range: 4.5", "max_range: 0.4")).find("camera.max_range"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(default_text(), "middle_wheel_x: 0.02", "middle_wheel_x: 0.5")).find("rover"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(default_text(), "status: R2D_STATUS", "status: R2D_DEPTH")).find("channels"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(default_text(), "max_depth_width: 1280", "max_depth_width: 320"))
+                .find("onboard.max_depth_width"),
+            std::string::npos);
+}
+
+TEST(Config, UnreadableFileIsAnError) {
+  try {
+    r2d::load_config("/nonexistent/r2d.yaml");
+    FAIL() << "no error";
+  } catch (const r2d::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/r2d.yaml"), std::string::npos);
+  }
+  EXPECT_NE(load_error("%YAML:1.0\n---\nrover: [unclosed\n"), "");
+}
+
+TEST(Config, JsonIsAcceptedToo) {
+  // The same loader reads JSON: convert by hand a minimal variant.
+  const r2d::Config yaml = r2d::load_config(kDefault);
+  std::string json = "{\n";
+  auto num = [](double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  const auto& g = yaml.rover;
+  json += "\"rover\": {\"wheel_radius\": " + num(g.wheel_radius) + ", \"wheel_width\": " +
+          num(g.wheel_width) + ", \"half_track\": " + num(g.half_track) + ", \"front_wheel_x\": " +
+          num(g.front_wheel_x) + ", \"bogie_pivot_x\": " + num(g.bogie_pivot_x) +
+          ", \"bogie_pivot_z\": " + num(g.bogie_pivot_z) + ", \"middle_wheel_x\": " +
+          num(g.middle_wheel_x) + ", \"rear_wheel_x\": " + num(g.rear_wheel_x) + ", \"axle_z\": " +
+          num(g.axle_z) + ", \"body_length\": " + num(g.body_length) + ", \"body_width\": " +
+          num(g.body_width) + ", \"belly_z\": " + num(g.belly_z) + ", \"mass\": " + num(g.mass) +
+          "},\n";
+  json +=
+      "\"camera\": {\"width\": 640, \"height\": 480, \"fx\": 525.0, \"fy\": 525.0, \"cx\": 319.5, "
+      "\"cy\": 239.5, \"metres_per_unit\": 0.001, \"min_range\": 0.5, \"max_range\": 4.5, "
+      "\"rate\": 30.0, \"mount_xyz\": [0.2, 0.0, 0.7], \"mount_rpy\": [0.0, 0.4363, 0.0]},\n"
+      "\"map\": {\"resolution\": 0.05, \"size_cells\": 256, \"pose_max_gap\": 0.1},\n"
+      "\"headings\": {\"bins\": 32},\n"
+      "\"channels\": {\"depth\": \"R2D_DEPTH\", \"pose\": \"R2D_POSE\", \"chassis\": "
+      "\"R2D_CHASSIS\", \"elevation\": \"R2D_ELEVATION\", \"traversability\": "
+      "\"R2D_TRAVERSABILITY\", \"query\": \"R2D_POSE_QUERY\", \"reply\": \"R2D_POSE_REPLY\", "
+      "\"status\": \"R2D_STATUS\", \"truth\": \"R2D_SIM_TRUTH\"},\n"
+      "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
+      "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000},\n"
+      "\"model\": {\"path\": \"\"}\n}\n";
+  const std::string dir = r2d::test::make_temp_dir("json");
+  r2d::test::write_file(dir + "/c.json", json);
+  const r2d::Config j = r2d::load_config(dir + "/c.json");
+  EXPECT_EQ(r2d::model_relevant_hash(j), r2d::model_relevant_hash(yaml));
+}
+
+TEST(Config, ModelHashFollowsGeometryNotChannels) {
+  const r2d::Config a = r2d::load_config(kDefault);
+  r2d::Config b = a;
+  b.channels.status = "OTHER";
+  b.onboard.status_period = 5;
+  EXPECT_EQ(r2d::model_relevant_hash(a), r2d::model_relevant_hash(b));
+  b.rover.wheel_radius += 1e-6;
+  EXPECT_NE(r2d::model_relevant_hash(a), r2d::model_relevant_hash(b));
+}
+
+TEST(CameraModel, OpticalAxisPointsForwardAndDownByTheTilt) {
+  const r2d::Config c = r2d::load_config(kDefault);
+  const Eigen::Isometry3d t = r2d::optical_to_body(c.camera);
+  const Eigen::Vector3d axis = t.linear() * Eigen::Vector3d::UnitZ();
+  const double tilt = c.camera.mount_rpy[1];
+  EXPECT_NEAR(axis.x(), std::cos(tilt), 1e-12);
+  EXPECT_NEAR(axis.y(), 0.0, 1e-12);
+  EXPECT_NEAR(axis.z(), -std::sin(tilt), 1e-12);
+  // Image right (optical +x) is the body's right (-y); image down (optical +y)
+  // points down and forward.
+  const Eigen::Vector3d right = t.linear() * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR(right.y(), -1.0, 1e-12);
+  const Eigen::Vector3d down = t.linear() * Eigen::Vector3d::UnitY();
+  EXPECT_LT(down.z(), -0.8);
+  EXPECT_NEAR((t.translation() - Eigen::Vector3d(0.2, 0.0, 0.7)).norm(), 0.0, 1e-12);
+}

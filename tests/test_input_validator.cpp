@@ -1,0 +1,112 @@
+// Value checks of the core validator, one rule at a time.
+#include <gtest/gtest.h>
+
+#include "core/input_validator.hpp"
+
+#include <cmath>
+#include <vector>
+
+using r2d::Reason;
+
+namespace {
+
+r2d::ValidationLimits limits() { return {64, 48, 2 * 64 * 48}; }
+
+struct Frame {
+  std::vector<uint8_t> bytes = std::vector<uint8_t>(2 * 16 * 12, 0);
+  r2d::DepthFrameView view() {
+    return r2d::DepthFrameView{100, 16, 12, 14.0, 14.0, 7.5, 5.5, 0.001, 0, bytes.data(), bytes.size()};
+  }
+};
+
+r2d::PoseSample pose(int64_t utime) {
+  return r2d::PoseSample{utime, {1, 2, 0.2}, {1, 0, 0, 0}, {0.02, 0.02, 0.02}, {0.01, 0.01, 0.01}};
+}
+
+}  // namespace
+
+TEST(InputValidator, DepthRules) {
+  Frame fr;
+  r2d::InputValidator v(limits());
+  EXPECT_EQ(v.check(fr.view()), Reason::kAccepted);
+  auto f = fr.view();
+  f.width = 65;
+  EXPECT_EQ(v.check(f), Reason::kTooLarge);
+  f = fr.view();
+  f.width = 0;
+  EXPECT_EQ(v.check(f), Reason::kOutOfRange);
+  f = fr.view();
+  f.cy = INFINITY;
+  EXPECT_EQ(v.check(f), Reason::kNonFinite);
+  f = fr.view();
+  f.cx = 17;  // beyond the image
+  EXPECT_EQ(v.check(f), Reason::kOutOfRange);
+  f = fr.view();
+  f.nbytes -= 2;
+  EXPECT_EQ(v.check(f), Reason::kSizeMismatch);
+  f = fr.view();
+  f.encoding = -1;
+  EXPECT_EQ(v.check(f), Reason::kUnknownEncoding);
+  f = fr.view();
+  f.encoding = 1;
+  EXPECT_EQ(v.check(f), Reason::kBadImage);
+  f = fr.view();
+  f.utime = 99;
+  EXPECT_EQ(v.check(f), Reason::kTimeBackwards);
+  f.utime = 100;  // equal time is allowed: non-decreasing
+  EXPECT_EQ(v.check(f), Reason::kAccepted);
+}
+
+TEST(InputValidator, RejectionDoesNotAdvanceTime) {
+  r2d::InputValidator v(limits());
+  EXPECT_EQ(v.check(pose(10)), Reason::kAccepted);
+  auto bad = pose(1000);
+  bad.position[0] = NAN;
+  EXPECT_EQ(v.check(bad), Reason::kNonFinite);
+  EXPECT_EQ(v.check(pose(11)), Reason::kAccepted);  // not "backwards" from 1000
+}
+
+TEST(InputValidator, PoseRules) {
+  r2d::InputValidator v(limits());
+  auto p = pose(5);
+  p.orientation[1] = 0.01;  // |q| = 1.00005: within tolerance
+  EXPECT_EQ(v.check(p), Reason::kAccepted);
+  p = pose(6);
+  p.orientation[0] = 0.99;
+  EXPECT_EQ(v.check(p), Reason::kOutOfRange);
+  p = pose(6);
+  p.position[2] = 2e6;
+  EXPECT_EQ(v.check(p), Reason::kOutOfRange);
+  p = pose(6);
+  p.attitude_std[0] = -0.1;
+  EXPECT_EQ(v.check(p), Reason::kOutOfRange);
+  EXPECT_EQ(v.check(pose(0)), Reason::kOutOfRange);
+  EXPECT_EQ(v.check(pose(-5)), Reason::kOutOfRange);
+}
+
+TEST(InputValidator, ChassisRules) {
+  r2d::InputValidator v(limits());
+  r2d::ChassisSample c{7, 0.1, -0.1, 0.0, 7};
+  EXPECT_EQ(v.check(c), Reason::kAccepted);
+  c.bogie_left = 1.6;
+  EXPECT_EQ(v.check(c), Reason::kOutOfRange);
+  c.valid = 6;  // left bogie not valid: its value is ignored
+  c.bogie_left = NAN;
+  EXPECT_EQ(v.check(c), Reason::kAccepted);
+  c.valid = 16;
+  EXPECT_EQ(v.check(c), Reason::kOutOfRange);
+}
+
+TEST(InputValidator, PngHeader) {
+  // A hand-built signature + IHDR for a 16x12 16-bit greyscale image.
+  std::vector<uint8_t> h = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                            0,    0,   0,   16,  0,    0,    0,    12,   16, 0};
+  EXPECT_TRUE(r2d::png_header_matches(h.data(), h.size(), 16, 12));
+  EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size(), 16, 13));
+  EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size() - 1, 16, 12));
+  h[24] = 8;  // 8-bit
+  EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size(), 16, 12));
+  h[24] = 16;
+  h[25] = 2;  // RGB
+  EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size(), 16, 12));
+}

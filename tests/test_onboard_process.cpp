@@ -1,0 +1,176 @@
+// The onboard process in-process: exact counts by reason for the scenario,
+// survival of fuzzed payloads, and no heap allocation once warmed up.
+#include <gtest/gtest.h>
+
+#include "core/config.hpp"
+#include "io/onboard_process.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/scenario.hpp"
+#include "support/subprocess.hpp"
+
+#include <r2d/status_t.hpp>
+
+#include <random>
+
+namespace {
+
+const r2d::Config& cfg() {
+  static const r2d::Config c = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
+  return c;
+}
+
+std::FILE* devnull() {
+  static std::FILE* f = std::fopen("/dev/null", "w");
+  return f;
+}
+
+void expect_counts(const r2d::OnboardProcess& p, const std::array<r2d::test::ExpectedCounts, 3>& e) {
+  for (int c = 0; c < 3; ++c) {
+    const r2d::ChannelCounters& k = p.counters(static_cast<r2d::InputChannel>(c));
+    EXPECT_EQ(k.received, e[c].received) << "channel " << c;
+    EXPECT_EQ(k.accepted, e[c].accepted) << "channel " << c;
+    for (int r = 0; r < r2d::kNumReasons; ++r) {
+      EXPECT_EQ(k.rejected[r], e[c].rejected[r])
+          << "channel " << c << " reason " << r2d::reason_name(static_cast<r2d::Reason>(r));
+    }
+  }
+}
+
+}  // namespace
+
+TEST(OnboardProcess, ScenarioCountsEachVerdictExactly) {
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_REPLAY, devnull());
+  p.start(msgs.front().log_utime);
+  for (const auto& m : msgs) {
+    const bool ours = p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+    EXPECT_EQ(ours, m.channel != cfg().channels.truth) << m.what;
+  }
+  expect_counts(p, r2d::test::expected_counts(cfg(), msgs));
+}
+
+TEST(OnboardProcess, EachMessageGetsItsOwnVerdict) {
+  // Fed one at a time to a fresh process after the same history, each
+  // message is judged as declared (catches two errors cancelling out).
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_REPLAY, devnull());
+  for (const auto& m : msgs) {
+    if (m.channel == cfg().channels.truth) continue;
+    int ch = m.channel == cfg().channels.depth ? 0 : m.channel == cfg().channels.pose ? 1 : 2;
+    const auto& k = p.counters(static_cast<r2d::InputChannel>(ch));
+    const int64_t acc = k.accepted;
+    const auto rej = k.rejected;
+    p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+    if (m.expected == r2d::Reason::kAccepted) {
+      EXPECT_EQ(k.accepted, acc + 1) << m.what;
+    } else {
+      EXPECT_EQ(k.rejected[static_cast<int>(m.expected)], rej[static_cast<int>(m.expected)] + 1)
+          << m.what;
+    }
+  }
+}
+
+TEST(OnboardProcess, StatusReportCarriesTheCounters) {
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, devnull());
+  p.start(1000);
+  EXPECT_TRUE(p.status_due(1000));
+  for (const auto& m : msgs) p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+  const r2d::EncodedMessage e = p.encode_status(2000, true);
+  r2d::status_t s;
+  ASSERT_EQ(s.decode(e.data, 0, static_cast<int>(e.size)), static_cast<int>(e.size));
+  EXPECT_FALSE(p.status_due(2000));
+  EXPECT_TRUE(p.status_due(1000 + 1'000'000));
+  EXPECT_EQ(s.shutting_down, 1);
+  EXPECT_EQ(s.utime, 2000);
+  EXPECT_EQ(s.start_utime, 1000);
+  ASSERT_EQ(s.nchannels, 3);
+  const auto e3 = r2d::test::expected_counts(cfg(), msgs);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(s.channels[c].received, e3[c].received);
+    for (int r = 0; r < r2d::kNumReasons; ++r) EXPECT_EQ(s.channels[c].rejected[r], e3[c].rejected[r]);
+  }
+  EXPECT_EQ(s.channels[0].channel, cfg().channels.depth);
+  EXPECT_EQ(s.stage_runs[0], static_cast<int64_t>(msgs.size() - 1));
+  EXPECT_GT(s.heap_bytes, cfg().max_depth_bytes());
+}
+
+TEST(OnboardProcess, FuzzedPayloadsAreCountedNeverFatal) {
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, nullptr);
+  std::mt19937_64 rng(7);
+  const char* chans[] = {cfg().channels.depth.c_str(), cfg().channels.pose.c_str(),
+                         cfg().channels.chassis.c_str()};
+  int64_t sent = 0;
+  std::vector<uint8_t> b;
+  for (int i = 0; i < 60000; ++i) {
+    const auto& seed = msgs[rng() % msgs.size()].bytes;
+    b = seed;
+    switch (rng() % 4) {
+      case 0:  // bit flips
+        for (int k = 0; k < 1 + static_cast<int>(rng() % 8) && !b.empty(); ++k) {
+          b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+        }
+        break;
+      case 1:  // truncation
+        b.resize(b.empty() ? 0 : rng() % b.size());
+        break;
+      case 2:  // random bytes of random length
+        b.resize(rng() % 600);
+        for (uint8_t& x : b) x = static_cast<uint8_t>(rng());
+        break;
+      default:  // overwrite a 4-byte window (hits length fields)
+        if (b.size() >= 4) {
+          const size_t at = rng() % (b.size() - 3);
+          for (int k = 0; k < 4; ++k) b[at + k] = static_cast<uint8_t>(rng());
+        }
+    }
+    p.handle(chans[i % 3], b.data(), b.size());
+    ++sent;
+  }
+  int64_t received = 0;
+  for (int c = 0; c < 3; ++c) {
+    const auto& k = p.counters(static_cast<r2d::InputChannel>(c));
+    EXPECT_EQ(k.accepted + k.total_rejected(), k.received);
+    received += k.received;
+  }
+  EXPECT_EQ(received, sent);
+}
+
+TEST(OnboardProcess, NoHeapAllocationAfterWarmUp) {
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, devnull());
+  p.start(1);
+  // Warm-up: one pass through every kind of message, logging and a report.
+  for (const auto& m : msgs) p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+  p.encode_status(2, false);
+  // A full-size camera frame is the largest message; it must fit the
+  // buffers sized at start-up too.
+  std::string dir = r2d::test::make_temp_dir("alloc");
+  std::vector<std::vector<uint8_t>> big;
+  {
+    r2d::depth_frame_t f{};
+    f.width = cfg().onboard.max_depth_width;
+    f.height = cfg().onboard.max_depth_height;
+    f.fx = f.fy = 500;
+    f.cx = f.width / 2.0;
+    f.cy = f.height / 2.0;
+    f.metres_per_unit = 0.001;
+    f.nbytes = 2 * f.width * f.height;
+    f.data.assign(static_cast<size_t>(f.nbytes), 1);
+    for (int i = 0; i < 3; ++i) {
+      f.utime = int64_t{2'000'000'000} + i;
+      big.emplace_back(static_cast<size_t>(f.getEncodedSize()));
+      f.encode(big.back().data(), 0, static_cast<int>(big.back().size()));
+    }
+  }
+  r2d::test::arm_alloc_counter();
+  for (int round = 0; round < 50; ++round) {
+    for (const auto& m : msgs) p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+    p.encode_status(3 + round, false);
+  }
+  for (const auto& b : big) p.handle(cfg().channels.depth.c_str(), b.data(), b.size());
+  const int64_t allocations = r2d::test::disarm_alloc_counter();
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(p.counters(r2d::kDepthChannel).last_utime, int64_t{2'000'000'002});
+}

@@ -1,0 +1,15 @@
+add_library(r2d_synth synth_log.cpp)
+target_include_directories(r2d_synth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(r2d_synth PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d_synth PUBLIC r2d_io r2d::opencv_imgcodecs)
+
+add_executable(r2d-logtool logtool_main.cpp)
+target_compile_options(r2d-logtool PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d-logtool PRIVATE r2d_synth PkgConfig::LCM)
+
+# r2d-spy: lcm-spy with the r2d types on its class path.
+if(R2D_LCM_JAR)
+  configure_file(r2d-spy.in ${CMAKE_BINARY_DIR}/r2d-spy @ONLY
+                 FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ
+                                  GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+endif()

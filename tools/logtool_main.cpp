@@ -1,0 +1,153 @@
+// r2d-logtool: make and inspect r2d LCM logs. See --help.
+#include "core/config.hpp"
+#include "io/status_report.hpp"
+#include "synth_log.hpp"
+
+#include <lcm/eventlog.h>
+#include <r2d/chassis_t.hpp>
+#include <r2d/depth_frame_t.hpp>
+#include <r2d/pose_t.hpp>
+#include <r2d/status_t.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <string>
+
+namespace {
+
+const char* kUsage =
+    "usage: r2d-logtool synth   --config FILE --out LOG [--duration S] [--seed N]\n"
+    "                           [--png] [--faults] [--force]\n"
+    "       r2d-logtool summary --config FILE LOG\n"
+    "\n"
+    "synth    write a deterministic input log: the rover drives straight over flat\n"
+    "         ground at 0.2 m/s; depth at camera.rate, pose and chassis at 50 Hz.\n"
+    "         --png compresses depth frames; --faults appends five malformed\n"
+    "         messages (garbage on each input channel, a NaN pose, a chassis\n"
+    "         sample older than the last). Refuses to replace LOG without --force.\n"
+    "summary  count the events per channel, check each r2d message decodes, and\n"
+    "         print the last status report found.\n";
+
+int fail(const std::string& msg) {
+  std::fprintf(stderr, "r2d-logtool: %s\n", msg.c_str());
+  return 2;
+}
+
+// Decodes a payload as T; true if it is a well-formed T.
+template <typename T>
+bool decodes_as(const lcm_eventlog_event_t* ev) {
+  T m;
+  return m.decode(ev->data, 0, ev->datalen) == ev->datalen;
+}
+
+int summary(const r2d::Config& cfg, const std::string& path) {
+  lcm_eventlog_t* in = lcm_eventlog_create(path.c_str(), "r");
+  if (in == nullptr) return fail("cannot read " + path);
+  struct Count {
+    long long events = 0, bad = 0;
+    int64_t first = 0, last = 0;
+  };
+  std::map<std::string, Count> per_channel;
+  r2d::status_t last_status;
+  bool have_status = false;
+  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
+    const std::string ch(ev->channel, static_cast<size_t>(ev->channellen));
+    Count& c = per_channel[ch];
+    if (c.events++ == 0) c.first = ev->timestamp;
+    c.last = ev->timestamp;
+    bool ok = true;
+    if (ch == cfg.channels.depth) ok = decodes_as<r2d::depth_frame_t>(ev);
+    if (ch == cfg.channels.pose) ok = decodes_as<r2d::pose_t>(ev);
+    if (ch == cfg.channels.chassis) ok = decodes_as<r2d::chassis_t>(ev);
+    if (ch == cfg.channels.status) {
+      r2d::status_t s;
+      ok = s.decode(ev->data, 0, ev->datalen) == ev->datalen;
+      if (ok) {
+        last_status = s;
+        have_status = true;
+      }
+    }
+    if (!ok) ++c.bad;
+    lcm_eventlog_free_event(ev);
+  }
+  lcm_eventlog_destroy(in);
+  std::printf("%s\n%-22s %8s %10s %10s\n", path.c_str(), "channel", "events", "undecodable",
+              "span [s]");
+  for (const auto& [name, c] : per_channel) {
+    std::printf("%-22s %8lld %10lld %10.2f\n", name.c_str(), c.events, c.bad,
+                static_cast<double>(c.last - c.first) * 1e-6);
+  }
+  if (have_status) {
+    std::printf("\nlast status report (%s):\n", last_status.shutting_down ? "final" : "periodic");
+    r2d::print_status_table(last_status, stdout);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
+    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 1 : 0;
+  }
+  const std::string cmd = argv[1];
+  std::string config_path, out, positional;
+  r2d::SynthOptions opt;
+  bool force = false;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--config" && has_value) {
+      config_path = argv[++i];
+    } else if (a == "--out" && has_value) {
+      out = argv[++i];
+    } else if (a == "--duration" && has_value) {
+      opt.duration_s = std::atof(argv[++i]);
+    } else if (a == "--seed" && has_value) {
+      opt.seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--png") {
+      opt.png = true;
+    } else if (a == "--faults") {
+      opt.inject_faults = true;
+    } else if (a == "--force") {
+      force = true;
+    } else if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a[0] != '-' && positional.empty()) {
+      positional = a;
+    } else {
+      std::fprintf(stderr, "r2d-logtool: bad argument '%s'\n%s", a.c_str(), kUsage);
+      return 1;
+    }
+  }
+  if (config_path.empty()) return fail("--config is required");
+  r2d::Config cfg;
+  try {
+    cfg = r2d::load_config(config_path);
+  } catch (const r2d::ConfigError& e) {
+    return fail(std::string("config error: ") + e.what());
+  }
+
+  if (cmd == "synth") {
+    if (out.empty()) return fail("synth needs --out");
+    if (!(opt.duration_s > 0 && opt.duration_s <= 3600)) return fail("--duration must be in (0, 3600]");
+    try {
+      const r2d::SynthCounts n = r2d::write_synthetic_log(cfg, opt, out, force);
+      std::printf("wrote %s: %lld depth (%s), %lld pose, %lld chassis, %lld malformed\n",
+                  out.c_str(), n.depth, opt.png ? "png" : "raw", n.pose, n.chassis, n.faults);
+    } catch (const std::exception& e) {
+      return fail(e.what());
+    }
+    return 0;
+  }
+  if (cmd == "summary") {
+    if (positional.empty()) return fail("summary needs a log file");
+    return summary(cfg, positional);
+  }
+  std::fprintf(stderr, "r2d-logtool: unknown command '%s'\n%s", cmd.c_str(), kUsage);
+  return 1;
+}
