@@ -53,8 +53,13 @@ channels:
   status: R2D_STATUS
   truth: R2D_SIM_TRUTH
 onboard:
-  lcm_url: "udpm://239.255.76.67:7667?ttl=0"
+  # ttl=0 keeps traffic on this host; recv_buf_size lets a whole depth frame
+  # (hundreds of UDP fragments) queue in the kernel (see README, LCM notes).
+  lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
   status_period: 1.0          # s
+  pose_rate: 50.0             # Hz, nominal rate of the pose stream
+  chassis_rate: 50.0          # Hz, nominal rate of the encoder stream
+  max_time_jump: 5.0          # s, a utime further ahead of the last one is refused once
   max_depth_width: 1280       # px, larger frames are rejected
   max_depth_height: 1024      # px
   max_query_poses: 1000       # poses per pose query

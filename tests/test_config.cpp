@@ -2,12 +2,12 @@
 // file and field, anything missing, malformed or out of range.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
 #include "support/subprocess.hpp"
-
-#include <cmath>
-#include <string>
 
 namespace {
 
@@ -51,7 +51,7 @@ TEST(Config, DefaultLoadsWithDocumentedValues) {
   EXPECT_EQ(c.heading_bins, 32);
   EXPECT_EQ(c.channels.depth, "R2D_DEPTH");
   EXPECT_EQ(c.channels.status, "R2D_STATUS");
-  EXPECT_EQ(c.onboard.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(c.onboard.lcm_url, "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304");
   EXPECT_EQ(c.model_path, "");
   EXPECT_EQ(c.max_depth_bytes(), 2 * 1280 * 1024);
 }
@@ -84,17 +84,21 @@ TEST(Config, WrongTypeIsRefused) {
   EXPECT_NE(load_error(replace(default_text(), "size_cells: 256", "size_cells: many"))
                 .find("map.size_cells"),
             std::string::npos);
-  EXPECT_NE(load_error(replace(default_text(), "mount_xyz: [ 0.20, 0.0, 0.70 ]", "mount_xyz: [ 0.2 ]"))
-                .find("camera.mount_xyz"),
-            std::string::npos);
+  EXPECT_NE(
+      load_error(replace(default_text(), "mount_xyz: [ 0.20, 0.0, 0.70 ]", "mount_xyz: [ 0.2 ]"))
+          .find("camera.mount_xyz"),
+      std::string::npos);
 }
 
 TEST(Config, InconsistentValuesAreRefused) {
-  EXPECT_NE(load_error(replace(default_text(), "max_range: 4.5", "max_range: 0.4")).find("camera.max_range"),
+  EXPECT_NE(load_error(replace(default_text(), "max_range: 4.5", "max_range: 0.4"))
+                .find("camera.max_range"),
             std::string::npos);
-  EXPECT_NE(load_error(replace(default_text(), "middle_wheel_x: 0.02", "middle_wheel_x: 0.5")).find("rover"),
+  EXPECT_NE(load_error(replace(default_text(), "middle_wheel_x: 0.02", "middle_wheel_x: 0.5"))
+                .find("rover"),
             std::string::npos);
-  EXPECT_NE(load_error(replace(default_text(), "status: R2D_STATUS", "status: R2D_DEPTH")).find("channels"),
+  EXPECT_NE(load_error(replace(default_text(), "status: R2D_STATUS", "status: R2D_DEPTH"))
+                .find("channels"),
             std::string::npos);
   EXPECT_NE(load_error(replace(default_text(), "max_depth_width: 1280", "max_depth_width: 320"))
                 .find("onboard.max_depth_width"),
@@ -121,14 +125,15 @@ TEST(Config, JsonIsAcceptedToo) {
     return std::string(b);
   };
   const auto& g = yaml.rover;
-  json += "\"rover\": {\"wheel_radius\": " + num(g.wheel_radius) + ", \"wheel_width\": " +
-          num(g.wheel_width) + ", \"half_track\": " + num(g.half_track) + ", \"front_wheel_x\": " +
-          num(g.front_wheel_x) + ", \"bogie_pivot_x\": " + num(g.bogie_pivot_x) +
-          ", \"bogie_pivot_z\": " + num(g.bogie_pivot_z) + ", \"middle_wheel_x\": " +
-          num(g.middle_wheel_x) + ", \"rear_wheel_x\": " + num(g.rear_wheel_x) + ", \"axle_z\": " +
-          num(g.axle_z) + ", \"body_length\": " + num(g.body_length) + ", \"body_width\": " +
-          num(g.body_width) + ", \"belly_z\": " + num(g.belly_z) + ", \"mass\": " + num(g.mass) +
-          "},\n";
+  json += "\"rover\": {\"wheel_radius\": " + num(g.wheel_radius) +
+          ", \"wheel_width\": " + num(g.wheel_width) + ", \"half_track\": " + num(g.half_track) +
+          ", \"front_wheel_x\": " + num(g.front_wheel_x) +
+          ", \"bogie_pivot_x\": " + num(g.bogie_pivot_x) +
+          ", \"bogie_pivot_z\": " + num(g.bogie_pivot_z) +
+          ", \"middle_wheel_x\": " + num(g.middle_wheel_x) +
+          ", \"rear_wheel_x\": " + num(g.rear_wheel_x) + ", \"axle_z\": " + num(g.axle_z) +
+          ", \"body_length\": " + num(g.body_length) + ", \"body_width\": " + num(g.body_width) +
+          ", \"belly_z\": " + num(g.belly_z) + ", \"mass\": " + num(g.mass) + "},\n";
   json +=
       "\"camera\": {\"width\": 640, \"height\": 480, \"fx\": 525.0, \"fy\": 525.0, \"cx\": 319.5, "
       "\"cy\": 239.5, \"metres_per_unit\": 0.001, \"min_range\": 0.5, \"max_range\": 4.5, "
@@ -140,6 +145,7 @@ TEST(Config, JsonIsAcceptedToo) {
       "\"R2D_TRAVERSABILITY\", \"query\": \"R2D_POSE_QUERY\", \"reply\": \"R2D_POSE_REPLY\", "
       "\"status\": \"R2D_STATUS\", \"truth\": \"R2D_SIM_TRUTH\"},\n"
       "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
+      "\"pose_rate\": 50.0, \"chassis_rate\": 50.0, \"max_time_jump\": 5.0, "
       "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000},\n"
       "\"model\": {\"path\": \"\"}\n}\n";
   const std::string dir = r2d::test::make_temp_dir("json");

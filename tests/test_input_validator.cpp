@@ -1,21 +1,22 @@
 // Value checks of the core validator, one rule at a time.
 #include <gtest/gtest.h>
 
-#include "core/input_validator.hpp"
-
 #include <cmath>
 #include <vector>
+
+#include "core/input_validator.hpp"
 
 using r2d::Reason;
 
 namespace {
 
-r2d::ValidationLimits limits() { return {64, 48, 2 * 64 * 48}; }
+r2d::ValidationLimits limits() { return {64, 48, 2 * 64 * 48, 5'000'000}; }
 
 struct Frame {
   std::vector<uint8_t> bytes = std::vector<uint8_t>(2 * 16 * 12, 0);
   r2d::DepthFrameView view() {
-    return r2d::DepthFrameView{100, 16, 12, 14.0, 14.0, 7.5, 5.5, 0.001, 0, bytes.data(), bytes.size()};
+    return r2d::DepthFrameView{100, 16,    12, 14.0,         14.0,        7.5,
+                               5.5, 0.001, 0,  bytes.data(), bytes.size()};
   }
 };
 
@@ -99,8 +100,8 @@ TEST(InputValidator, ChassisRules) {
 
 TEST(InputValidator, PngHeader) {
   // A hand-built signature + IHDR for a 16x12 16-bit greyscale image.
-  std::vector<uint8_t> h = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R',
-                            0,    0,   0,   16,  0,    0,    0,    12,   16, 0};
+  std::vector<uint8_t> h = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0,  13, 'I',
+                            'H',  'D', 'R', 0,   0,    0,    16,   0,    0, 0, 12, 16, 0};
   EXPECT_TRUE(r2d::png_header_matches(h.data(), h.size(), 16, 12));
   EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size(), 16, 13));
   EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size() - 1, 16, 12));
@@ -109,4 +110,33 @@ TEST(InputValidator, PngHeader) {
   h[24] = 16;
   h[25] = 2;  // RGB
   EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size(), 16, 12));
+}
+
+TEST(TimeGate, SingleBogusStampIsRefusedAndDoesNotLockTheChannel) {
+  r2d::TimeGate g(5'000'000);
+  auto feed = [&](int64_t t) {
+    const Reason r = g.check(t);
+    g.commit(t, r);
+    return r;
+  };
+  EXPECT_EQ(feed(1'000'000), Reason::kAccepted);
+  EXPECT_EQ(feed(1'020'000), Reason::kAccepted);
+  EXPECT_EQ(feed(INT64_MAX), Reason::kTimeJump);  // corrupt stamp
+  EXPECT_EQ(feed(1'040'000), Reason::kAccepted);  // stream goes on
+  EXPECT_EQ(g.last(), 1'040'000);
+}
+
+TEST(TimeGate, GenuineJumpIsReanchoredOnTheSecondMessage) {
+  r2d::TimeGate g(5'000'000);
+  auto feed = [&](int64_t t) {
+    const Reason r = g.check(t);
+    g.commit(t, r);
+    return r;
+  };
+  EXPECT_EQ(feed(1'000'000), Reason::kAccepted);
+  EXPECT_EQ(feed(61'000'000), Reason::kTimeJump);  // a minute's pause
+  EXPECT_EQ(feed(61'020'000), Reason::kAccepted);  // confirmed
+  EXPECT_EQ(feed(61'000'000), Reason::kTimeBackwards);
+  EXPECT_EQ(feed(66'020'000), Reason::kAccepted);  // exactly max_jump: fine
+  EXPECT_EQ(feed(0), Reason::kOutOfRange);
 }

@@ -2,6 +2,7 @@
 // truncated or mislabelled payload is refused by the generated decoder.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <r2d/channel_stats_t.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/config_estimate_t.hpp>
@@ -15,12 +16,10 @@
 #include <r2d/status_t.hpp>
 #include <r2d/traversability_map_t.hpp>
 #include <r2d/wheel_truth_t.hpp>
-
-#include "io/message_decoder.hpp"
-
-#include <cmath>
 #include <random>
 #include <vector>
+
+#include "io/message_decoder.hpp"
 
 namespace {
 
@@ -48,7 +47,8 @@ T round_trip(const T& m) {
   EXPECT_EQ(encode(d), b) << T::getTypeName();
   for (size_t cut = 0; cut < b.size(); cut += 1 + b.size() / 97) {
     T t;
-    EXPECT_LT(t.decode(b.data(), 0, static_cast<int>(cut)), 0) << T::getTypeName() << " cut " << cut;
+    EXPECT_LT(t.decode(b.data(), 0, static_cast<int>(cut)), 0)
+        << T::getTypeName() << " cut " << cut;
   }
   std::vector<uint8_t> wrong = b;
   wrong[3] ^= 0x40;  // inside the 8-byte type hash
@@ -214,6 +214,7 @@ TEST(LcmTypes, Status) {
     cs.accepted = rndi<int64_t>(0, 1 << 30);
     for (int64_t& v : cs.rejected) v = rndi<int64_t>(0, 1000);
     cs.last_utime = 4;
+    cs.missed = 2;
     s.channels.push_back(cs);
   }
   s.queue_dropped = 3;

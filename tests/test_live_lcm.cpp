@@ -3,17 +3,16 @@
 // status is recorded by the real lcm-logger, and the final report must hold
 // exactly the scenario's counts.
 #include <gtest/gtest.h>
-
-#include "core/config.hpp"
-#include "support/scenario.hpp"
-#include "support/status_log.hpp"
-#include "support/subprocess.hpp"
-
 #include <unistd.h>
 
 #include <chrono>
 #include <csignal>
 #include <thread>
+
+#include "core/config.hpp"
+#include "support/scenario.hpp"
+#include "support/status_log.hpp"
+#include "support/subprocess.hpp"
 
 using r2d::test::Subprocess;
 
@@ -45,17 +44,20 @@ TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
   r2d::test::write_scenario_log(msgs, input);
   const std::string url = test_url();
 
-    // Debian's lcm-logger 1.3.1 lists -l in its help but accepts only --lcm-url=.
-  Subprocess logger({"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status, "--flush-interval=20",
-                     "-q", "-f", recorded},
+  // Debian's lcm-logger 1.3.1 lists -l in its help but accepts only --lcm-url=.
+  Subprocess logger({"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status,
+                     "--flush-interval=20", "-q", "-f", recorded},
                     dir + "/logger.txt");
   Subprocess onboard({R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url}, dir + "/onboard.txt");
   // Ready when the logger has recorded a report from the process: both ends
   // are then subscribed and talking on this URL.
-  ASSERT_TRUE(wait_for([&] { return !r2d::test::read_status_log(recorded, cfg.channels.status).empty(); }, 20))
+  ASSERT_TRUE(wait_for(
+      [&] { return !r2d::test::read_status_log(recorded, cfg.channels.status).empty(); }, 20))
       << r2d::test::read_file(dir + "/onboard.txt") << r2d::test::read_file(dir + "/logger.txt");
 
-  ASSERT_EQ(r2d::test::run_command({"lcm-logplayer", "--lcm-url=" + url, input}, 60, dir + "/player.txt"), 0)
+  ASSERT_EQ(
+      r2d::test::run_command({"lcm-logplayer", "--lcm-url=" + url, input}, 60, dir + "/player.txt"),
+      0)
       << r2d::test::read_file(dir + "/player.txt");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   onboard.signal(SIGTERM);

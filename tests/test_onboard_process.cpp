@@ -2,15 +2,15 @@
 // survival of fuzzed payloads, and no heap allocation once warmed up.
 #include <gtest/gtest.h>
 
+#include <r2d/pose_t.hpp>
+#include <r2d/status_t.hpp>
+#include <random>
+
 #include "core/config.hpp"
 #include "io/onboard_process.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/scenario.hpp"
 #include "support/subprocess.hpp"
-
-#include <r2d/status_t.hpp>
-
-#include <random>
 
 namespace {
 
@@ -24,7 +24,8 @@ std::FILE* devnull() {
   return f;
 }
 
-void expect_counts(const r2d::OnboardProcess& p, const std::array<r2d::test::ExpectedCounts, 3>& e) {
+void expect_counts(const r2d::OnboardProcess& p,
+                   const std::array<r2d::test::ExpectedCounts, 3>& e) {
   for (int c = 0; c < 3; ++c) {
     const r2d::ChannelCounters& k = p.counters(static_cast<r2d::InputChannel>(c));
     EXPECT_EQ(k.received, e[c].received) << "channel " << c;
@@ -88,7 +89,8 @@ TEST(OnboardProcess, StatusReportCarriesTheCounters) {
   const auto e3 = r2d::test::expected_counts(cfg(), msgs);
   for (int c = 0; c < 3; ++c) {
     EXPECT_EQ(s.channels[c].received, e3[c].received);
-    for (int r = 0; r < r2d::kNumReasons; ++r) EXPECT_EQ(s.channels[c].rejected[r], e3[c].rejected[r]);
+    for (int r = 0; r < r2d::kNumReasons; ++r)
+      EXPECT_EQ(s.channels[c].rejected[r], e3[c].rejected[r]);
   }
   EXPECT_EQ(s.channels[0].channel, cfg().channels.depth);
   EXPECT_EQ(s.stage_runs[0], static_cast<int64_t>(msgs.size() - 1));
@@ -159,7 +161,7 @@ TEST(OnboardProcess, NoHeapAllocationAfterWarmUp) {
     f.nbytes = 2 * f.width * f.height;
     f.data.assign(static_cast<size_t>(f.nbytes), 1);
     for (int i = 0; i < 3; ++i) {
-      f.utime = int64_t{2'000'000'000} + i;
+      f.utime = msgs.back().log_utime + i;
       big.emplace_back(static_cast<size_t>(f.getEncodedSize()));
       f.encode(big.back().data(), 0, static_cast<int>(big.back().size()));
     }
@@ -172,5 +174,45 @@ TEST(OnboardProcess, NoHeapAllocationAfterWarmUp) {
   for (const auto& b : big) p.handle(cfg().channels.depth.c_str(), b.data(), b.size());
   const int64_t allocations = r2d::test::disarm_alloc_counter();
   EXPECT_EQ(allocations, 0);
-  EXPECT_EQ(p.counters(r2d::kDepthChannel).last_utime, int64_t{2'000'000'002});
+  EXPECT_EQ(p.counters(r2d::kDepthChannel).last_utime, msgs.back().log_utime + 2);
+}
+
+TEST(ChannelCounters, GapsEstimateLostMessages) {
+  r2d::ChannelCounters c;
+  c.nominal_period_us = 33'333;
+  const int64_t max_gap = 5'000'000;
+  // Frames 0..11 at 30 Hz with +-20 % jitter; 3, 4 and 8 never arrive.
+  const double jitter[] = {0, 0.2, -0.2, 0, 0, 0.1, -0.1, 0.2, 0, -0.2, 0.15, 0};
+  for (int i = 0; i < 12; ++i) {
+    if (i == 3 || i == 4 || i == 8) continue;
+    c.accepted_at(1'000'000 + static_cast<int64_t>((i + jitter[i]) * 33'333), max_gap);
+  }
+  EXPECT_EQ(c.missed, 3);
+  // A pause longer than max_gap is not counted as loss; extreme values do
+  // not overflow.
+  c.accepted_at(c.last_utime + 2 * max_gap, max_gap);
+  EXPECT_EQ(c.missed, 3);
+  c.accepted_at(INT64_MAX, INT64_MAX);
+  EXPECT_GT(c.missed, 3);
+}
+
+TEST(OnboardProcess, LostPosesShowAsMissed) {
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, nullptr);
+  r2d::pose_t m{};
+  m.orientation[0] = 1;
+  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+  int sent = 0;
+  for (int i = 0; i < 100; ++i) {
+    if (i % 20 == 7) continue;         // 5 poses lost on the way
+    m.utime = 5'000'000 + i * 20'000;  // 50 Hz, as configured
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    p.handle(cfg().channels.pose.c_str(), b.data(), b.size());
+    ++sent;
+  }
+  EXPECT_EQ(p.counters(r2d::kPoseChannel).accepted, sent);
+  EXPECT_EQ(p.counters(r2d::kPoseChannel).missed, 5);
+  r2d::status_t s;
+  const auto e = p.encode_status(1, false);
+  ASSERT_GT(s.decode(e.data, 0, static_cast<int>(e.size)), 0);
+  EXPECT_EQ(s.channels[r2d::kPoseChannel].missed, 5);
 }

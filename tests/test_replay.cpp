@@ -3,12 +3,12 @@
 // corrupt input log reported rather than passed off as complete.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "core/config.hpp"
 #include "support/scenario.hpp"
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
-
-#include <fstream>
 
 using r2d::test::run_command;
 
@@ -24,7 +24,8 @@ struct ReplayFixture : ::testing::Test {
     r2d::test::write_scenario_log(msgs, input);
   }
   int replay(const std::string& in, const std::string& out, bool force = false) {
-    std::vector<std::string> argv = {R2D_ONBOARD_BIN, "--config", config, "--replay", in, "--out", out};
+    std::vector<std::string> argv = {R2D_ONBOARD_BIN, "--config", config, "--replay", in,
+                                     "--out",         out};
     if (force) argv.push_back("--force");
     return run_command(argv, 60, dir + "/onboard.txt");
   }

@@ -1,19 +1,19 @@
 // r2d-logtool: make and inspect r2d LCM logs. See --help.
-#include "core/config.hpp"
-#include "io/status_report.hpp"
-#include "synth_log.hpp"
-
 #include <lcm/eventlog.h>
-#include <r2d/chassis_t.hpp>
-#include <r2d/depth_frame_t.hpp>
-#include <r2d/pose_t.hpp>
-#include <r2d/status_t.hpp>
 
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <r2d/chassis_t.hpp>
+#include <r2d/depth_frame_t.hpp>
+#include <r2d/pose_t.hpp>
+#include <r2d/status_t.hpp>
 #include <string>
+
+#include "core/config.hpp"
+#include "io/status_report.hpp"
+#include "synth_log.hpp"
 
 namespace {
 
@@ -134,7 +134,8 @@ int main(int argc, char** argv) {
 
   if (cmd == "synth") {
     if (out.empty()) return fail("synth needs --out");
-    if (!(opt.duration_s > 0 && opt.duration_s <= 3600)) return fail("--duration must be in (0, 3600]");
+    if (!(opt.duration_s > 0 && opt.duration_s <= 3600))
+      return fail("--duration must be in (0, 3600]");
     try {
       const r2d::SynthCounts n = r2d::write_synthetic_log(cfg, opt, out, force);
       std::printf("wrote %s: %lld depth (%s), %lld pose, %lld chassis, %lld malformed\n",

@@ -1,18 +1,17 @@
 #include "synth_log.hpp"
 
-#include "core/camera_model.hpp"
-#include "io/log_writer.hpp"
-
+#include <cmath>
+#include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/pose_t.hpp>
-
-#include <cmath>
-#include <map>
 #include <random>
 #include <stdexcept>
+
+#include "core/camera_model.hpp"
+#include "io/log_writer.hpp"
 
 namespace r2d {
 
@@ -92,7 +91,8 @@ SynthCounts write_synthetic_log(const Config& cfg, const SynthOptions& opt, cons
       ch.bogie_left = 0.005 * unit(rng);
       ch.bogie_right = 0.005 * unit(rng);
       ch.rocker_diff = 0.005 * unit(rng);
-      ch.valid = chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT | chassis_t::VALID_ROCKER;
+      ch.valid =
+          chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT | chassis_t::VALID_ROCKER;
       log.write(cfg.channels.chassis, utime, ch);
       ++n.chassis;
     } else {

@@ -5,10 +5,10 @@
 // supersedes this for anything beyond flat ground.)
 #pragma once
 
-#include "core/config.hpp"
-
 #include <cstdint>
 #include <string>
+
+#include "core/config.hpp"
 
 namespace r2d {
 
@@ -18,7 +18,7 @@ struct SynthOptions {
   double pose_rate_hz = 50.0;
   double chassis_rate_hz = 50.0;
   uint64_t seed = 1;
-  bool png = false;          // PNG-compress depth frames
+  bool png = false;  // PNG-compress depth frames
   bool inject_faults = false;
   int64_t start_utime = 1'000'000'000;  // keeps every utime well above zero
 };

@@ -1,12 +1,12 @@
-#include "io/onboard_process.hpp"
-#include "io/status_report.hpp"
-#include "runners.hpp"
-
 #include <lcm/lcm.h>
 
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+
+#include "io/onboard_process.hpp"
+#include "io/status_report.hpp"
+#include "runners.hpp"
 
 namespace r2d {
 
@@ -34,7 +34,7 @@ void publish_status(lcm_t* lcm, OnboardProcess& proc, const std::string& channel
 }  // namespace
 
 int run_live(const Config& cfg, const LiveOptions& opt) {
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
@@ -49,10 +49,10 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     lcm_subscribe(lcm, ch->c_str(), on_message, &proc);
   }
   if (!opt.quiet) {
-    std::fprintf(stderr, "r2d-onboard: live on %s, inputs %s %s %s, status on %s, %zu bytes preallocated\n",
-                 opt.lcm_url.c_str(), cfg.channels.depth.c_str(), cfg.channels.pose.c_str(),
-                 cfg.channels.chassis.c_str(), cfg.channels.status.c_str(),
-                 proc.preallocated_bytes());
+    std::fprintf(
+        stderr, "r2d-onboard: live on %s, inputs %s %s %s, status on %s, %zu bytes preallocated\n",
+        opt.lcm_url.c_str(), cfg.channels.depth.c_str(), cfg.channels.pose.c_str(),
+        cfg.channels.chassis.c_str(), cfg.channels.status.c_str(), proc.preallocated_bytes());
   }
 
   proc.start(wall_utime());

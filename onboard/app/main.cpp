@@ -1,10 +1,10 @@
 // r2d-onboard: the rover-side process. See --help.
-#include "core/config.hpp"
-#include "runners.hpp"
-
 #include <cstdio>
 #include <cstring>
 #include <string>
+
+#include "core/config.hpp"
+#include "runners.hpp"
 
 namespace {
 

@@ -1,8 +1,3 @@
-#include "io/log_writer.hpp"
-#include "io/onboard_process.hpp"
-#include "io/status_report.hpp"
-#include "runners.hpp"
-
 #include <lcm/eventlog.h>
 #include <sys/stat.h>
 
@@ -11,12 +6,17 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "io/log_writer.hpp"
+#include "io/onboard_process.hpp"
+#include "io/status_report.hpp"
+#include "runners.hpp"
+
 namespace r2d {
 
 namespace {
 
 long long file_size(const std::string& p) {
-  struct stat st{};
+  struct stat st {};
   return ::stat(p.c_str(), &st) == 0 ? static_cast<long long>(st.st_size) : -1;
 }
 

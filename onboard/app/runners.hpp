@@ -2,9 +2,9 @@
 // in-process into an output log. Both return a process exit code.
 #pragma once
 
-#include "core/config.hpp"
-
 #include <string>
+
+#include "core/config.hpp"
 
 namespace r2d {
 

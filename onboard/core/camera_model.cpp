@@ -15,8 +15,8 @@ Eigen::Isometry3d optical_to_body(const CameraConfig& cam) {
   Eigen::Matrix3d optical_to_mount;
   optical_to_mount << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = rotation_from_rpy(cam.mount_rpy[0], cam.mount_rpy[1], cam.mount_rpy[2]) *
-               optical_to_mount;
+  t.linear() =
+      rotation_from_rpy(cam.mount_rpy[0], cam.mount_rpy[1], cam.mount_rpy[2]) * optical_to_mount;
   t.translation() = Eigen::Vector3d(cam.mount_xyz[0], cam.mount_xyz[1], cam.mount_xyz[2]);
   return t;
 }

@@ -3,9 +3,9 @@
 // (z along the optical axis, x right, y down).
 #pragma once
 
-#include "config.hpp"
-
 #include <Eigen/Geometry>
+
+#include "config.hpp"
 
 namespace r2d {
 

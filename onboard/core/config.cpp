@@ -1,10 +1,9 @@
 #include "config.hpp"
 
-#include <opencv2/core.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <opencv2/core.hpp>
 
 namespace r2d {
 
@@ -164,9 +163,8 @@ Config load_config(const std::string& path) {
   ch.reply = r.text("channels.reply", false);
   ch.status = r.text("channels.status", false);
   ch.truth = r.text("channels.truth", false);
-  const std::string* all[] = {&ch.depth,          &ch.pose,  &ch.chassis, &ch.elevation,
-                              &ch.traversability, &ch.query, &ch.reply,   &ch.status,
-                              &ch.truth};
+  const std::string* all[] = {&ch.depth, &ch.pose,  &ch.chassis, &ch.elevation, &ch.traversability,
+                              &ch.query, &ch.reply, &ch.status,  &ch.truth};
   for (size_t i = 0; i < std::size(all); ++i) {
     for (size_t j = i + 1; j < std::size(all); ++j) {
       if (*all[i] == *all[j]) r.fail("channels", "channel name '" + *all[i] + "' used twice");
@@ -176,6 +174,9 @@ Config load_config(const std::string& path) {
   OnboardConfig& ob = c.onboard;
   ob.lcm_url = r.text("onboard.lcm_url", true);
   ob.status_period = r.number("onboard.status_period", 0.01, 3600.0);
+  ob.pose_rate = r.number("onboard.pose_rate", 0.1, 10000.0);
+  ob.chassis_rate = r.number("onboard.chassis_rate", 0.1, 10000.0);
+  ob.max_time_jump = r.number("onboard.max_time_jump", 0.01, 86400.0);
   ob.max_depth_width = r.integer("onboard.max_depth_width", 8, 8192);
   ob.max_depth_height = r.integer("onboard.max_depth_height", 8, 8192);
   ob.max_query_poses = r.integer("onboard.max_query_poses", 1, 1000000);

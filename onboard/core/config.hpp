@@ -54,6 +54,9 @@ struct Channels {
 struct OnboardConfig {
   std::string lcm_url;
   double status_period;
+  double pose_rate;      // Hz, nominal; used to estimate lost messages
+  double chassis_rate;   // Hz, nominal
+  double max_time_jump;  // s, largest forward step of utime accepted at once
   int max_depth_width;
   int max_depth_height;
   int max_query_poses;
@@ -73,6 +76,7 @@ struct Config {
   int64_t max_depth_bytes() const {
     return int64_t{2} * onboard.max_depth_width * onboard.max_depth_height;
   }
+  int64_t max_time_jump_us() const { return static_cast<int64_t>(onboard.max_time_jump * 1e6); }
 };
 
 // Thrown for any unreadable, missing or out-of-range field. what() names the

@@ -15,6 +15,7 @@ const char* reason_name(Reason r) {
     case Reason::kTimeBackwards: return "time_backwards";
     case Reason::kUnknownEncoding: return "unknown_encoding";
     case Reason::kBadImage: return "bad_image";
+    case Reason::kTimeJump: return "time_jump";
   }
   return "unknown";
 }
@@ -32,14 +33,36 @@ uint32_t be32(const uint8_t* p) {
   return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
 }
 
-// Shared by every channel: utime must be positive and must not go back.
-Reason check_time(int64_t utime, int64_t last) {
+}  // namespace
+
+bool TimeGate::confirms_candidate(int64_t utime) const {
+  return candidate_ > 0 && utime >= candidate_ && utime - candidate_ <= max_jump_;
+}
+
+Reason TimeGate::check(int64_t utime) const {
   if (utime <= 0) return Reason::kOutOfRange;
-  if (utime < last) return Reason::kTimeBackwards;
+  if (utime < last_) return Reason::kTimeBackwards;
+  // last_ >= 0 and utime >= last_, so the difference cannot overflow.
+  if (last_ > 0 && utime - last_ > max_jump_ && !confirms_candidate(utime)) {
+    return Reason::kTimeJump;
+  }
   return Reason::kAccepted;
 }
 
-}  // namespace
+void TimeGate::commit(int64_t utime, Reason verdict) {
+  if (verdict == Reason::kAccepted) {
+    last_ = utime;
+    candidate_ = 0;
+  } else if (verdict == Reason::kTimeJump) {
+    candidate_ = utime;
+  }
+}
+
+Reason InputValidator::check_time(TimeGate& gate, int64_t utime) {
+  const Reason r = gate.check(utime);
+  gate.commit(utime, r);
+  return r;
+}
 
 bool png_header_matches(const uint8_t* d, size_t n, int width, int height) {
   static constexpr uint8_t kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
@@ -51,8 +74,8 @@ bool png_header_matches(const uint8_t* d, size_t n, int width, int height) {
   if (be32(d + 8) != 13 || d[12] != 'I' || d[13] != 'H' || d[14] != 'D' || d[15] != 'R') {
     return false;
   }
-  const bool size_ok = be32(d + 16) == static_cast<uint32_t>(width) &&
-                       be32(d + 20) == static_cast<uint32_t>(height);
+  const bool size_ok =
+      be32(d + 16) == static_cast<uint32_t>(width) && be32(d + 20) == static_cast<uint32_t>(height);
   const bool grey16 = d[24] == 16 && d[25] == 0;
   return size_ok && grey16;
 }
@@ -76,12 +99,9 @@ Reason InputValidator::check(const DepthFrameView& f) {
     case DepthEncoding::kPngU16:
       if (!png_header_matches(f.data, f.nbytes, f.width, f.height)) return Reason::kBadImage;
       break;
-    default:
-      return Reason::kUnknownEncoding;
+    default: return Reason::kUnknownEncoding;
   }
-  const Reason t = check_time(f.utime, last_depth_);
-  if (t == Reason::kAccepted) last_depth_ = f.utime;
-  return t;
+  return check_time(depth_time_, f.utime);
 }
 
 Reason InputValidator::check(const PoseSample& p) {
@@ -97,9 +117,7 @@ Reason InputValidator::check(const PoseSample& p) {
     if (std::fabs(p.position[i]) > 1e6) return Reason::kOutOfRange;
     if (p.position_std[i] < 0 || p.attitude_std[i] < 0) return Reason::kOutOfRange;
   }
-  const Reason t = check_time(p.utime, last_pose_);
-  if (t == Reason::kAccepted) last_pose_ = p.utime;
-  return t;
+  return check_time(pose_time_, p.utime);
 }
 
 Reason InputValidator::check(const ChassisSample& c) {
@@ -118,9 +136,7 @@ Reason InputValidator::check(const ChassisSample& c) {
     if (!std::isfinite(j.value)) return Reason::kNonFinite;
     if (std::fabs(j.value) > M_PI / 2) return Reason::kOutOfRange;
   }
-  const Reason t = check_time(c.utime, last_chassis_);
-  if (t == Reason::kAccepted) last_chassis_ = c.utime;
-  return t;
+  return check_time(chassis_time_, c.utime);
 }
 
 }  // namespace r2d

@@ -12,14 +12,40 @@ struct ValidationLimits {
   int max_width;
   int max_height;
   int64_t max_bytes;
+  int64_t max_time_jump_us;
+};
+
+// Per-channel utime rule: positive, non-decreasing, and not more than
+// max_jump ahead of the last accepted utime. A stream that really jumped
+// (a clock reset, a long pause) is re-anchored on its second message past
+// the jump, so a single bogus time stamp can neither be accepted nor lock
+// the channel out for good.
+class TimeGate {
+ public:
+  explicit TimeGate(int64_t max_jump_us) : max_jump_(max_jump_us) {}
+  // Decides, without changing state.
+  Reason check(int64_t utime) const;
+  // Updates state with the final verdict on a message of time utime.
+  void commit(int64_t utime, Reason verdict);
+  int64_t last() const { return last_; }
+
+ private:
+  bool confirms_candidate(int64_t utime) const;
+  int64_t max_jump_;
+  int64_t last_ = 0;
+  int64_t candidate_ = 0;  // utime of the last message rejected as a jump
 };
 
 class InputValidator {
  public:
-  explicit InputValidator(const ValidationLimits& limits) : limits_(limits) {}
+  explicit InputValidator(const ValidationLimits& limits)
+      : limits_(limits),
+        depth_time_(limits.max_time_jump_us),
+        pose_time_(limits.max_time_jump_us),
+        chassis_time_(limits.max_time_jump_us) {}
 
-  // On kAccepted the channel's last utime advances; on a rejection nothing
-  // changes, so one bad message cannot poison the ones after it.
+  // On kAccepted the channel's last utime advances; other rejections leave
+  // it alone, so one bad message cannot poison the ones after it.
   Reason check(const DepthFrameView& f);
   Reason check(const PoseSample& p);
   Reason check(const ChassisSample& c);
@@ -28,7 +54,8 @@ class InputValidator {
 
  private:
   ValidationLimits limits_;
-  int64_t last_depth_ = 0, last_pose_ = 0, last_chassis_ = 0;
+  Reason check_time(TimeGate& gate, int64_t utime);
+  TimeGate depth_time_, pose_time_, chassis_time_;
 };
 
 // PNG signature and IHDR check without decoding: a 16-bit greyscale image of

@@ -3,11 +3,11 @@
 // flood of bad input cannot flood the log. Fixed memory.
 #pragma once
 
-#include "rejection.hpp"
-
 #include <array>
 #include <cstdint>
 #include <cstdio>
+
+#include "rejection.hpp"
 
 namespace r2d {
 

@@ -18,8 +18,9 @@ enum class Reason : int8_t {
   kTimeBackwards = 5,
   kUnknownEncoding = 6,
   kBadImage = 7,
+  kTimeJump = 8,
 };
-constexpr int kNumReasons = 8;
+constexpr int kNumReasons = 9;
 
 const char* reason_name(Reason r);
 
@@ -28,6 +29,11 @@ struct ChannelCounters {
   int64_t accepted = 0;
   std::array<int64_t, kNumReasons> rejected{};
   int64_t last_utime = 0;
+  // Messages that never arrived, estimated from utime gaps of the accepted
+  // ones: a lost UDP fragment loses a whole message without a trace, so the
+  // gap is the only evidence. 0 disables the estimate.
+  int64_t nominal_period_us = 0;
+  int64_t missed = 0;
 
   void count(Reason r) {
     ++received;
@@ -36,6 +42,17 @@ struct ChannelCounters {
     } else {
       ++rejected[static_cast<int>(r)];
     }
+  }
+  // Records the utime of an accepted message (never older than the last).
+  // Gaps longer than max_gap_us are a pause or a clock reset, not losses.
+  void accepted_at(int64_t utime, int64_t max_gap_us) {
+    const int64_t gap = utime - last_utime;
+    const int64_t p = nominal_period_us;
+    // More than 1.5 periods: at least one message is missing.
+    if (last_utime > 0 && p > 0 && gap > p + p / 2 && gap <= max_gap_us) {
+      missed += gap / p + (gap % p >= p - p / 2 ? 1 : 0) - 1;
+    }
+    last_utime = utime;
   }
   int64_t total_rejected() const {
     int64_t n = 0;

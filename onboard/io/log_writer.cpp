@@ -10,13 +10,14 @@
 namespace r2d {
 
 LogWriter::LogWriter(const std::string& path, bool force) : path_(path) {
-  struct stat st{};
+  struct stat st {};
   if (!force && ::stat(path.c_str(), &st) == 0) {
     throw std::runtime_error(path + " exists; pass --force to replace it");
   }
   tmp_ = path + ".partial." + std::to_string(::getpid());
   log_ = lcm_eventlog_create(tmp_.c_str(), "w");
-  if (log_ == nullptr) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+  if (log_ == nullptr)
+    throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
 }
 
 LogWriter::~LogWriter() {

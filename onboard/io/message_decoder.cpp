@@ -1,10 +1,9 @@
 #include "message_decoder.hpp"
 
-#include <r2d/channel_stats_t.hpp>
-
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <r2d/channel_stats_t.hpp>
 
 namespace r2d {
 
@@ -17,6 +16,7 @@ static_assert(static_cast<int>(Reason::kTimeBackwards) == channel_stats_t::REASO
 static_assert(static_cast<int>(Reason::kUnknownEncoding) ==
               channel_stats_t::REASON_UNKNOWN_ENCODING);
 static_assert(static_cast<int>(Reason::kBadImage) == channel_stats_t::REASON_BAD_IMAGE);
+static_assert(static_cast<int>(Reason::kTimeJump) == channel_stats_t::REASON_TIME_JUMP);
 static_assert(kNumReasons == channel_stats_t::NUM_REASONS);
 static_assert(static_cast<int>(DepthEncoding::kRawU16) == depth_frame_t::ENCODING_RAW_U16);
 static_assert(static_cast<int>(DepthEncoding::kPngU16) == depth_frame_t::ENCODING_PNG_U16);
@@ -84,9 +84,17 @@ Reason MessageDecoder::decode_depth(const void* buf, size_t len, DepthFrameView*
     set_detail("decoder refused the payload");
     return Reason::kDecodeFailed;
   }
-  *out = DepthFrameView{depth_.utime, depth_.width, depth_.height,   depth_.fx,
-                        depth_.fy,    depth_.cx,    depth_.cy,       depth_.metres_per_unit,
-                        depth_.encoding, depth_.data.data(), static_cast<size_t>(nbytes)};
+  *out = DepthFrameView{depth_.utime,
+                        depth_.width,
+                        depth_.height,
+                        depth_.fx,
+                        depth_.fy,
+                        depth_.cx,
+                        depth_.cy,
+                        depth_.metres_per_unit,
+                        depth_.encoding,
+                        depth_.data.data(),
+                        static_cast<size_t>(nbytes)};
   return Reason::kAccepted;
 }
 

@@ -4,15 +4,14 @@
 // runs, so a hostile length can never make it allocate or read past the end.
 #pragma once
 
-#include "core/inputs.hpp"
-#include "core/rejection.hpp"
-
+#include <cstddef>
+#include <cstdint>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/pose_t.hpp>
 
-#include <cstddef>
-#include <cstdint>
+#include "core/inputs.hpp"
+#include "core/rejection.hpp"
 
 namespace r2d {
 

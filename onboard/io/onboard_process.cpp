@@ -11,12 +11,17 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
       mode_(mode),
       decoder_(cfg.max_depth_bytes()),
       validator_(ValidationLimits{cfg.onboard.max_depth_width, cfg.onboard.max_depth_height,
-                                  cfg.max_depth_bytes()}),
+                                  cfg.max_depth_bytes(), cfg.max_time_jump_us()}),
       rejects_(log),
       status_period_us_(static_cast<int64_t>(std::llround(cfg.onboard.status_period * 1e6))) {
   const std::string* names[kNumInputChannels] = {&cfg.channels.depth, &cfg.channels.pose,
                                                  &cfg.channels.chassis};
   ingest_perf_.name = "ingest";
+  const double rates[kNumInputChannels] = {cfg.camera.rate, cfg.onboard.pose_rate,
+                                           cfg.onboard.chassis_rate};
+  for (int c = 0; c < kNumInputChannels; ++c) {
+    counters_[c].nominal_period_us = static_cast<int64_t>(std::llround(1e6 / rates[c]));
+  }
   // Everything status_t will ever hold is sized here, once.
   status_.mode = mode;
   status_.model_id = "";
@@ -68,21 +73,24 @@ Reason OnboardProcess::ingest(int ch, const void* data, size_t len) {
       DepthFrameView f;
       Reason r = decoder_.decode_depth(data, len, &f);
       if (r == Reason::kAccepted) r = validator_.check(f);
-      if (r == Reason::kAccepted) counters_[ch].last_utime = f.utime;
+      if (r == Reason::kAccepted)
+        counters_[ch].accepted_at(f.utime, validator_.limits().max_time_jump_us);
       return r;
     }
     case kPoseChannel: {
       PoseSample p;
       Reason r = decoder_.decode_pose(data, len, &p);
       if (r == Reason::kAccepted) r = validator_.check(p);
-      if (r == Reason::kAccepted) counters_[ch].last_utime = p.utime;
+      if (r == Reason::kAccepted)
+        counters_[ch].accepted_at(p.utime, validator_.limits().max_time_jump_us);
       return r;
     }
     default: {
       ChassisSample c;
       Reason r = decoder_.decode_chassis(data, len, &c);
       if (r == Reason::kAccepted) r = validator_.check(c);
-      if (r == Reason::kAccepted) counters_[ch].last_utime = c.utime;
+      if (r == Reason::kAccepted)
+        counters_[ch].accepted_at(c.utime, validator_.limits().max_time_jump_us);
       return r;
     }
   }
@@ -99,6 +107,7 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
     s.accepted = k.accepted;
     std::memcpy(s.rejected, k.rejected.data(), sizeof s.rejected);
     s.last_utime = k.last_utime;
+    s.missed = k.missed;
   }
   status_.queue_dropped = 0;  // inputs are handled as they arrive; no queue yet
   const bool timings = mode_ == status_t::MODE_LIVE;

@@ -4,17 +4,16 @@
 // what is tested in-process is what runs on the rover.
 #pragma once
 
+#include <array>
+#include <cstdio>
+#include <r2d/status_t.hpp>
+#include <vector>
+
 #include "core/config.hpp"
 #include "core/input_validator.hpp"
 #include "core/perf_counter.hpp"
 #include "core/reject_log.hpp"
 #include "message_decoder.hpp"
-
-#include <r2d/status_t.hpp>
-
-#include <array>
-#include <cstdio>
-#include <vector>
 
 namespace r2d {
 

@@ -5,24 +5,34 @@
 namespace r2d {
 
 void print_status_table(const status_t& s, std::FILE* out) {
-  std::fprintf(out, "%-14s %9s %9s %9s", "channel", "received", "accepted", "rejected");
-  for (int r = 0; r < kNumReasons; ++r) std::fprintf(out, "  %s", reason_name(static_cast<Reason>(r)));
+  std::fprintf(out, "%-14s %9s %9s %9s %7s", "channel", "received", "accepted", "rejected",
+               "missed");
+  for (int r = 0; r < kNumReasons; ++r)
+    std::fprintf(out, "  %s", reason_name(static_cast<Reason>(r)));
   std::fprintf(out, "\n");
   for (const channel_stats_t& c : s.channels) {
     int64_t rej = 0;
     for (int64_t v : c.rejected) rej += v;
-    std::fprintf(out, "%-14s %9lld %9lld %9lld", c.channel.c_str(),
+    std::fprintf(out, "%-14s %9lld %9lld %9lld %7lld", c.channel.c_str(),
                  static_cast<long long>(c.received), static_cast<long long>(c.accepted),
-                 static_cast<long long>(rej));
+                 static_cast<long long>(rej), static_cast<long long>(c.missed));
     for (int r = 0; r < kNumReasons; ++r) {
-      const int w = static_cast<int>(std::snprintf(nullptr, 0, "  %s", reason_name(static_cast<Reason>(r))));
+      const int w =
+          static_cast<int>(std::snprintf(nullptr, 0, "  %s", reason_name(static_cast<Reason>(r))));
       std::fprintf(out, "%*lld", w, static_cast<long long>(c.rejected[r]));
     }
     std::fprintf(out, "\n");
   }
   for (int i = 0; i < s.nstages; ++i) {
-    std::fprintf(out, "stage %-8s runs %lld  last %.3f ms  max %.3f ms\n", s.stage_name[i].c_str(),
-                 static_cast<long long>(s.stage_runs[i]), s.stage_last_ms[i], s.stage_max_ms[i]);
+    if (s.mode == status_t::MODE_REPLAY) {
+      // Replay leaves timings out so that its output is byte-identical.
+      std::fprintf(out, "stage %-8s runs %lld\n", s.stage_name[i].c_str(),
+                   static_cast<long long>(s.stage_runs[i]));
+    } else {
+      std::fprintf(out, "stage %-8s runs %lld  last %.3f ms  max %.3f ms\n",
+                   s.stage_name[i].c_str(), static_cast<long long>(s.stage_runs[i]),
+                   s.stage_last_ms[i], s.stage_max_ms[i]);
+    }
   }
   std::fprintf(out, "preallocated %lld bytes, queue drops %lld%s\n",
                static_cast<long long>(s.heap_bytes), static_cast<long long>(s.queue_dropped),

@@ -2,9 +2,8 @@
 // and r2d-logtool.
 #pragma once
 
-#include <r2d/status_t.hpp>
-
 #include <cstdio>
+#include <r2d/status_t.hpp>
 
 namespace r2d {
 

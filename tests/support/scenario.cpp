@@ -1,17 +1,16 @@
 #include "scenario.hpp"
 
-#include "io/log_writer.hpp"
-#include "subprocess.hpp"
-
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/pose_t.hpp>
 #include <r2d/sim_truth_t.hpp>
-
-#include <cmath>
 #include <stdexcept>
+
+#include "io/log_writer.hpp"
+#include "subprocess.hpp"
 
 namespace r2d::test {
 
@@ -157,6 +156,7 @@ std::vector<ScenarioMessage> make_scenario(const Config& cfg) {
     add(D, encode(f), Reason::kOutOfRange, "negative metres_per_unit");
   }
   add(D, encode(small_depth(t - 1'000'000)), Reason::kTimeBackwards, "utime 1 s back");
+  add(D, encode(small_depth(t + 3'600'000'000)), Reason::kTimeJump, "utime 1 h ahead");
   add(D, encode(good_chassis(t)), Reason::kDecodeFailed, "chassis_t on the depth channel");
   add(D, encode(small_depth(t)), Reason::kAccepted, "raw frame after the bad ones");
 
@@ -211,6 +211,9 @@ std::vector<ScenarioMessage> make_scenario(const Config& cfg) {
   add(C, encode(good_chassis(t - 3'000'000)), Reason::kTimeBackwards, "utime 3 s back");
   add(C, encode(good_pose(t)), Reason::kDecodeFailed, "pose_t on the chassis channel");
   add(C, encode(good_chassis(t)), Reason::kAccepted, "chassis after the bad ones");
+  // The encoder clock really jumps 100 s: refused once, then re-anchored.
+  add(C, encode(good_chassis(t + 100'000'000)), Reason::kTimeJump, "clock jumps 100 s");
+  add(C, encode(good_chassis(t + 100'000'000)), Reason::kAccepted, "jump confirmed");
 
   // ---- not an input: ignored, never counted ----
   {
@@ -243,7 +246,8 @@ std::array<ExpectedCounts, 3> expected_counts(const Config& cfg,
 
 void write_scenario_log(const std::vector<ScenarioMessage>& msgs, const std::string& path) {
   LogWriter w(path, true);
-  for (const ScenarioMessage& m : msgs) w.write_raw(m.channel, m.log_utime, m.bytes.data(), m.bytes.size());
+  for (const ScenarioMessage& m : msgs)
+    w.write_raw(m.channel, m.log_utime, m.bytes.data(), m.bytes.size());
   w.commit();
 }
 

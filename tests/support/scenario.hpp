@@ -3,13 +3,13 @@
 // Expected counts come from these declarations, not from the validator.
 #pragma once
 
-#include "core/config.hpp"
-#include "core/rejection.hpp"
-
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "core/config.hpp"
+#include "core/rejection.hpp"
 
 namespace r2d::test {
 

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <r2d/status_t.hpp>
-
 #include <string>
 #include <vector>
 
