@@ -25,3 +25,6 @@ r2d_test(test_input_validator test_input_validator.cpp)
 r2d_test(test_onboard_process test_onboard_process.cpp support/alloc_counter.cpp)
 r2d_test(test_replay test_replay.cpp)
 r2d_test(test_live_lcm test_live_lcm.cpp)
+
+r2d_test(test_sim_contact test_sim_contact.cpp)
+target_link_libraries(test_sim_contact PRIVATE r2d_sim)

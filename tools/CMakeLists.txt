@@ -13,3 +13,23 @@ if(R2D_LCM_JAR)
                  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ
                                   GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 endif()
+
+# The terrain simulator (r2d-sim) and its library.
+add_library(r2d_sim
+  sim/contact_solver.cpp
+  sim/deformation.cpp
+  sim/depth_renderer.cpp
+  sim/mesh_import.cpp
+  sim/route.cpp
+  sim/scenario.cpp
+  sim/simulator.cpp
+  sim/terrain.cpp
+  sim/terrain_gen.cpp
+  sim/terrain_io.cpp)
+target_include_directories(r2d_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(r2d_sim PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d_sim PUBLIC r2d_io r2d::opencv_imgcodecs assimp::assimp Threads::Threads)
+
+add_executable(r2d-sim sim/sim_main.cpp)
+target_compile_options(r2d-sim PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d-sim PRIVATE r2d_sim PkgConfig::LCM)

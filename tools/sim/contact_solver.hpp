@@ -1,0 +1,52 @@
+// Places the rocker-bogie rover on a fine height field: finds body height,
+// roll, pitch, the rocker and both bogie angles such that every wheel - a
+// set of circles across the tyre width - just touches the terrain. Full 3-D
+// and iterative (Levenberg-Marquardt on the six wheel clearances), and
+// deliberately independent of DEM-Kin so that it can serve as its ground
+// truth.
+#pragma once
+
+#include "core/config.hpp"
+#include "core/rocker_bogie.hpp"
+#include "height_grid.hpp"
+
+#include <array>
+
+namespace r2d::sim {
+
+struct ChassisState {
+  double z = 0;  // body origin height
+  double roll = 0, pitch = 0;
+  Joints joints;
+};
+
+struct Placement {
+  ChassisState state;
+  std::array<Eigen::Vector3d, kNumWheels> axle;     // world axle centres
+  std::array<Eigen::Vector3d, kNumWheels> contact;  // world point of least clearance
+  std::array<double, kNumWheels> clearance{};       // vertical gap at that point, m
+  int iterations = 0;
+  bool converged = false;
+};
+
+class ContactSolver {
+ public:
+  explicit ContactSolver(const RoverGeometry& g, int circle_samples = 64, int width_samples = 3);
+
+  // Solves at (x, y, yaw). `warm` (e.g. the previous step's state) speeds it
+  // up; without it the rover starts level at the terrain's mean height.
+  Placement solve(const HeightGrid& surface, double x, double y, double yaw,
+                  const ChassisState* warm = nullptr) const;
+
+  // Clearance of every wheel for a given state (exposed for tests).
+  void clearances(const HeightGrid& surface, double x, double y, double yaw, const ChassisState& s,
+                  std::array<double, kNumWheels>* gap,
+                  std::array<Eigen::Vector3d, kNumWheels>* contact = nullptr,
+                  std::array<Eigen::Vector3d, kNumWheels>* axle = nullptr) const;
+
+ private:
+  RoverGeometry g_;
+  std::vector<double> cos_t_, sin_t_, width_offsets_;
+};
+
+}  // namespace r2d::sim

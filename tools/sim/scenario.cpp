@@ -1,0 +1,325 @@
+#include "scenario.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+namespace r2d::sim {
+
+namespace {
+
+RouteLeg go(double x, double y) { return RouteLeg{RouteLeg::kGoto, x, y}; }
+
+// A drive over one area: two lanes in opposite directions, a crossing, a
+// diagonal, and a second pass over the first lane the other way round, so
+// that the same ground is driven at several headings and over its own ruts.
+void cover_area(const AreaSpec& a, std::vector<RouteLeg>& r, bool full) {
+  const double x0 = a.x0 + 0.6, x1 = a.x0 + a.size_x - 0.6;
+  const double y0 = a.y0 + 0.6, y1 = a.y0 + a.size_y - 0.6;
+  const double ya = a.y0 + 0.33 * a.size_y, yb = a.y0 + 0.67 * a.size_y;
+  const double xm = a.x0 + 0.5 * a.size_x;
+  r.push_back(go(x0, ya));
+  r.push_back(go(x1, ya));
+  if (!full) {
+    r.push_back(go(xm, y1));
+    r.push_back(go(xm, y0));
+    return;
+  }
+  r.push_back(go(x1, yb));
+  r.push_back(go(x0, yb));
+  r.push_back(go(xm, y1));
+  r.push_back(go(xm, y0));
+  r.push_back(RouteLeg{RouteLeg::kArc, 1.0, M_PI / 2});
+  r.push_back(go(x0, y0));
+  r.push_back(go(x1, y1));
+  r.push_back(go(x1, ya));
+  r.push_back(go(x0, ya));
+}
+
+AreaSpec rocky(double x0, uint64_t) {
+  AreaSpec a;
+  a.name = "rocky";
+  a.x0 = x0;
+  a.bedrock_fraction = 0.45;
+  a.sand_fraction = 0.08;
+  a.undulation_amp = 0.06;
+  a.rock_density = 0.7;
+  a.loose_single_fraction = 0.1;
+  a.piles = 1;
+  a.pile_loose_probability = 0.3;
+  return a;
+}
+
+AreaSpec sandy(double x0, uint64_t) {
+  AreaSpec a;
+  a.name = "sandy";
+  a.x0 = x0;
+  a.bedrock_fraction = 0.05;
+  a.sand_fraction = 0.6;
+  a.undulation_amp = 0.04;
+  a.ripple_amp = 0.015;
+  a.sand_softness_min = 1.0;
+  a.sand_softness_max = 2.5;
+  a.rock_density = 0.15;
+  a.loose_single_fraction = 0.4;
+  a.piles = 1;
+  return a;
+}
+
+AreaSpec piles(double x0, uint64_t) {
+  AreaSpec a;
+  a.name = "piles";
+  a.x0 = x0;
+  a.bedrock_fraction = 0.15;
+  a.sand_fraction = 0.2;
+  a.rock_density = 0.3;
+  a.piles = 5;
+  a.pile_rocks = 10;
+  a.pile_loose_probability = 0.6;
+  return a;
+}
+
+}  // namespace
+
+const std::vector<std::string>& preset_names() {
+  static const std::vector<std::string> names = {"train", "validate", "harsh", "tiny"};
+  return names;
+}
+
+ScenarioSpec preset_scenario(const std::string& name, uint64_t seed) {
+  ScenarioSpec s;
+  s.name = name;
+  s.seed = seed;
+  if (name == "train" || name == "validate") {
+    const bool train = name == "train";
+    // Held-out terrain of the same kinds: validation draws other seeds.
+    if (!train) s.seed = seed + 1000;
+    const double size = train ? 6.5 : 5.5;
+    s.areas = {rocky(0, s.seed), sandy(size + 2, s.seed), piles(2 * (size + 2), s.seed)};
+    for (AreaSpec& a : s.areas) a.size_x = a.size_y = size;
+    s.start_x = 0.6;
+    s.start_y = 0.33 * size;
+    for (const AreaSpec& a : s.areas) cover_area(a, s.route, train);
+    s.sensors.camera_rate = train ? 4 : 6;
+  } else if (name == "harsh") {
+    AreaSpec a;
+    a.name = "harsh";
+    a.size_x = 5;
+    a.size_y = 4;
+    a.bedrock_fraction = 0.05;
+    a.sand_fraction = 0.7;
+    a.sand_softness_min = 3.0;
+    a.sand_softness_max = 6.0;
+    a.ripple_amp = 0.025;
+    a.ripple_wavelength = 0.2;
+    a.rock_density = 0.3;
+    a.loose_single_fraction = 0.7;
+    a.rock_max = 0.12;
+    a.piles = 4;
+    a.pile_rocks = 12;
+    a.pile_loose_probability = 1.0;
+    a.pile_rock_min = 0.05;
+    a.pile_rock_max = 0.1;
+    s.areas = {a};
+    s.start_x = 0.6;
+    s.start_y = 1.3;
+    s.route = {go(4.4, 1.3), go(4.4, 2.7), go(0.6, 2.7)};
+    s.sensors.camera_rate = 6;
+  } else if (name == "tiny") {
+    AreaSpec a;
+    a.name = "tiny";
+    a.size_x = 3.5;
+    a.size_y = 2.5;
+    a.sand_fraction = 0.4;
+    a.piles = 1;
+    a.pile_loose_probability = 1.0;
+    s.areas = {a};
+    s.start_x = 0.5;
+    s.start_y = 1.25;
+    s.speed = 0.2;
+    s.route = {go(2.3, 1.25), RouteLeg{RouteLeg::kTurn, 0.4, 0}};
+    s.sensors.camera_rate = 5;
+  } else {
+    throw std::invalid_argument("unknown scenario preset '" + name + "'");
+  }
+  return s;
+}
+
+namespace {
+
+struct Reader {
+  const cv::FileNode root;
+  const std::string file;
+  [[noreturn]] void fail(const std::string& field, const std::string& why) const {
+    throw std::runtime_error(file + ": " + field + ": " + why);
+  }
+  // Optional number: keeps `v` when absent.
+  void num(const cv::FileNode& n, const std::string& key, const std::string& path, double& v,
+           double lo, double hi) const {
+    const cv::FileNode f = n[key];
+    if (f.empty() || f.isNone()) return;
+    if (!f.isReal() && !f.isInt()) fail(path + key, "expected a number");
+    v = f.real();
+    if (!(v >= lo && v <= hi)) fail(path + key, "value outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  void integer(const cv::FileNode& n, const std::string& key, const std::string& path, int& v, int lo,
+               int hi) const {
+    double d = v;
+    num(n, key, path, d, lo, hi);
+    if (d != std::floor(d)) fail(path + key, "expected an integer");
+    v = static_cast<int>(d);
+  }
+  void text(const cv::FileNode& n, const std::string& key, std::string& v) const {
+    const cv::FileNode f = n[key];
+    if (!f.empty() && f.isString()) v = f.string();
+  }
+};
+
+}  // namespace
+
+ScenarioSpec load_scenario(const std::string& path, uint64_t seed) {
+  cv::FileStorage fs;
+  try {
+    if (!std::ifstream(path)) throw std::runtime_error(path + ": cannot open file");
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": not valid YAML/JSON: " + e.what());
+  }
+  if (!fs.isOpened()) throw std::runtime_error(path + ": not valid YAML/JSON");
+  const Reader rd{fs.root(), path};
+  ScenarioSpec s;
+  s.seed = seed;
+  const cv::FileNode r = fs.root();
+  rd.text(r, "name", s.name);
+  rd.num(r, "resolution", "", s.resolution, 0.002, 0.05);
+  rd.num(r, "speed", "", s.speed, 0.01, 2.0);
+  rd.num(r, "turn_rate", "", s.turn_rate, 0.01, 3.0);
+  rd.num(r, "gravity", "", s.gravity, 0.1, 30.0);
+  rd.num(r, "soil_softness_scale", "", s.soil_softness_scale, 0.1, 20.0);
+  rd.num(r, "start_x", "", s.start_x, -1e4, 1e4);
+  rd.num(r, "start_y", "", s.start_y, -1e4, 1e4);
+  rd.num(r, "start_heading", "", s.start_heading, -10, 10);
+  const cv::FileNode sn = r["sensors"];
+  if (sn.isMap()) {
+    SensorSpec& q = s.sensors;
+    rd.num(sn, "camera_rate", "sensors.", q.camera_rate, 0.1, 100);
+    rd.num(sn, "pose_rate", "sensors.", q.pose_rate, 1, 1000);
+    rd.num(sn, "chassis_rate", "sensors.", q.chassis_rate, 1, 1000);
+    rd.num(sn, "depth_noise_k", "sensors.", q.depth_noise_k, 0, 0.1);
+    rd.num(sn, "disparity_fb", "sensors.", q.disparity_fb, 1, 1000);
+    rd.num(sn, "disparity_step", "sensors.", q.disparity_step, 0, 2);
+    rd.num(sn, "dropout", "sensors.", q.dropout, 0, 1);
+    rd.num(sn, "pose_pos_sigma", "sensors.", q.pose_pos_sigma, 0, 1);
+    rd.num(sn, "pose_att_sigma", "sensors.", q.pose_att_sigma, 0, 0.5);
+    rd.num(sn, "encoder_sigma", "sensors.", q.encoder_sigma, 0, 0.5);
+    rd.num(sn, "encoder_step", "sensors.", q.encoder_step, 0, 0.5);
+    double png = q.png ? 1 : 0;
+    rd.num(sn, "png", "sensors.", png, 0, 1);
+    q.png = png != 0;
+  }
+  const cv::FileNode an = r["areas"];
+  if (!an.isSeq() || an.size() == 0) rd.fail("areas", "expected a non-empty list of areas");
+  for (size_t k = 0; k < an.size(); ++k) {
+    const cv::FileNode n = an[static_cast<int>(k)];
+    const std::string p = "areas[" + std::to_string(k) + "].";
+    AreaSpec a;
+    rd.text(n, "name", a.name);
+    rd.num(n, "x0", p, a.x0, -1e4, 1e4);
+    rd.num(n, "y0", p, a.y0, -1e4, 1e4);
+    rd.num(n, "size_x", p, a.size_x, 0.5, 200);
+    rd.num(n, "size_y", p, a.size_y, 0.5, 200);
+    rd.num(n, "undulation_amp", p, a.undulation_amp, 0, 2);
+    rd.num(n, "undulation_wavelength", p, a.undulation_wavelength, 0.1, 100);
+    rd.num(n, "slope_x", p, a.slope_x, -1, 1);
+    rd.num(n, "slope_y", p, a.slope_y, -1, 1);
+    rd.text(n, "base_mesh", a.base_mesh);
+    rd.num(n, "bedrock_fraction", p, a.bedrock_fraction, 0, 1);
+    rd.num(n, "sand_fraction", p, a.sand_fraction, 0, 1);
+    rd.num(n, "bedrock_roughness", p, a.bedrock_roughness, 0, 0.2);
+    rd.num(n, "soil_softness_min", p, a.soil_softness_min, 0.05, 50);
+    rd.num(n, "soil_softness_max", p, a.soil_softness_max, a.soil_softness_min, 50);
+    rd.num(n, "sand_softness_min", p, a.sand_softness_min, 0.05, 50);
+    rd.num(n, "sand_softness_max", p, a.sand_softness_max, a.sand_softness_min, 50);
+    rd.num(n, "ripple_amp", p, a.ripple_amp, 0, 0.2);
+    rd.num(n, "ripple_wavelength", p, a.ripple_wavelength, 0.02, 5);
+    rd.num(n, "ripple_direction", p, a.ripple_direction, -10, 10);
+    rd.num(n, "rock_density", p, a.rock_density, 0, 20);
+    rd.num(n, "rock_min", p, a.rock_min, 0.005, 1);
+    rd.num(n, "rock_max", p, a.rock_max, a.rock_min, 2);
+    rd.num(n, "loose_single_fraction", p, a.loose_single_fraction, 0, 1);
+    rd.integer(n, "piles", p, a.piles, 0, 1000);
+    rd.integer(n, "pile_rocks", p, a.pile_rocks, 1, 200);
+    rd.num(n, "pile_radius", p, a.pile_radius, 0.05, 5);
+    rd.num(n, "pile_loose_probability", p, a.pile_loose_probability, 0, 1);
+    rd.num(n, "pile_rock_min", p, a.pile_rock_min, 0.005, 1);
+    rd.num(n, "pile_rock_max", p, a.pile_rock_max, a.pile_rock_min, 2);
+    s.areas.push_back(a);
+  }
+  const cv::FileNode rn = r["route"];
+  if (!rn.isSeq() || rn.size() == 0) rd.fail("route", "expected a non-empty list of legs");
+  for (size_t k = 0; k < rn.size(); ++k) {
+    const cv::FileNode n = rn[static_cast<int>(k)];
+    const std::string p = "route[" + std::to_string(k) + "]";
+    auto pair = [&](const char* key, RouteLeg::Kind kind) {
+      const cv::FileNode v = n[key];
+      if (v.empty()) return false;
+      if (!v.isSeq() || v.size() != 2) rd.fail(p + "." + key, "expected [a, b]");
+      s.route.push_back(RouteLeg{kind, v[0].real(), v[1].real()});
+      return true;
+    };
+    if (pair("goto", RouteLeg::kGoto) || pair("arc", RouteLeg::kArc)) continue;
+    const cv::FileNode t = n["turn"];
+    if (!t.empty() && (t.isReal() || t.isInt())) {
+      s.route.push_back(RouteLeg{RouteLeg::kTurn, t.real(), 0});
+      continue;
+    }
+    rd.fail(p, "expected one of goto: [x, y], arc: [radius, angle], turn: angle");
+  }
+  return s;
+}
+
+void save_scenario(const ScenarioSpec& s, const std::string& path) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error("cannot write " + path);
+  fs << "name" << s.name << "resolution" << s.resolution << "speed" << s.speed << "turn_rate"
+     << s.turn_rate << "gravity" << s.gravity << "soil_softness_scale" << s.soil_softness_scale
+     << "start_x" << s.start_x << "start_y" << s.start_y << "start_heading" << s.start_heading;
+  const SensorSpec& q = s.sensors;
+  fs << "sensors" << "{" << "camera_rate" << q.camera_rate << "pose_rate" << q.pose_rate
+     << "chassis_rate" << q.chassis_rate << "depth_noise_k" << q.depth_noise_k << "disparity_fb"
+     << q.disparity_fb << "disparity_step" << q.disparity_step << "dropout" << q.dropout
+     << "pose_pos_sigma" << q.pose_pos_sigma << "pose_att_sigma" << q.pose_att_sigma
+     << "encoder_sigma" << q.encoder_sigma << "encoder_step" << q.encoder_step << "png"
+     << (q.png ? 1 : 0) << "}";
+  fs << "areas" << "[";
+  for (const AreaSpec& a : s.areas) {
+    fs << "{" << "name" << a.name << "x0" << a.x0 << "y0" << a.y0 << "size_x" << a.size_x
+       << "size_y" << a.size_y << "undulation_amp" << a.undulation_amp << "undulation_wavelength"
+       << a.undulation_wavelength << "slope_x" << a.slope_x << "slope_y" << a.slope_y;
+    if (!a.base_mesh.empty()) fs << "base_mesh" << a.base_mesh;
+    fs << "bedrock_fraction" << a.bedrock_fraction << "sand_fraction" << a.sand_fraction
+       << "bedrock_roughness" << a.bedrock_roughness << "soil_softness_min" << a.soil_softness_min
+       << "soil_softness_max" << a.soil_softness_max << "sand_softness_min" << a.sand_softness_min
+       << "sand_softness_max" << a.sand_softness_max << "ripple_amp" << a.ripple_amp
+       << "ripple_wavelength" << a.ripple_wavelength << "ripple_direction" << a.ripple_direction
+       << "rock_density" << a.rock_density << "rock_min" << a.rock_min << "rock_max" << a.rock_max
+       << "loose_single_fraction" << a.loose_single_fraction << "piles" << a.piles << "pile_rocks"
+       << a.pile_rocks << "pile_radius" << a.pile_radius << "pile_loose_probability"
+       << a.pile_loose_probability << "pile_rock_min" << a.pile_rock_min << "pile_rock_max"
+       << a.pile_rock_max << "}";
+  }
+  fs << "]";
+  fs << "route" << "[";
+  for (const RouteLeg& l : s.route) {
+    fs << "{";
+    if (l.kind == RouteLeg::kGoto) fs << "goto" << "[:" << l.a << l.b << "]";
+    if (l.kind == RouteLeg::kArc) fs << "arc" << "[:" << l.a << l.b << "]";
+    if (l.kind == RouteLeg::kTurn) fs << "turn" << l.a;
+    fs << "}";
+  }
+  fs << "]";
+}
+
+}  // namespace r2d::sim
