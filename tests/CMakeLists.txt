@@ -13,8 +13,9 @@ function(r2d_test name)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${R2D_WARNINGS})
   target_link_libraries(${name} PRIVATE r2d_test_support GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:r2d-onboard>")
-  add_dependencies(${name} r2d-onboard)
+  target_compile_definitions(${name} PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:r2d-onboard>"
+                                             R2D_SIM_BIN="$<TARGET_FILE:r2d-sim>")
+  add_dependencies(${name} r2d-onboard r2d-sim)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 120)
 endfunction()
@@ -28,3 +29,6 @@ r2d_test(test_live_lcm test_live_lcm.cpp)
 
 r2d_test(test_sim_contact test_sim_contact.cpp)
 target_link_libraries(test_sim_contact PRIVATE r2d_sim)
+r2d_test(test_sim_physics test_sim_physics.cpp)
+target_link_libraries(test_sim_physics PRIVATE r2d_sim)
+r2d_test(test_sim_logs test_sim_logs.cpp)

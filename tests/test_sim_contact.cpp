@@ -1,13 +1,13 @@
 // The simulator's contact solver against cases with a known answer.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <functional>
+
 #include "core/config.hpp"
 #include "core/rocker_bogie.hpp"
 #include "sim/contact_solver.hpp"
 #include "sim/height_grid.hpp"
-
-#include <cmath>
-#include <functional>
 
 using r2d::sim::ContactSolver;
 using r2d::sim::GridSpec;
@@ -79,8 +79,10 @@ TEST(ContactSolver, StepUnderBothMiddleWheelsGivesAnalyticBogieAngle) {
   // inclination is asin(h / L) = alpha + rocker inclination (= -pitch).
   const r2d::RoverGeometry& rg = cfg().rover;
   const double h = 0.04;
-  const double xm = rg.middle_wheel_x, half_w = 0.06;  // bar 12 cm long, centred on the middle wheels
-  const HeightGrid g = make_grid([&](double x, double) { return std::fabs(x - xm) < half_w ? h : 0.0; });
+  const double xm = rg.middle_wheel_x,
+               half_w = 0.06;  // bar 12 cm long, centred on the middle wheels
+  const HeightGrid g =
+      make_grid([&](double x, double) { return std::fabs(x - xm) < half_w ? h : 0.0; });
   ContactSolver solver(rg);
   const auto p = solver.solve(g, 0.0, 0.0, 0.0);
   ASSERT_TRUE(p.converged);

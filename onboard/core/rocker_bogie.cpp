@@ -36,7 +36,8 @@ std::array<Eigen::Vector3d, kNumWheels> axle_centres_body(const RoverGeometry& g
 std::array<Eigen::Vector3d, 2> bogie_pivots_body(const RoverGeometry& g, const Joints& j) {
   const Eigen::Vector2d l = incline(j.rocker, g.bogie_pivot_x, g.bogie_pivot_z);
   const Eigen::Vector2d r = incline(-j.rocker, g.bogie_pivot_x, g.bogie_pivot_z);
-  return {Eigen::Vector3d(l.x(), g.half_track, l.y()), Eigen::Vector3d(r.x(), -g.half_track, r.y())};
+  return {Eigen::Vector3d(l.x(), g.half_track, l.y()),
+          Eigen::Vector3d(r.x(), -g.half_track, r.y())};
 }
 
 Eigen::Matrix3d body_to_world(const Attitude& a) {

@@ -14,10 +14,10 @@
 //  - wheels are ordered LF, LM, LR, RF, RM, RR.
 #pragma once
 
-#include "config.hpp"
-
 #include <Eigen/Geometry>
 #include <array>
+
+#include "config.hpp"
 
 namespace r2d {
 

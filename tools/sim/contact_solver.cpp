@@ -31,7 +31,8 @@ ChassisState from_vec(const Vec6& v) {
 
 }  // namespace
 
-ContactSolver::ContactSolver(const RoverGeometry& g, int circle_samples, int width_samples) : g_(g) {
+ContactSolver::ContactSolver(const RoverGeometry& g, int circle_samples, int width_samples)
+    : g_(g) {
   // The lower half of the wheel and a little beyond, so that a wheel pressing
   // against a rock face in front or behind finds its contact there.
   const double t0 = -M_PI - 0.7, t1 = 0.7;
@@ -41,8 +42,8 @@ ContactSolver::ContactSolver(const RoverGeometry& g, int circle_samples, int wid
     sin_t_.push_back(std::sin(t));
   }
   for (int k = 0; k < width_samples; ++k) {
-    width_offsets_.push_back(width_samples == 1 ? 0.0
-                                                : g.wheel_width * (k / (width_samples - 1.0) - 0.5));
+    width_offsets_.push_back(
+        width_samples == 1 ? 0.0 : g.wheel_width * (k / (width_samples - 1.0) - 0.5));
   }
 }
 

@@ -6,11 +6,11 @@
 // truth.
 #pragma once
 
+#include <array>
+
 #include "core/config.hpp"
 #include "core/rocker_bogie.hpp"
 #include "height_grid.hpp"
-
-#include <array>
 
 namespace r2d::sim {
 

@@ -1,9 +1,9 @@
 #include "deformation.hpp"
 
-#include "noise.hpp"
-
 #include <algorithm>
 #include <cmath>
+
+#include "noise.hpp"
 
 namespace r2d::sim {
 
@@ -32,8 +32,10 @@ double Deformer::sink_soil(Terrain& t, const WheelLoad& w) const {
   const double half_len = std::max(std::sqrt(2.0 * r_ * std::max(guess, 0.005)), 0.015);
   const double half_w = 0.5 * b_;
   const double reach = half_len + half_w + 0.04;
-  const int i0 = std::max(0, s.i_of(w.contact.x() - reach)), i1 = std::min(s.nx - 1, s.i_of(w.contact.x() + reach));
-  const int j0 = std::max(0, s.j_of(w.contact.y() - reach)), j1 = std::min(s.ny - 1, s.j_of(w.contact.y() + reach));
+  const int i0 = std::max(0, s.i_of(w.contact.x() - reach)),
+            i1 = std::min(s.nx - 1, s.i_of(w.contact.x() + reach));
+  const int j0 = std::max(0, s.j_of(w.contact.y() - reach)),
+            j1 = std::min(s.ny - 1, s.j_of(w.contact.y() + reach));
   double displaced = 0;  // m^3 of sand pushed aside
   for (int j = j0; j <= j1; ++j) {
     for (int i = i0; i <= i1; ++i) {
@@ -84,13 +86,15 @@ double Deformer::disturb_rock(Terrain& t, int k, const WheelLoad& w) const {
   Rng rng(r.seed);
   r.seed = rng.next();
   // What is under the rock decides how far it can settle.
-  const Material below = t.material_[t.spec().index(
-      std::clamp(t.spec().i_of(r.x), 0, t.spec().nx - 1), std::clamp(t.spec().j_of(r.y), 0, t.spec().ny - 1))];
+  const Material below =
+      t.material_[t.spec().index(std::clamp(t.spec().i_of(r.x), 0, t.spec().nx - 1),
+                                 std::clamp(t.spec().j_of(r.y), 0, t.spec().ny - 1))];
   const double give = below == Material::kBedrock ? 0.3 : below == Material::kLooseSand ? 1.3 : 1.0;
   const double mob = r.mobility;
   // Load above ~1/6 of a 25 kg rover's weight moves a fresh rock fully.
   const double load_factor = std::clamp(w.load / 40.0, 0.2, 1.5);
-  const double settle = m_.rock_settle * mob * give * load_factor * rng.uniform(0.5, 1.0) * r.height;
+  const double settle =
+      m_.rock_settle * mob * give * load_factor * rng.uniform(0.5, 1.0) * r.height;
   const double shift = m_.rock_shift * mob * load_factor * rng.uniform(0.3, 1.0) * r.extent();
   r.base_z -= settle;
   r.height *= 1.0 - 0.25 * mob * rng.uniform(0.0, 1.0);  // tips over: lower profile

@@ -16,10 +16,10 @@
 // so it comes to rest after a few loadings.
 #pragma once
 
-#include "terrain.hpp"
-
 #include <Eigen/Core>
 #include <array>
+
+#include "terrain.hpp"
 
 namespace r2d::sim {
 
@@ -32,9 +32,9 @@ struct BekkerParams {
 struct SoilModel {
   BekkerParams compact_soil{0.8, 2.0e3, 3.0e6};
   BekkerParams loose_sand{1.1, 0.9e3, 1.5e6};  // dry sand (Wong)
-  double sand_berm_fraction = 0.3;  // of the displaced volume
-  double rock_settle = 0.35;        // fraction of exposed height a fresh loose rock can settle
-  double rock_shift = 0.35;         // fraction of its radius a fresh loose rock can shift
+  double sand_berm_fraction = 0.3;             // of the displaced volume
+  double rock_settle = 0.35;  // fraction of exposed height a fresh loose rock can settle
+  double rock_shift = 0.35;   // fraction of its radius a fresh loose rock can shift
 };
 
 // Static sinkage (m) of a rigid wheel; softness >= 1 makes the soil softer.

@@ -1,11 +1,11 @@
 #include "depth_renderer.hpp"
 
-#include "core/camera_model.hpp"
-#include "noise.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <thread>
+
+#include "core/camera_model.hpp"
+#include "noise.hpp"
 
 namespace r2d::sim {
 
@@ -14,7 +14,8 @@ DepthRenderer::DepthRenderer(const CameraConfig& cam, const SensorSpec& sensor, 
   rays_.resize(static_cast<size_t>(cam.width) * cam.height);
   for (int v = 0; v < cam.height; ++v) {
     for (int u = 0; u < cam.width; ++u) {
-      rays_[static_cast<size_t>(v) * cam.width + u] = optical_ray(u, v, cam.fx, cam.fy, cam.cx, cam.cy);
+      rays_[static_cast<size_t>(v) * cam.width + u] =
+          optical_ray(u, v, cam.fx, cam.fy, cam.cx, cam.cy);
     }
   }
 }
@@ -50,7 +51,8 @@ void DepthRenderer::update_surface(const HeightGrid& surface) {
   top_ = *std::max_element(blocks_.begin(), blocks_.end());
 }
 
-float DepthRenderer::march(const Eigen::Vector3d& o, const Eigen::Vector3d& d, float* cos_inc) const {
+float DepthRenderer::march(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                           float* cos_inc) const {
   const HeightGrid& h = *surface_;
   const GridSpec& g = h.spec();
   const double res = g.resolution, inv_res = 1.0 / res;
@@ -66,13 +68,15 @@ float DepthRenderer::march(const Eigen::Vector3d& o, const Eigen::Vector3d& d, f
   const double wall_x = d.x() > 0 ? block_size : 0.0, wall_y = d.y() > 0 ? block_size : 0.0;
   for (int iter = 0; iter < 4000 && t < t_end; ++iter) {
     const Eigen::Vector3d p = o + t * d;
-    const double fx = (p.x() - g.origin_x) * inv_res + 0.5, fy = (p.y() - g.origin_y) * inv_res + 0.5;
+    const double fx = (p.x() - g.origin_x) * inv_res + 0.5,
+                 fy = (p.y() - g.origin_y) * inv_res + 0.5;
     if (fx < 0 || fy < 0 || fx >= g.nx || fy >= g.ny) return 0.f;  // the world ends here
     const int bi = static_cast<int>(fx) / kBlock, bj = static_cast<int>(fy) / kBlock;
     // Distance along the ray to the block's side walls.
     double t_exit = 1e30;
     if (ix != 0.0) t_exit = (g.origin_x - 0.5 * res + bi * block_size + wall_x - p.x()) * ix;
-    if (iy != 0.0) t_exit = std::min(t_exit, (g.origin_y - 0.5 * res + bj * block_size + wall_y - p.y()) * iy);
+    if (iy != 0.0)
+      t_exit = std::min(t_exit, (g.origin_y - 0.5 * res + bj * block_size + wall_y - p.y()) * iy);
     t_exit = std::max(t_exit, 0.0) + 1e-6;
     const double top = block_max(bi, bj);
     if (p.z() > top) {
@@ -88,7 +92,8 @@ float DepthRenderer::march(const Eigen::Vector3d& o, const Eigen::Vector3d& d, f
     const double closing = -d.z() + block_slope(bi, bj) * dxy;
     const double safe = closing > 1e-12 ? 0.95 * gap / closing : t_exit;
     if (gap <= 0 || safe < min_step) {
-      if (cos_inc) *cos_inc = static_cast<float>(std::fabs(h.normal(p.x(), p.y()).dot(d.normalized())));
+      if (cos_inc)
+        *cos_inc = static_cast<float>(std::fabs(h.normal(p.x(), p.y()).dot(d.normalized())));
       return static_cast<float>(t + std::max(safe, 0.0));
     }
     t += std::min(safe, t_exit);
@@ -96,7 +101,8 @@ float DepthRenderer::march(const Eigen::Vector3d& o, const Eigen::Vector3d& d, f
   return 0.f;
 }
 
-void DepthRenderer::render_true(const Eigen::Isometry3d& optical_to_world, std::vector<float>* depth,
+void DepthRenderer::render_true(const Eigen::Isometry3d& optical_to_world,
+                                std::vector<float>* depth,
                                 std::vector<float>* cos_incidence) const {
   const size_t n = rays_.size();
   depth->assign(n, 0.f);
@@ -146,7 +152,8 @@ void DepthRenderer::render(const Eigen::Isometry3d& optical_to_world, uint64_t f
       if (c < 0.08 || (c < 0.25 && rng.chance((0.25 - c) / 0.17))) continue;
       // Depth edges: the projector's shadow and mixed pixels.
       bool edge = false;
-      for (const auto& [du, dv] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+      for (const auto& [du, dv] :
+           {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
         const int uu = u + du, vv = v + dv;
         if (uu < 0 || vv < 0 || uu >= w || vv >= hgt) continue;
         const double zn = depth_[static_cast<size_t>(vv) * w + uu];

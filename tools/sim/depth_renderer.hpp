@@ -6,13 +6,13 @@
 // at random, and the camera's range limits.
 #pragma once
 
-#include "core/config.hpp"
-#include "height_grid.hpp"
-#include "scenario.hpp"
-
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
+
+#include "core/config.hpp"
+#include "height_grid.hpp"
+#include "scenario.hpp"
 
 namespace r2d::sim {
 
@@ -48,7 +48,8 @@ class DepthRenderer {
   int bnx_ = 0, bny_ = 0;
   std::vector<float> blocks_;  // max height over a block and its 1-cell border
   std::vector<float> slopes_;
-  double top_ = 0;  // highest point of the surface  // bound on the surface gradient over the same cells
+  double top_ =
+      0;  // highest point of the surface  // bound on the surface gradient over the same cells
   mutable std::vector<float> depth_, cos_;  // scratch of render()
 };
 

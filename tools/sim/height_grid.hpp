@@ -18,8 +18,12 @@ struct GridSpec {
   size_t cells() const { return static_cast<size_t>(nx) * static_cast<size_t>(ny); }
   double x_of(int i) const { return origin_x + i * resolution; }
   double y_of(int j) const { return origin_y + j * resolution; }
-  int i_of(double x) const { return static_cast<int>(std::floor((x - origin_x) / resolution + 0.5)); }
-  int j_of(double y) const { return static_cast<int>(std::floor((y - origin_y) / resolution + 0.5)); }
+  int i_of(double x) const {
+    return static_cast<int>(std::floor((x - origin_x) / resolution + 0.5));
+  }
+  int j_of(double y) const {
+    return static_cast<int>(std::floor((y - origin_y) / resolution + 0.5));
+  }
   bool inside(int i, int j) const { return i >= 0 && j >= 0 && i < nx && j < ny; }
   size_t index(int i, int j) const { return static_cast<size_t>(j) * nx + i; }
   double max_x() const { return x_of(nx - 1); }

@@ -1,11 +1,11 @@
 #include "mesh_import.hpp"
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -16,8 +16,9 @@ namespace r2d::sim {
 MeshRaster rasterise_mesh(const std::string& path, const GridSpec& spec, double dx, double dy,
                           double dz) {
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices);
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw std::runtime_error(path + ": cannot read mesh: " + importer.GetErrorString());
   }
@@ -42,15 +43,23 @@ MeshRaster rasterise_mesh(const std::string& path, const GridSpec& spec, double 
       const double xmax = std::max({v[0].x(), v[1].x(), v[2].x()});
       const double ymin = std::min({v[0].y(), v[1].y(), v[2].y()});
       const double ymax = std::max({v[0].y(), v[1].y(), v[2].y()});
-      const int i0 = std::max(0, static_cast<int>(std::ceil((xmin - spec.origin_x) / spec.resolution)));
-      const int i1 = std::min(spec.nx - 1, static_cast<int>(std::floor((xmax - spec.origin_x) / spec.resolution)));
-      const int j0 = std::max(0, static_cast<int>(std::ceil((ymin - spec.origin_y) / spec.resolution)));
-      const int j1 = std::min(spec.ny - 1, static_cast<int>(std::floor((ymax - spec.origin_y) / spec.resolution)));
+      const int i0 =
+          std::max(0, static_cast<int>(std::ceil((xmin - spec.origin_x) / spec.resolution)));
+      const int i1 = std::min(
+          spec.nx - 1, static_cast<int>(std::floor((xmax - spec.origin_x) / spec.resolution)));
+      const int j0 =
+          std::max(0, static_cast<int>(std::ceil((ymin - spec.origin_y) / spec.resolution)));
+      const int j1 = std::min(
+          spec.ny - 1, static_cast<int>(std::floor((ymax - spec.origin_y) / spec.resolution)));
       for (int j = j0; j <= j1; ++j) {
         for (int i = i0; i <= i1; ++i) {
           const double x = spec.x_of(i), y = spec.y_of(j);
-          const double a = ((v[1].y() - v[2].y()) * (x - v[2].x()) + (v[2].x() - v[1].x()) * (y - v[2].y())) / den;
-          const double b = ((v[2].y() - v[0].y()) * (x - v[2].x()) + (v[0].x() - v[2].x()) * (y - v[2].y())) / den;
+          const double a =
+              ((v[1].y() - v[2].y()) * (x - v[2].x()) + (v[2].x() - v[1].x()) * (y - v[2].y())) /
+              den;
+          const double b =
+              ((v[2].y() - v[0].y()) * (x - v[2].x()) + (v[0].x() - v[2].x()) * (y - v[2].y())) /
+              den;
           const double c = 1 - a - b;
           const double eps = -1e-9;
           if (a < eps || b < eps || c < eps) continue;

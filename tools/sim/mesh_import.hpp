@@ -2,16 +2,16 @@
 // field: each cell takes the highest surface of the mesh above its centre.
 #pragma once
 
-#include "height_grid.hpp"
-
 #include <string>
 #include <vector>
+
+#include "height_grid.hpp"
 
 namespace r2d::sim {
 
 struct MeshRaster {
-  std::vector<float> height;    // per cell of the target grid
-  std::vector<uint8_t> covered; // 1 where the mesh lies over the cell
+  std::vector<float> height;     // per cell of the target grid
+  std::vector<uint8_t> covered;  // 1 where the mesh lies over the cell
   size_t covered_cells = 0;
   size_t triangles = 0;
 };

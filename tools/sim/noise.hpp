@@ -17,8 +17,8 @@ inline uint64_t mix64(uint64_t z) {
 
 // A value in [-1, 1] at integer lattice point (i, j).
 inline double lattice_value(uint64_t seed, int64_t i, int64_t j) {
-  const uint64_t h = mix64(seed ^ mix64(static_cast<uint64_t>(i) * 0x632be59bd9b4e019ull ^
-                                        static_cast<uint64_t>(j)));
+  const uint64_t h = mix64(
+      seed ^ mix64(static_cast<uint64_t>(i) * 0x632be59bd9b4e019ull ^ static_cast<uint64_t>(j)));
   return static_cast<double>(h >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 

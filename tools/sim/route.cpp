@@ -10,7 +10,11 @@ double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 }  // namespace
 
 Trajectory::Trajectory(const ScenarioSpec& s)
-    : x_(s.start_x), y_(s.start_y), yaw_(s.start_heading), speed_(s.speed), turn_rate_(s.turn_rate) {
+    : x_(s.start_x),
+      y_(s.start_y),
+      yaw_(s.start_heading),
+      speed_(s.speed),
+      turn_rate_(s.turn_rate) {
   for (const RouteLeg& l : s.route) {
     switch (l.kind) {
       case RouteLeg::kGoto: {

@@ -2,9 +2,9 @@
 // straight runs, arcs and turns in place at the scenario's speeds.
 #pragma once
 
-#include "scenario.hpp"
-
 #include <vector>
+
+#include "scenario.hpp"
 
 namespace r2d::sim {
 

@@ -1,9 +1,8 @@
 #include "scenario.hpp"
 
-#include <opencv2/core.hpp>
-
 #include <cmath>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <stdexcept>
 
 namespace r2d::sim {
@@ -162,10 +161,11 @@ struct Reader {
     if (f.empty() || f.isNone()) return;
     if (!f.isReal() && !f.isInt()) fail(path + key, "expected a number");
     v = f.real();
-    if (!(v >= lo && v <= hi)) fail(path + key, "value outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (!(v >= lo && v <= hi))
+      fail(path + key, "value outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
-  void integer(const cv::FileNode& n, const std::string& key, const std::string& path, int& v, int lo,
-               int hi) const {
+  void integer(const cv::FileNode& n, const std::string& key, const std::string& path, int& v,
+               int lo, int hi) const {
     double d = v;
     num(n, key, path, d, lo, hi);
     if (d != std::floor(d)) fail(path + key, "expected an integer");
@@ -287,16 +287,19 @@ void save_scenario(const ScenarioSpec& s, const std::string& path) {
      << s.turn_rate << "gravity" << s.gravity << "soil_softness_scale" << s.soil_softness_scale
      << "start_x" << s.start_x << "start_y" << s.start_y << "start_heading" << s.start_heading;
   const SensorSpec& q = s.sensors;
-  fs << "sensors" << "{" << "camera_rate" << q.camera_rate << "pose_rate" << q.pose_rate
-     << "chassis_rate" << q.chassis_rate << "depth_noise_k" << q.depth_noise_k << "disparity_fb"
-     << q.disparity_fb << "disparity_step" << q.disparity_step << "dropout" << q.dropout
-     << "pose_pos_sigma" << q.pose_pos_sigma << "pose_att_sigma" << q.pose_att_sigma
-     << "encoder_sigma" << q.encoder_sigma << "encoder_step" << q.encoder_step << "png"
-     << (q.png ? 1 : 0) << "}";
-  fs << "areas" << "[";
+  fs << "sensors"
+     << "{"
+     << "camera_rate" << q.camera_rate << "pose_rate" << q.pose_rate << "chassis_rate"
+     << q.chassis_rate << "depth_noise_k" << q.depth_noise_k << "disparity_fb" << q.disparity_fb
+     << "disparity_step" << q.disparity_step << "dropout" << q.dropout << "pose_pos_sigma"
+     << q.pose_pos_sigma << "pose_att_sigma" << q.pose_att_sigma << "encoder_sigma"
+     << q.encoder_sigma << "encoder_step" << q.encoder_step << "png" << (q.png ? 1 : 0) << "}";
+  fs << "areas"
+     << "[";
   for (const AreaSpec& a : s.areas) {
-    fs << "{" << "name" << a.name << "x0" << a.x0 << "y0" << a.y0 << "size_x" << a.size_x
-       << "size_y" << a.size_y << "undulation_amp" << a.undulation_amp << "undulation_wavelength"
+    fs << "{"
+       << "name" << a.name << "x0" << a.x0 << "y0" << a.y0 << "size_x" << a.size_x << "size_y"
+       << a.size_y << "undulation_amp" << a.undulation_amp << "undulation_wavelength"
        << a.undulation_wavelength << "slope_x" << a.slope_x << "slope_y" << a.slope_y;
     if (!a.base_mesh.empty()) fs << "base_mesh" << a.base_mesh;
     fs << "bedrock_fraction" << a.bedrock_fraction << "sand_fraction" << a.sand_fraction
@@ -311,11 +314,16 @@ void save_scenario(const ScenarioSpec& s, const std::string& path) {
        << a.pile_rock_max << "}";
   }
   fs << "]";
-  fs << "route" << "[";
+  fs << "route"
+     << "[";
   for (const RouteLeg& l : s.route) {
     fs << "{";
-    if (l.kind == RouteLeg::kGoto) fs << "goto" << "[:" << l.a << l.b << "]";
-    if (l.kind == RouteLeg::kArc) fs << "arc" << "[:" << l.a << l.b << "]";
+    if (l.kind == RouteLeg::kGoto)
+      fs << "goto"
+         << "[:" << l.a << l.b << "]";
+    if (l.kind == RouteLeg::kArc)
+      fs << "arc"
+         << "[:" << l.a << l.b << "]";
     if (l.kind == RouteLeg::kTurn) fs << "turn" << l.a;
     fs << "}";
   }

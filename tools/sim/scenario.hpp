@@ -27,7 +27,7 @@ struct AreaSpec {
   double ripple_wavelength = 0.15;  // m
   double ripple_direction = 0.4;    // rad
   // Rocks.
-  double rock_density = 0.4;  // single rocks per m^2
+  double rock_density = 0.4;                // single rocks per m^2
   double rock_min = 0.03, rock_max = 0.14;  // m, footprint radius
   double loose_single_fraction = 0.15;
   int piles = 2;
@@ -46,27 +46,27 @@ struct RouteLeg {
 };
 
 struct SensorSpec {
-  double camera_rate = 30;      // Hz (overrides camera.rate in the log's config)
-  double pose_rate = 50;        // Hz
-  double chassis_rate = 50;     // Hz
-  double depth_noise_k = 1.5e-3;  // sigma = k * Z^2 (Khoshelham & Elberink 2012)
-  double disparity_fb = 39.4;     // px*m: focal length x baseline of the structured light
-  double disparity_step = 0.125;  // px: disparity quantisation
-  double dropout = 0.005;         // random missing pixels
-  double pose_pos_sigma = 0.02;   // m, slowly varying (Gauss-Markov, 2 s)
-  double pose_att_sigma = 0.0175; // rad
-  double encoder_sigma = 0.005;   // rad
-  double encoder_step = 0.0017;   // rad, quantisation
-  bool png = true;                // PNG-compress depth on the wire
+  double camera_rate = 30;         // Hz (overrides camera.rate in the log's config)
+  double pose_rate = 50;           // Hz
+  double chassis_rate = 50;        // Hz
+  double depth_noise_k = 1.5e-3;   // sigma = k * Z^2 (Khoshelham & Elberink 2012)
+  double disparity_fb = 39.4;      // px*m: focal length x baseline of the structured light
+  double disparity_step = 0.125;   // px: disparity quantisation
+  double dropout = 0.005;          // random missing pixels
+  double pose_pos_sigma = 0.02;    // m, slowly varying (Gauss-Markov, 2 s)
+  double pose_att_sigma = 0.0175;  // rad
+  double encoder_sigma = 0.005;    // rad
+  double encoder_step = 0.0017;    // rad, quantisation
+  bool png = true;                 // PNG-compress depth on the wire
 };
 
 struct ScenarioSpec {
   std::string name = "custom";
   uint64_t seed = 1;
-  double resolution = 0.01;  // m, fine terrain grid
-  double speed = 0.12;       // m/s
-  double turn_rate = 0.3;    // rad/s
-  double gravity = 9.81;     // m/s^2 (the Marsyard is on Earth)
+  double resolution = 0.01;          // m, fine terrain grid
+  double speed = 0.12;               // m/s
+  double turn_rate = 0.3;            // rad/s
+  double gravity = 9.81;             // m/s^2 (the Marsyard is on Earth)
   double soil_softness_scale = 1.0;  // multiplies every area's softness (harsh > 1)
   double start_x = 0, start_y = 0, start_heading = 0;
   std::vector<AreaSpec> areas;

@@ -1,13 +1,13 @@
 // r2d-sim: synthetic Mars-analogue traverses with deforming terrain. See --help.
-#include "core/config.hpp"
-#include "scenario.hpp"
-#include "simulator.hpp"
-
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
+
+#include "core/config.hpp"
+#include "scenario.hpp"
+#include "simulator.hpp"
 
 namespace {
 
@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
   try {
     bool preset = false;
     for (const std::string& n : r2d::sim::preset_names()) preset |= n == scenario;
-    spec = preset ? r2d::sim::preset_scenario(scenario, seed) : r2d::sim::load_scenario(scenario, seed);
+    spec = preset ? r2d::sim::preset_scenario(scenario, seed)
+                  : r2d::sim::load_scenario(scenario, seed);
   } catch (const std::exception& e) {
     return fail(e.what());
   }

@@ -1,5 +1,19 @@
 #include "simulator.hpp"
 
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <r2d/chassis_t.hpp>
+#include <r2d/depth_frame_t.hpp>
+#include <r2d/pose_t.hpp>
+#include <r2d/sim_truth_t.hpp>
+#include <sstream>
+#include <stdexcept>
+
 #include "contact_solver.hpp"
 #include "core/camera_model.hpp"
 #include "deformation.hpp"
@@ -9,20 +23,6 @@
 #include "route.hpp"
 #include "terrain_gen.hpp"
 #include "terrain_io.hpp"
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <r2d/chassis_t.hpp>
-#include <r2d/depth_frame_t.hpp>
-#include <r2d/pose_t.hpp>
-#include <r2d/sim_truth_t.hpp>
-#include <sys/stat.h>
-
-#include <chrono>
-#include <cmath>
-#include <fstream>
-#include <sstream>
-#include <stdexcept>
 
 namespace r2d::sim {
 
@@ -42,7 +42,7 @@ class GaussMarkov {
 double quantise(double v, double step) { return step > 0 ? std::round(v / step) * step : v; }
 
 bool exists(const std::string& p) {
-  struct stat st{};
+  struct stat st {};
   return ::stat(p.c_str(), &st) == 0;
 }
 
@@ -149,8 +149,10 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
   const SensorSpec& sen = s.sensors;
   const double dt = 1.0 / sen.pose_rate;
   Rng noise(s.seed * 7 + 3);
-  GaussMarkov pos_err[3] = {{sen.pose_pos_sigma, 2.0, dt}, {sen.pose_pos_sigma, 2.0, dt}, {sen.pose_pos_sigma, 2.0, dt}};
-  GaussMarkov att_err[3] = {{sen.pose_att_sigma, 2.0, dt}, {sen.pose_att_sigma, 2.0, dt}, {sen.pose_att_sigma, 2.0, dt}};
+  GaussMarkov pos_err[3] = {
+      {sen.pose_pos_sigma, 2.0, dt}, {sen.pose_pos_sigma, 2.0, dt}, {sen.pose_pos_sigma, 2.0, dt}};
+  GaussMarkov att_err[3] = {
+      {sen.pose_att_sigma, 2.0, dt}, {sen.pose_att_sigma, 2.0, dt}, {sen.pose_att_sigma, 2.0, dt}};
   const double duration = traj.duration();
   rep.distance = traj.distance();
 
@@ -177,13 +179,14 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
     }
     const auto t_phys = std::chrono::steady_clock::now();
     // 1. Stand on the surface as it is, 2. load it, 3. settle into it.
-    const Placement before = solver.solve(terrain->surface(), m.x, m.y, m.yaw, have_warm ? &warm_def : nullptr);
+    const Placement before =
+        solver.solve(terrain->surface(), m.x, m.y, m.yaw, have_warm ? &warm_def : nullptr);
     const Eigen::Matrix3d R = body_to_world(Attitude{before.state.roll, before.state.pitch, m.yaw});
     const Eigen::Vector3d origin(m.x, m.y, before.state.z);
     const auto piv = bogie_pivots_body(g, before.state.joints);
     const std::array<double, 6> loads =
-        wheel_loads(before.contact, before.axle, origin, origin + R * piv[0], origin + R * piv[1], m.yaw,
-                    g.mass * s.gravity);
+        wheel_loads(before.contact, before.axle, origin, origin + R * piv[0], origin + R * piv[1],
+                    m.yaw, g.mass * s.gravity);
     for (int i = 0; i < 6; ++i) {
       const Eigen::Vector3d arm = before.axle[i] - origin;
       Eigen::Vector2d v(m.vx - m.yaw_rate * arm.y(), m.vy + m.yaw_rate * arm.x());
@@ -191,12 +194,14 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
       deformer.apply(*terrain, WheelLoad{before.contact[i], v.normalized(), loads[i]});
     }
     const Placement def = solver.solve(terrain->surface(), m.x, m.y, m.yaw, &before.state);
-    const Placement rig = solver.solve(pass_start, m.x, m.y, m.yaw, have_warm ? &warm_rig : &def.state);
+    const Placement rig =
+        solver.solve(pass_start, m.x, m.y, m.yaw, have_warm ? &warm_rig : &def.state);
     warm_def = def.state;
     warm_rig = rig.state;
     have_warm = true;
     rep.unconverged += !def.converged;
-    rep.physics_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_phys).count();
+    rep.physics_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_phys).count();
 
     std::array<double, 6> sink{};
     for (int i = 0; i < 6; ++i) {
@@ -228,8 +233,10 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
     p.position[0] = m.x + pos_err[0].step(noise) + 0.003 * noise.normal();
     p.position[1] = m.y + pos_err[1].step(noise) + 0.003 * noise.normal();
     p.position[2] = def.state.z + pos_err[2].step(noise) + 0.003 * noise.normal();
-    const double er = att_err[0].step(noise), ep = att_err[1].step(noise), ey = att_err[2].step(noise);
-    const Eigen::Quaterniond pq(body_to_world(Attitude{def.state.roll + er, def.state.pitch + ep, m.yaw + ey}));
+    const double er = att_err[0].step(noise), ep = att_err[1].step(noise),
+                 ey = att_err[2].step(noise);
+    const Eigen::Quaterniond pq(
+        body_to_world(Attitude{def.state.roll + er, def.state.pitch + ep, m.yaw + ey}));
     p.orientation[0] = pq.w();
     p.orientation[1] = pq.x();
     p.orientation[2] = pq.y();
@@ -244,10 +251,14 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
     if (t + 1e-9 >= next_chassis) {
       chassis_t ch{};
       ch.utime = utime;
-      ch.bogie_left = quantise(def.state.joints.bogie_left + sen.encoder_sigma * noise.normal(), sen.encoder_step);
-      ch.bogie_right = quantise(def.state.joints.bogie_right + sen.encoder_sigma * noise.normal(), sen.encoder_step);
-      ch.rocker_diff = quantise(def.state.joints.rocker_diff() + sen.encoder_sigma * noise.normal(), sen.encoder_step);
-      ch.valid = chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT | chassis_t::VALID_ROCKER;
+      ch.bogie_left = quantise(def.state.joints.bogie_left + sen.encoder_sigma * noise.normal(),
+                               sen.encoder_step);
+      ch.bogie_right = quantise(def.state.joints.bogie_right + sen.encoder_sigma * noise.normal(),
+                                sen.encoder_step);
+      ch.rocker_diff = quantise(def.state.joints.rocker_diff() + sen.encoder_sigma * noise.normal(),
+                                sen.encoder_step);
+      ch.valid =
+          chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT | chassis_t::VALID_ROCKER;
       log.write(cfg.channels.chassis, utime, ch);
       ++rep.chassis;
       next_chassis += 1.0 / sen.chassis_rate;
@@ -259,7 +270,8 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
       body.translation() = Eigen::Vector3d(m.x, m.y, def.state.z);
       const auto t_render = std::chrono::steady_clock::now();
       renderer.update_surface(terrain->surface());
-      renderer.render(body * cam_in_body, mix64(s.seed * 1315423911ull + static_cast<uint64_t>(k)), &px);
+      renderer.render(body * cam_in_body, mix64(s.seed * 1315423911ull + static_cast<uint64_t>(k)),
+                      &px);
       const auto t_encode = std::chrono::steady_clock::now();
       rep.render_seconds += std::chrono::duration<double>(t_encode - t_render).count();
       frame.utime = utime;
@@ -286,7 +298,8 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
       }
       frame.nbytes = static_cast<int32_t>(frame.data.size());
       log.write(cfg.channels.depth, utime, frame);
-      rep.encode_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_encode).count();
+      rep.encode_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t_encode).count();
       rep.log_bytes += frame.nbytes;
       ++rep.depth_frames;
       next_depth += 1.0 / sen.camera_rate;
@@ -295,20 +308,22 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
     const auto now = std::chrono::steady_clock::now();
     if (o.progress && (now - last_progress > std::chrono::seconds(2) || k + 1 == steps)) {
       last_progress = now;
-      std::fprintf(stderr, "\rr2d-sim %s: %5.1f%%  sim %6.1f / %.1f s  %lld frames  %.0f s elapsed ",
-                   s.name.c_str(), 100.0 * static_cast<double>(k + 1) / static_cast<double>(steps), t,
-                   duration, rep.depth_frames,
-                   std::chrono::duration<double>(now - wall0).count());
+      std::fprintf(
+          stderr, "\rr2d-sim %s: %5.1f%%  sim %6.1f / %.1f s  %lld frames  %.0f s elapsed ",
+          s.name.c_str(), 100.0 * static_cast<double>(k + 1) / static_cast<double>(steps), t,
+          duration, rep.depth_frames, std::chrono::duration<double>(now - wall0).count());
       if (k + 1 == steps) std::fprintf(stderr, "\n");
     }
   }
   log.commit();
   save_terrain(snapshot_of(*terrain), rep.outputs[2], o.force);
   rep.sim_seconds = duration;
-  for (int a = 0; a < 4; ++a) rep.diff_rms[a] = std::sqrt(diff_sq[a] / static_cast<double>(std::max(1LL, rep.truths)));
-  struct stat st{};
+  for (int a = 0; a < 4; ++a)
+    rep.diff_rms[a] = std::sqrt(diff_sq[a] / static_cast<double>(std::max(1LL, rep.truths)));
+  struct stat st {};
   if (::stat(o.out.c_str(), &st) == 0) rep.log_bytes = st.st_size;
-  rep.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  rep.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return rep;
 }
 
@@ -319,32 +334,38 @@ void print_report(const SimReport& r, std::FILE* out) {
                r.sim_seconds, r.distance, r.wall_seconds, r.physics_seconds, r.render_seconds,
                r.encode_seconds);
   std::fprintf(out, "log %s: %.1f MB, %lld depth frames, %lld poses, %lld chassis, %lld truth\n",
-               r.outputs[0].c_str(), static_cast<double>(r.log_bytes) / 1e6, r.depth_frames, r.poses,
-               r.chassis, r.truths);
-  std::fprintf(out, "terrain: %zu rocks (%zu loose), %zu piles (%zu loose); surface cover:", r.rocks,
+               r.outputs[0].c_str(), static_cast<double>(r.log_bytes) / 1e6, r.depth_frames,
+               r.poses, r.chassis, r.truths);
+  std::fprintf(out,
+               "terrain: %zu rocks (%zu loose), %zu piles (%zu loose); surface cover:", r.rocks,
                r.loose_rocks, r.piles, r.loose_piles);
   for (int m = 0; m < kNumMaterials; ++m) {
     std::fprintf(out, " %s %.1f%%", material_name(static_cast<Material>(m)),
-                 100.0 * static_cast<double>(r.cells_by_material[m]) / static_cast<double>(std::max<size_t>(1, r.cells)));
+                 100.0 * static_cast<double>(r.cells_by_material[m]) /
+                     static_cast<double>(std::max<size_t>(1, r.cells)));
   }
   long long wheels = 0;
   for (long long v : r.wheel_samples_by_material) wheels += v;
   std::fprintf(out, "\nmaterial under the wheels:");
   for (int m = 0; m < kNumMaterials; ++m) {
     std::fprintf(out, " %s %.1f%%", material_name(static_cast<Material>(m)),
-                 100.0 * static_cast<double>(r.wheel_samples_by_material[m]) / static_cast<double>(std::max(1LL, wheels)));
+                 100.0 * static_cast<double>(r.wheel_samples_by_material[m]) /
+                     static_cast<double>(std::max(1LL, wheels)));
   }
   std::fprintf(out, "\n|Phi_rigid - Phi_deform| (max over roll, pitch, a1, a2), share of steps:\n");
-  const char* labels[SimReport::kBins] = {"< 0.005", "0.005-0.01", "0.01-0.02", "0.02-0.05",
-                                          "0.05-0.1", "0.1-0.2", ">= 0.2"};
+  const char* labels[SimReport::kBins] = {"< 0.005",  "0.005-0.01", "0.01-0.02", "0.02-0.05",
+                                          "0.05-0.1", "0.1-0.2",    ">= 0.2"};
   for (int b = 0; b < SimReport::kBins; ++b) {
-    std::fprintf(out, "  %-11s rad %6.2f%%\n", labels[b],
-                 100.0 * static_cast<double>(r.diff_hist[b]) / static_cast<double>(std::max(1LL, r.truths)));
+    std::fprintf(
+        out, "  %-11s rad %6.2f%%\n", labels[b],
+        100.0 * static_cast<double>(r.diff_hist[b]) / static_cast<double>(std::max(1LL, r.truths)));
   }
-  std::fprintf(out, "RMS rigid-vs-deformed [deg]: roll %.2f pitch %.2f a1 %.2f a2 %.2f; max sinkage %.1f cm; "
-               "unconverged placements %lld\n",
-               r.diff_rms[0] * 180 / M_PI, r.diff_rms[1] * 180 / M_PI, r.diff_rms[2] * 180 / M_PI,
-               r.diff_rms[3] * 180 / M_PI, r.max_sinkage * 100, r.unconverged);
+  std::fprintf(
+      out,
+      "RMS rigid-vs-deformed [deg]: roll %.2f pitch %.2f a1 %.2f a2 %.2f; max sinkage %.1f cm; "
+      "unconverged placements %lld\n",
+      r.diff_rms[0] * 180 / M_PI, r.diff_rms[1] * 180 / M_PI, r.diff_rms[2] * 180 / M_PI,
+      r.diff_rms[3] * 180 / M_PI, r.max_sinkage * 100, r.unconverged);
 }
 
 }  // namespace r2d::sim

@@ -2,12 +2,12 @@
 // terrain, and writes what its sensors saw, with the truth, to an LCM log.
 #pragma once
 
+#include <array>
+#include <string>
+
 #include "core/config.hpp"
 #include "scenario.hpp"
 #include "terrain.hpp"
-
-#include <array>
-#include <string>
 
 namespace r2d::sim {
 

@@ -42,17 +42,22 @@ Terrain::Terrain(const GridSpec& spec)
 void Terrain::index_rock(int k) {
   const Rock& r = rocks_[static_cast<size_t>(k)];
   const GridSpec& s = spec();
-  const int b0 = std::clamp(static_cast<int>((r.x - r.extent() - s.origin_x) / kBucket), 0, bx_ - 1);
-  const int b1 = std::clamp(static_cast<int>((r.x + r.extent() - s.origin_x) / kBucket), 0, bx_ - 1);
-  const int c0 = std::clamp(static_cast<int>((r.y - r.extent() - s.origin_y) / kBucket), 0, by_ - 1);
-  const int c1 = std::clamp(static_cast<int>((r.y + r.extent() - s.origin_y) / kBucket), 0, by_ - 1);
+  const int b0 =
+      std::clamp(static_cast<int>((r.x - r.extent() - s.origin_x) / kBucket), 0, bx_ - 1);
+  const int b1 =
+      std::clamp(static_cast<int>((r.x + r.extent() - s.origin_x) / kBucket), 0, bx_ - 1);
+  const int c0 =
+      std::clamp(static_cast<int>((r.y - r.extent() - s.origin_y) / kBucket), 0, by_ - 1);
+  const int c1 =
+      std::clamp(static_cast<int>((r.y + r.extent() - s.origin_y) / kBucket), 0, by_ - 1);
   for (int b = b0; b <= b1; ++b) {
     for (int c = c0; c <= c1; ++c) buckets_[static_cast<size_t>(c) * bx_ + b].push_back(k);
   }
 }
 
 void Terrain::unindex_rock(int k) {
-  for (auto& bucket : buckets_) bucket.erase(std::remove(bucket.begin(), bucket.end(), k), bucket.end());
+  for (auto& bucket : buckets_)
+    bucket.erase(std::remove(bucket.begin(), bucket.end(), k), bucket.end());
 }
 
 void Terrain::add_rock(const Rock& r) {
@@ -117,7 +122,8 @@ int Terrain::rock_at(double x, double y) const {
 
 Material Terrain::material_at(double x, double y) const {
   const int k = rock_at(x, y);
-  if (k >= 0) return rocks_[static_cast<size_t>(k)].loose ? Material::kUnstableRock : Material::kStableRock;
+  if (k >= 0)
+    return rocks_[static_cast<size_t>(k)].loose ? Material::kUnstableRock : Material::kStableRock;
   const GridSpec& s = spec();
   const int i = std::clamp(s.i_of(x), 0, s.nx - 1), j = std::clamp(s.j_of(y), 0, s.ny - 1);
   return material_[s.index(i, j)];

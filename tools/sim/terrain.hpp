@@ -4,10 +4,10 @@
 // soil model) and persists for the rest of the run.
 #pragma once
 
-#include "height_grid.hpp"
-
 #include <cstdint>
 #include <vector>
+
+#include "height_grid.hpp"
 
 namespace r2d::sim {
 

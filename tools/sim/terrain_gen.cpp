@@ -1,11 +1,12 @@
 #include "terrain_gen.hpp"
 
-#include "mesh_import.hpp"
-#include "noise.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+
+#include "mesh_import.hpp"
+#include "noise.hpp"
 
 namespace r2d::sim {
 
@@ -14,6 +15,7 @@ namespace {
 constexpr double kMargin = 3.0;  // m of plain soil around the areas
 
 double smoothstep(double e0, double e1, double x) {
+  if (!std::isfinite(e0)) return e0 < 0 ? 1.0 : 0.0;  // fraction 1 or 0: all or nothing
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
   return t * t * (3 - 2 * t);
 }
@@ -57,8 +59,9 @@ void lay_ground(Terrain& t, const ScenarioSpec& s, const std::vector<AreaFields>
       for (const AreaFields& f : areas) {
         const AreaSpec& a = *f.a;
         if (x < a.x0 || y < a.y0 || x > a.x0 + a.size_x || y > a.y0 + a.size_y) continue;
-        const double base = a.undulation_amp * fractal_noise(f.seed + 1, x, y, a.undulation_wavelength, 4) +
-                            a.slope_x * (x - a.x0) + a.slope_y * (y - a.y0);
+        const double base =
+            a.undulation_amp * fractal_noise(f.seed + 1, x, y, a.undulation_wavelength, 4) +
+            a.slope_x * (x - a.x0) + a.slope_y * (y - a.y0);
         const double ns = fractal_noise(f.seed + 2, x, y, 1.5, 3);
         const double nb = fractal_noise(f.seed + 3, x, y, 1.2, 3);
         const double soft_noise = 0.5 * (1 + fractal_noise(f.seed + 4, x, y, 1.0, 2));
@@ -83,7 +86,8 @@ void lay_ground(Terrain& t, const ScenarioSpec& s, const std::vector<AreaFields>
           soft = a.soil_softness_min + (a.soil_softness_max - a.soil_softness_min) * soft_noise;
         }
         // Blend into the surroundings over the area's outer half metre.
-        const double inset = std::min({x - a.x0, y - a.y0, a.x0 + a.size_x - x, a.y0 + a.size_y - y});
+        const double inset =
+            std::min({x - a.x0, y - a.y0, a.x0 + a.size_x - x, a.y0 + a.size_y - y});
         const double w = smoothstep(0.0, 0.5, inset);
         h = w * h + (1 - w) * outside;
         break;
@@ -203,6 +207,10 @@ std::unique_ptr<Terrain> generate_world(const ScenarioSpec& s, WorldStats* stats
   apply_meshes(*t, s, st);
   for (const AreaFields& f : fields) place_rocks(*t, f, st);
   t->rebuild_surface();
+  for (float h : t->surface().data()) {
+    if (!std::isfinite(h))
+      throw std::runtime_error("terrain generation produced a non-finite height");
+  }
 
   st.cells = g.cells();
   for (int j = 0; j < g.ny; ++j) {

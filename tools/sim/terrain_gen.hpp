@@ -13,10 +13,10 @@
 //  - bedrock is rough at the centimetre scale and stands slightly proud.
 #pragma once
 
+#include <memory>
+
 #include "scenario.hpp"
 #include "terrain.hpp"
-
-#include <memory>
 
 namespace r2d::sim {
 

@@ -56,7 +56,7 @@ TerrainSnapshot snapshot_of(const Terrain& t) {
 }
 
 void save_terrain(const TerrainSnapshot& s, const std::string& path, bool force) {
-  struct stat st{};
+  struct stat st {};
   if (!force && ::stat(path.c_str(), &st) == 0) {
     throw std::runtime_error(path + " exists; pass --force to replace it");
   }
@@ -116,11 +116,13 @@ TerrainSnapshot load_terrain(const std::string& path) {
   s.height.resize(n);
   std::memcpy(s.height.data(), b.data() + at, n * sizeof(float));
   at += n * sizeof(float);
-  s.material.assign(b.begin() + static_cast<std::ptrdiff_t>(at), b.begin() + static_cast<std::ptrdiff_t>(at + n));
+  s.material.assign(b.begin() + static_cast<std::ptrdiff_t>(at),
+                    b.begin() + static_cast<std::ptrdiff_t>(at + n));
   at += n;
   uint64_t stored;
   std::memcpy(&stored, b.data() + at, sizeof stored);
-  if (stored != fnv1a(b.substr(0, at))) throw std::runtime_error(path + ": checksum mismatch (corrupt)");
+  if (stored != fnv1a(b.substr(0, at)))
+    throw std::runtime_error(path + ": checksum mismatch (corrupt)");
   return s;
 }
 

@@ -7,9 +7,9 @@
 // row = y index) | u8 material[nx*ny] | u64 FNV-1a of all preceding bytes.
 #pragma once
 
-#include "terrain.hpp"
-
 #include <string>
+
+#include "terrain.hpp"
 
 namespace r2d::sim {
 

@@ -1,0 +1,259 @@
+// r2d-sim as a user runs it: deterministic logs, truth that agrees with
+// physics on a flat rigid plane, and logs that r2d-onboard accepts whole,
+// in-process and live through the real lcm-logplayer.
+#include <gtest/gtest.h>
+
+#include "core/camera_model.hpp"
+#include "core/config.hpp"
+#include "core/rocker_bogie.hpp"
+#include "support/log_reader.hpp"
+#include "support/status_log.hpp"
+#include "support/subprocess.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <r2d/chassis_t.hpp>
+#include <r2d/depth_frame_t.hpp>
+#include <r2d/pose_t.hpp>
+#include <r2d/sim_truth_t.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <thread>
+
+using r2d::test::run_command;
+
+namespace {
+
+const std::string kConfig = R2D_SOURCE_DIR "/config/r2d-default.yaml";
+
+// One tiny run shared by the tests of this file.
+struct TinyRun {
+  std::string dir, log;
+  int rc = -1;
+  TinyRun() {
+    dir = r2d::test::make_temp_dir("sim");
+    log = dir + "/tiny.log";
+    rc = run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", log, "--config",
+                      kConfig, "--threads", "2", "--quiet"},
+                     600, dir + "/sim.txt");
+  }
+};
+
+const TinyRun& tiny() {
+  static const TinyRun run;
+  return run;
+}
+
+}  // namespace
+
+TEST(SimLogs, SameSeedGivesByteIdenticalOutputWhateverTheThreads) {
+  ASSERT_EQ(tiny().rc, 0) << r2d::test::read_file(tiny().dir + "/sim.txt");
+  const std::string again = tiny().dir + "/again.log";
+  ASSERT_EQ(run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", again, "--config",
+                         kConfig, "--threads", "1", "--quiet"},
+                        600),
+            0);
+  const std::string a = r2d::test::read_file(tiny().log);
+  EXPECT_GT(a.size(), 1000000u);
+  EXPECT_TRUE(a == r2d::test::read_file(again)) << "logs differ";
+  EXPECT_TRUE(r2d::test::read_file(tiny().log + ".after.r2dterrain") ==
+              r2d::test::read_file(again + ".after.r2dterrain"));
+  // Existing outputs are not replaced without --force.
+  EXPECT_EQ(run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", again, "--config",
+                         kConfig, "--quiet"},
+                        600),
+            2);
+}
+
+TEST(SimLogs, StreamsHaveTheirRatesAndTruthIsConsistent) {
+  ASSERT_EQ(tiny().rc, 0);
+  const r2d::Config cfg = r2d::load_config(kConfig);
+  int bad = -1;
+  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth, &bad);
+  EXPECT_EQ(bad, 0);
+  const auto poses = r2d::test::read_messages<r2d::pose_t>(tiny().log, cfg.channels.pose);
+  const auto chassis = r2d::test::read_messages<r2d::chassis_t>(tiny().log, cfg.channels.chassis);
+  const auto depth = r2d::test::read_messages<r2d::depth_frame_t>(tiny().log, cfg.channels.depth);
+  ASSERT_GT(truth.size(), 100u);
+  const double span = static_cast<double>(truth.back().utime - truth.front().utime) * 1e-6;
+  EXPECT_NEAR(static_cast<double>(poses.size()) / span, 50.0, 1.0);
+  EXPECT_NEAR(static_cast<double>(chassis.size()) / span, 50.0, 1.0);
+  EXPECT_NEAR(static_cast<double>(depth.size()) / span, 5.0, 0.5);  // the tiny preset's rate
+  double pos_err2 = 0, enc_err2 = 0;
+  for (size_t k = 0; k < truth.size() && k < poses.size() && k < chassis.size(); ++k) {
+    const auto& t = truth[k];
+    EXPECT_EQ(t.utime, poses[k].utime);
+    pos_err2 += std::pow(poses[k].position[0] - t.position[0], 2) + std::pow(poses[k].position[1] - t.position[1], 2);
+    enc_err2 += std::pow(chassis[k].bogie_left - t.bogie_left, 2);
+    // Configuration stays within what the chassis can do.
+    EXPECT_LT(std::fabs(t.bogie_left), 1.0);
+    EXPECT_LT(std::fabs(t.roll), 0.6);
+    for (const auto& w : t.wheels) {
+      EXPECT_GE(w.sinkage, 0.0);
+      EXPECT_LT(w.sinkage, 0.2);
+      EXPECT_GE(w.material, 0);
+      EXPECT_LE(w.material, 4);
+    }
+  }
+  // Localisation error of the configured order (2 cm per axis), encoders
+  // near their 0.3 degree noise.
+  const double pos_rms = std::sqrt(pos_err2 / (2.0 * static_cast<double>(truth.size())));
+  EXPECT_GT(pos_rms, 0.003);
+  EXPECT_LT(pos_rms, 0.06);
+  EXPECT_LT(std::sqrt(enc_err2 / static_cast<double>(truth.size())), 0.01);
+  // The camera sees the ground ahead of the front wheels: frames hold data.
+  int valid = 0;
+  for (const auto& f : depth) valid += f.nbytes > 1000;
+  EXPECT_EQ(valid, static_cast<int>(depth.size()));
+}
+
+TEST(SimLogs, FlatBedrockGivesLevelRoverAndNoSinkage) {
+  const std::string dir = r2d::test::make_temp_dir("flat");
+  r2d::test::write_file(dir + "/flat.yaml",
+                        "%YAML:1.0\n---\nname: flat\nspeed: 0.3\n"
+                        "sensors: { camera_rate: 1.0 }\n"
+                        "areas:\n  - { size_x: 4, size_y: 3, undulation_amp: 0, bedrock_fraction: 1.0,"
+                        " sand_fraction: 0, bedrock_roughness: 0, rock_density: 0, piles: 0 }\n"
+                        "start_x: 1.0\nstart_y: 1.5\n"
+                        "route:\n  - { goto: [ 3.0, 1.5 ] }\n");
+  ASSERT_EQ(run_command({R2D_SIM_BIN, "--scenario", dir + "/flat.yaml", "--out", dir + "/flat.log",
+                         "--config", kConfig, "--quiet"},
+                        600, dir + "/sim.txt"),
+            0)
+      << r2d::test::read_file(dir + "/sim.txt");
+  const r2d::Config cfg = r2d::load_config(kConfig);
+  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(dir + "/flat.log", cfg.channels.truth);
+  ASSERT_GT(truth.size(), 200u);
+  const r2d::RoverGeometry& g = cfg.rover;
+  for (const auto& t : truth) {
+    // Body at wheel radius above the axles over bedrock standing 3 cm proud.
+    EXPECT_NEAR(t.position[2], 0.03 + g.wheel_radius - g.axle_z, 1e-3);
+    // Clear of the area's blended rim, the bedrock is one flat plane.
+    EXPECT_NEAR(t.roll, 0, 1e-3);
+    EXPECT_NEAR(t.pitch, 0, 1e-3);
+    EXPECT_NEAR(t.bogie_left, 0, 1e-3);
+    EXPECT_NEAR(t.bogie_right, 0, 1e-3);
+    EXPECT_NEAR(t.rocker_diff, 0, 1e-3);
+    for (const auto& w : t.wheels) {
+      EXPECT_EQ(w.sinkage, 0.0);
+      EXPECT_EQ(w.material, 0);  // bedrock
+      EXPECT_EQ(w.in_contact, 1);
+    }
+  }
+}
+
+TEST(SimLogs, OnboardReplayAcceptsEveryMessage) {
+  ASSERT_EQ(tiny().rc, 0);
+  const std::string cfg_path = tiny().log + ".config.yaml";
+  const r2d::Config cfg = r2d::load_config(cfg_path);
+  const std::string out = tiny().dir + "/replay.log";
+  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out", out, "--quiet"}, 120), 0);
+  const auto reports = r2d::test::read_status_log(out, cfg.channels.status);
+  ASSERT_FALSE(reports.empty());
+  const auto& last = reports.back();
+  const size_t expect[3] = {
+      r2d::test::read_messages<r2d::depth_frame_t>(tiny().log, cfg.channels.depth).size(),
+      r2d::test::read_messages<r2d::pose_t>(tiny().log, cfg.channels.pose).size(),
+      r2d::test::read_messages<r2d::chassis_t>(tiny().log, cfg.channels.chassis).size()};
+  for (int c = 0; c < 3; ++c) {
+    SCOPED_TRACE(last.channels[c].channel);
+    EXPECT_EQ(last.channels[c].received, static_cast<int64_t>(expect[c]));
+    EXPECT_EQ(last.channels[c].accepted, static_cast<int64_t>(expect[c]));
+    EXPECT_EQ(last.channels[c].missed, 0);
+  }
+}
+
+TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
+  ASSERT_EQ(tiny().rc, 0);
+  const std::string dir = tiny().dir;
+  const std::string cfg_path = tiny().log + ".config.yaml";
+  const r2d::Config cfg = r2d::load_config(cfg_path);
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(40000 + ::getpid() % 20000) +
+                          "?ttl=0&recv_buf_size=4194304";
+  const std::string rec = dir + "/live-status.log";
+  r2d::test::Subprocess logger({"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status, "-q", "-f", rec},
+                               dir + "/logger.txt");
+  r2d::test::Subprocess onboard({R2D_ONBOARD_BIN, "--config", cfg_path, "--lcm-url", url, "--quiet"},
+                                dir + "/onboard.txt");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (r2d::test::read_status_log(rec, cfg.channels.status).empty() &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(r2d::test::read_status_log(rec, cfg.channels.status).empty());
+  // Twice real time: ~5 s of replay.
+  ASSERT_EQ(run_command({"lcm-logplayer", "--lcm-url=" + url, "-s", "2", tiny().log}, 120), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  onboard.signal(SIGTERM);
+  ASSERT_EQ(onboard.wait(10), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  logger.signal(SIGINT);
+  logger.wait(10);
+  const auto reports = r2d::test::read_status_log(rec, cfg.channels.status);
+  ASSERT_FALSE(reports.empty());
+  const auto& last = reports.back();
+  ASSERT_EQ(last.shutting_down, 1);
+  const size_t expect[3] = {
+      r2d::test::read_messages<r2d::depth_frame_t>(tiny().log, cfg.channels.depth).size(),
+      r2d::test::read_messages<r2d::pose_t>(tiny().log, cfg.channels.pose).size(),
+      r2d::test::read_messages<r2d::chassis_t>(tiny().log, cfg.channels.chassis).size()};
+  for (int c = 0; c < 3; ++c) {
+    SCOPED_TRACE(last.channels[c].channel);
+    EXPECT_EQ(last.channels[c].received, static_cast<int64_t>(expect[c]));
+    EXPECT_EQ(last.channels[c].accepted, static_cast<int64_t>(expect[c]));
+    EXPECT_EQ(last.channels[c].missed, 0);
+  }
+}
+
+TEST(SimLogs, CameraSeesTheGroundBeforeTheFrontWheelsReachIt) {
+  // For front-wheel contacts along the drive, some frame taken at least
+  // 0.5 s earlier must show that spot (projected with the true pose) with a
+  // depth return near the expected range.
+  ASSERT_EQ(tiny().rc, 0);
+  const r2d::Config cfg = r2d::load_config(kConfig);
+  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth);
+  const auto depth = r2d::test::read_messages<r2d::depth_frame_t>(tiny().log, cfg.channels.depth);
+  const Eigen::Isometry3d cam_in_body = r2d::optical_to_body(cfg.camera);
+  const auto& c = cfg.camera;
+  auto truth_at = [&](int64_t utime) -> const r2d::sim_truth_t& {
+    for (const auto& t : truth) {
+      if (t.utime >= utime) return t;
+    }
+    return truth.back();
+  };
+  int asked = 0, seen = 0;
+  // The first 0.5 m ahead of the front wheels at the start lie below the
+  // camera's view (it looks 0.8 m ahead of the body): start past them.
+  for (size_t k = 200; k < truth.size(); k += 10) {
+    for (int w : {r2d::kLF, r2d::kRF}) {
+      const Eigen::Vector3d spot(truth[k].wheels[w].contact[0], truth[k].wheels[w].contact[1],
+                                 truth[k].wheels[w].contact[2]);
+      ++asked;
+      bool found = false;
+      for (const auto& f : depth) {
+        if (f.utime > truth[k].utime - 500'000 || found) continue;
+        const auto& tf = truth_at(f.utime);
+        Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+        body.linear() = Eigen::Quaterniond(tf.orientation[0], tf.orientation[1], tf.orientation[2],
+                                           tf.orientation[3])
+                            .toRotationMatrix();
+        body.translation() = Eigen::Vector3d(tf.position[0], tf.position[1], tf.position[2]);
+        const Eigen::Vector3d p = (body * cam_in_body).inverse() * spot;
+        if (p.z() <= c.min_range) continue;
+        const int u = static_cast<int>(std::lround(c.fx * p.x() / p.z() + c.cx));
+        const int v = static_cast<int>(std::lround(c.fy * p.y() / p.z() + c.cy));
+        if (u < 0 || v < 0 || u >= c.width || v >= c.height) continue;
+        const cv::Mat img = cv::imdecode(f.data, cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(img.type(), CV_16UC1);
+        const double z = img.at<uint16_t>(v, u) * c.metres_per_unit;
+        // The spot may have sunk since: allow for noise and a few cm of sinkage.
+        found = z > 0 && std::fabs(z - p.z()) < 0.08;
+      }
+      seen += found;
+    }
+  }
+  ASSERT_GT(asked, 40);
+  EXPECT_GE(seen, asked * 9 / 10) << seen << " of " << asked;
+}
