@@ -31,4 +31,37 @@ r2d_test(test_sim_contact test_sim_contact.cpp)
 target_link_libraries(test_sim_contact PRIVATE r2d_sim)
 r2d_test(test_sim_physics test_sim_physics.cpp)
 target_link_libraries(test_sim_physics PRIVATE r2d_sim)
-r2d_test(test_sim_logs test_sim_logs.cpp)
+# The tiny simulated log several tests read, made once per ctest run.
+set(R2D_TEST_DATA_DIR ${CMAKE_BINARY_DIR}/test-data)
+file(MAKE_DIRECTORY ${R2D_TEST_DATA_DIR})
+add_test(NAME sim_tiny_log
+         COMMAND r2d-sim --scenario tiny --seed 3 --out ${R2D_TEST_DATA_DIR}/tiny.log
+                 --config ${PROJECT_SOURCE_DIR}/config/r2d-default.yaml --threads 2 --quiet --force)
+set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT 900)
+
+add_executable(test_sim_logs test_sim_logs.cpp)
+target_compile_options(test_sim_logs PRIVATE ${R2D_WARNINGS})
+target_link_libraries(test_sim_logs PRIVATE r2d_test_support GTest::gtest_main)
+target_compile_definitions(test_sim_logs PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:r2d-onboard>"
+                                                 R2D_SIM_BIN="$<TARGET_FILE:r2d-sim>"
+                                                 R2D_TEST_DATA_DIR="${R2D_TEST_DATA_DIR}")
+add_dependencies(test_sim_logs r2d-onboard r2d-sim)
+gtest_discover_tests(test_sim_logs DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED tiny_log)
+
+# The Java jar for lcm-spy, checked against messages encoded in C++.
+if(R2D_LCM_JAR)
+  set(_jclasses ${CMAKE_CURRENT_BINARY_DIR}/java-classes)
+  add_custom_command(
+    OUTPUT ${_jclasses}/DecodeLog.class
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_jclasses}
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d ${_jclasses}
+            ${CMAKE_CURRENT_SOURCE_DIR}/java/DecodeLog.java
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/java/DecodeLog.java
+    VERBATIM)
+  add_custom_target(r2d_java_test_classes ALL DEPENDS ${_jclasses}/DecodeLog.class)
+  r2d_test(test_java_types test_java_types.cpp)
+  add_dependencies(test_java_types r2d_java_test_classes r2d_lcmtypes_java)
+  target_compile_definitions(test_java_types PRIVATE R2D_LCM_JAR_PATH="${LCM_JAR}"
+                             R2D_LCM_TYPES_JAR="${R2D_LCM_JAR}" R2D_JAVA_TEST_CLASSES="${_jclasses}")
+endif()

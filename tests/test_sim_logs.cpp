@@ -2,6 +2,17 @@
 // physics on a flat rigid plane, and logs that r2d-onboard accepts whole,
 // in-process and live through the real lcm-logplayer.
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <opencv2/imgcodecs.hpp>
+#include <r2d/chassis_t.hpp>
+#include <r2d/depth_frame_t.hpp>
+#include <r2d/pose_t.hpp>
+#include <r2d/sim_truth_t.hpp>
+#include <thread>
 
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
@@ -10,33 +21,26 @@
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <r2d/chassis_t.hpp>
-#include <r2d/depth_frame_t.hpp>
-#include <r2d/pose_t.hpp>
-#include <r2d/sim_truth_t.hpp>
-#include <unistd.h>
-
-#include <chrono>
-#include <cmath>
-#include <csignal>
-#include <thread>
-
 using r2d::test::run_command;
 
 namespace {
 
 const std::string kConfig = R2D_SOURCE_DIR "/config/r2d-default.yaml";
 
-// One tiny run shared by the tests of this file.
+// The tiny log shared by these tests: ctest makes it once (fixture
+// sim_tiny_log); a test run on its own makes it if it is missing.
 struct TinyRun {
   std::string dir, log;
   int rc = -1;
   TinyRun() {
     dir = r2d::test::make_temp_dir("sim");
-    log = dir + "/tiny.log";
+    log = R2D_TEST_DATA_DIR "/tiny.log";
+    if (!r2d::test::read_file(log).empty()) {
+      rc = 0;
+      return;
+    }
     rc = run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", log, "--config",
-                      kConfig, "--threads", "2", "--quiet"},
+                      kConfig, "--threads", "2", "--quiet", "--force"},
                      600, dir + "/sim.txt");
   }
 };
@@ -51,8 +55,8 @@ const TinyRun& tiny() {
 TEST(SimLogs, SameSeedGivesByteIdenticalOutputWhateverTheThreads) {
   ASSERT_EQ(tiny().rc, 0) << r2d::test::read_file(tiny().dir + "/sim.txt");
   const std::string again = tiny().dir + "/again.log";
-  ASSERT_EQ(run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", again, "--config",
-                         kConfig, "--threads", "1", "--quiet"},
+  ASSERT_EQ(run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", again,
+                         "--config", kConfig, "--threads", "1", "--quiet"},
                         600),
             0);
   const std::string a = r2d::test::read_file(tiny().log);
@@ -61,8 +65,8 @@ TEST(SimLogs, SameSeedGivesByteIdenticalOutputWhateverTheThreads) {
   EXPECT_TRUE(r2d::test::read_file(tiny().log + ".after.r2dterrain") ==
               r2d::test::read_file(again + ".after.r2dterrain"));
   // Existing outputs are not replaced without --force.
-  EXPECT_EQ(run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", again, "--config",
-                         kConfig, "--quiet"},
+  EXPECT_EQ(run_command({R2D_SIM_BIN, "--scenario", "tiny", "--seed", "3", "--out", again,
+                         "--config", kConfig, "--quiet"},
                         600),
             2);
 }
@@ -71,7 +75,8 @@ TEST(SimLogs, StreamsHaveTheirRatesAndTruthIsConsistent) {
   ASSERT_EQ(tiny().rc, 0);
   const r2d::Config cfg = r2d::load_config(kConfig);
   int bad = -1;
-  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth, &bad);
+  const auto truth =
+      r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth, &bad);
   EXPECT_EQ(bad, 0);
   const auto poses = r2d::test::read_messages<r2d::pose_t>(tiny().log, cfg.channels.pose);
   const auto chassis = r2d::test::read_messages<r2d::chassis_t>(tiny().log, cfg.channels.chassis);
@@ -85,7 +90,8 @@ TEST(SimLogs, StreamsHaveTheirRatesAndTruthIsConsistent) {
   for (size_t k = 0; k < truth.size() && k < poses.size() && k < chassis.size(); ++k) {
     const auto& t = truth[k];
     EXPECT_EQ(t.utime, poses[k].utime);
-    pos_err2 += std::pow(poses[k].position[0] - t.position[0], 2) + std::pow(poses[k].position[1] - t.position[1], 2);
+    pos_err2 += std::pow(poses[k].position[0] - t.position[0], 2) +
+                std::pow(poses[k].position[1] - t.position[1], 2);
     enc_err2 += std::pow(chassis[k].bogie_left - t.bogie_left, 2);
     // Configuration stays within what the chassis can do.
     EXPECT_LT(std::fabs(t.bogie_left), 1.0);
@@ -111,20 +117,22 @@ TEST(SimLogs, StreamsHaveTheirRatesAndTruthIsConsistent) {
 
 TEST(SimLogs, FlatBedrockGivesLevelRoverAndNoSinkage) {
   const std::string dir = r2d::test::make_temp_dir("flat");
-  r2d::test::write_file(dir + "/flat.yaml",
-                        "%YAML:1.0\n---\nname: flat\nspeed: 0.3\n"
-                        "sensors: { camera_rate: 1.0 }\n"
-                        "areas:\n  - { size_x: 4, size_y: 3, undulation_amp: 0, bedrock_fraction: 1.0,"
-                        " sand_fraction: 0, bedrock_roughness: 0, rock_density: 0, piles: 0 }\n"
-                        "start_x: 1.0\nstart_y: 1.5\n"
-                        "route:\n  - { goto: [ 3.0, 1.5 ] }\n");
+  r2d::test::write_file(
+      dir + "/flat.yaml",
+      "%YAML:1.0\n---\nname: flat\nspeed: 0.3\n"
+      "sensors: { camera_rate: 1.0 }\n"
+      "areas:\n  - { size_x: 4, size_y: 3, undulation_amp: 0, bedrock_fraction: 1.0,"
+      " sand_fraction: 0, bedrock_roughness: 0, rock_density: 0, piles: 0 }\n"
+      "start_x: 1.0\nstart_y: 1.5\n"
+      "route:\n  - { goto: [ 3.0, 1.5 ] }\n");
   ASSERT_EQ(run_command({R2D_SIM_BIN, "--scenario", dir + "/flat.yaml", "--out", dir + "/flat.log",
                          "--config", kConfig, "--quiet"},
                         600, dir + "/sim.txt"),
             0)
       << r2d::test::read_file(dir + "/sim.txt");
   const r2d::Config cfg = r2d::load_config(kConfig);
-  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(dir + "/flat.log", cfg.channels.truth);
+  const auto truth =
+      r2d::test::read_messages<r2d::sim_truth_t>(dir + "/flat.log", cfg.channels.truth);
   ASSERT_GT(truth.size(), 200u);
   const r2d::RoverGeometry& g = cfg.rover;
   for (const auto& t : truth) {
@@ -149,7 +157,10 @@ TEST(SimLogs, OnboardReplayAcceptsEveryMessage) {
   const std::string cfg_path = tiny().log + ".config.yaml";
   const r2d::Config cfg = r2d::load_config(cfg_path);
   const std::string out = tiny().dir + "/replay.log";
-  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out", out, "--quiet"}, 120), 0);
+  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out",
+                         out, "--quiet"},
+                        120),
+            0);
   const auto reports = r2d::test::read_status_log(out, cfg.channels.status);
   ASSERT_FALSE(reports.empty());
   const auto& last = reports.back();
@@ -173,10 +184,11 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
   const std::string url = "udpm://239.255.76.67:" + std::to_string(40000 + ::getpid() % 20000) +
                           "?ttl=0&recv_buf_size=4194304";
   const std::string rec = dir + "/live-status.log";
-  r2d::test::Subprocess logger({"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status, "-q", "-f", rec},
-                               dir + "/logger.txt");
-  r2d::test::Subprocess onboard({R2D_ONBOARD_BIN, "--config", cfg_path, "--lcm-url", url, "--quiet"},
-                                dir + "/onboard.txt");
+  r2d::test::Subprocess logger(
+      {"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status, "-q", "-f", rec},
+      dir + "/logger.txt");
+  r2d::test::Subprocess onboard(
+      {R2D_ONBOARD_BIN, "--config", cfg_path, "--lcm-url", url, "--quiet"}, dir + "/onboard.txt");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (r2d::test::read_status_log(rec, cfg.channels.status).empty() &&
          std::chrono::steady_clock::now() < deadline) {

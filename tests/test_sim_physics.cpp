@@ -3,6 +3,8 @@
 // formats, mesh import and the route geometry.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
 #include "core/rocker_bogie.hpp"
@@ -15,8 +17,6 @@
 #include "sim/terrain_gen.hpp"
 #include "sim/terrain_io.hpp"
 #include "support/subprocess.hpp"
-
-#include <cmath>
 
 using namespace r2d::sim;
 
@@ -73,7 +73,8 @@ TEST(Bekker, SinkageGrowsWithLoadAndSoftness) {
   // Bekker: W = b (k_c/b + k_phi) sqrt(D) z^(n+1/2) (3-n)/3.
   const BekkerParams& p = m.loose_sand;
   const double z = sand, b = 0.05, d = 0.12;
-  const double w = b * (p.k_c / b + p.k_phi) * std::sqrt(d) * std::pow(z, p.n + 0.5) * (3 - p.n) / 3;
+  const double w =
+      b * (p.k_c / b + p.k_phi) * std::sqrt(d) * std::pow(z, p.n + 0.5) * (3 - p.n) / 3;
   EXPECT_NEAR(w, 41.0, 1e-6 * 41.0);
 }
 
@@ -332,7 +333,8 @@ TEST(Scenario, PresetsRoundTripThroughTheFileFormat) {
     EXPECT_DOUBLE_EQ(Trajectory(l).duration(), Trajectory(s).duration());
   }
   EXPECT_THROW(preset_scenario("nope", 1), std::invalid_argument);
-  r2d::test::write_file(dir + "/bad.yaml", "%YAML:1.0\n---\nareas:\n  - { size_x: -3 }\nroute:\n  - { turn: 1 }\n");
+  r2d::test::write_file(dir + "/bad.yaml",
+                        "%YAML:1.0\n---\nareas:\n  - { size_x: -3 }\nroute:\n  - { turn: 1 }\n");
   try {
     load_scenario(dir + "/bad.yaml", 1);
     FAIL();

@@ -1,30 +1,35 @@
 #!/usr/bin/env bash
 # The README's main command: installs what is missing, builds, then runs r2d
-# end to end on a synthetic traverse - a log of depth frames, poses and
-# chassis encoders (with a few malformed messages mixed in) goes through
-# r2d-onboard, first replayed in-process, then live over LCM with the real
-# lcm-logplayer and lcm-logger. Outputs land in out/demo/.
+# end to end on the built-in synthetic Mars yard:
+#  1. r2d-sim drives the rover over the 'harsh' area (soft sand, loose rock
+#     piles) and logs depth, pose, encoders and ground truth;
+#  2. r2d-onboard replays that log in-process (deterministic);
+#  3. the same log goes live over LCM: lcm-logplayer -> r2d-onboard ->
+#     lcm-logger (UDP multicast, ttl=0: this host only);
+#  4. a log with deliberately malformed messages shows each one rejected
+#     under its reason.
+# Everything lands in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
 bash tools/build.sh
 bin=build
 out=out/demo
-cfg=config/r2d-default.yaml
 mkdir -p "$out"
 
 echo
-echo "== 1. synthetic traverse: 10 s over flat ground, PNG depth, 5 malformed messages"
-"$bin/tools/r2d-logtool" synth --config "$cfg" --out "$out/traverse.log" --duration 10 \
-  --png --faults --seed 1 --force
+echo "== 1. simulate the Mars yard (scenario 'harsh', seed 1)"
+"$bin/tools/r2d-sim" --scenario harsh --seed 1 --out "$out/marsyard.log" --force
+cfg="$out/marsyard.log.config.yaml"   # the default config at the simulated camera rate
 
 echo
 echo "== 2. deterministic in-process replay through r2d-onboard"
-"$bin/onboard/r2d-onboard" --config "$cfg" --replay "$out/traverse.log" \
-  --out "$out/replay-status.log" --force
+"$bin/onboard/r2d-onboard" --config "$cfg" --replay "$out/marsyard.log" \
+  --out "$out/replay-status.log" --force --quiet
+"$bin/tools/r2d-logtool" summary --config "$cfg" "$out/replay-status.log"
 
 echo
-echo "== 3. live: lcm-logplayer -> r2d-onboard -> lcm-logger (UDP multicast, ttl=0)"
+echo "== 3. live: lcm-logplayer (4x speed) -> r2d-onboard -> lcm-logger"
 url="udpm://239.255.76.67:7671?ttl=0&recv_buf_size=4194304"  # own port: no clash with a rover
 rm -f "$out/live-status.log"
 lcm-logger --lcm-url="$url" -c R2D_STATUS -q -f "$out/live-status.log" &
@@ -33,7 +38,7 @@ logger=$!
 onboard=$!
 trap 'kill $logger $onboard 2>/dev/null || true' EXIT
 sleep 1
-lcm-logplayer --lcm-url="$url" "$out/traverse.log"
+lcm-logplayer --lcm-url="$url" -s 4 "$out/marsyard.log"
 sleep 0.5
 kill -TERM $onboard && wait $onboard
 sleep 0.3
@@ -42,4 +47,11 @@ trap - EXIT
 "$bin/tools/r2d-logtool" summary --config "$cfg" "$out/live-status.log"
 
 echo
-echo "demo done: logs in $out/ (inspect with: $bin/tools/r2d-logtool summary --config $cfg LOG)"
+echo "== 4. malformed input: 3 s of flat-ground traffic plus 5 damaged messages"
+"$bin/tools/r2d-logtool" synth --config config/r2d-default.yaml --out "$out/faults.log" \
+  --duration 3 --png --faults --force
+"$bin/onboard/r2d-onboard" --config config/r2d-default.yaml --replay "$out/faults.log" \
+  --out "$out/faults-status.log" --force
+
+echo
+echo "demo done: outputs in $out/ (true terrain before/after: $out/marsyard.log.*.r2dterrain)"

@@ -9,7 +9,8 @@
 namespace r2d::test {
 
 template <typename T>
-std::vector<T> read_messages(const std::string& path, const std::string& channel, int* bad = nullptr) {
+std::vector<T> read_messages(const std::string& path, const std::string& channel,
+                             int* bad = nullptr) {
   std::vector<T> out;
   int undecodable = 0;
   lcm_eventlog_t* log = lcm_eventlog_create(path.c_str(), "r");

@@ -11,9 +11,10 @@ namespace {
 
 RouteLeg go(double x, double y) { return RouteLeg{RouteLeg::kGoto, x, y}; }
 
-// A drive over one area: two lanes in opposite directions, a crossing, a
-// diagonal, and a second pass over the first lane the other way round, so
-// that the same ground is driven at several headings and over its own ruts.
+// A drive over one area: two lanes in opposite directions, a crossing with
+// an arc, and a second pass over the first lane the other way round, so that
+// the same ground is driven at several headings and over its own ruts.
+// Validation drives one lane only.
 void cover_area(const AreaSpec& a, std::vector<RouteLeg>& r, bool full) {
   const double x0 = a.x0 + 0.6, x1 = a.x0 + a.size_x - 0.6;
   const double y0 = a.y0 + 0.6, y1 = a.y0 + a.size_y - 0.6;
@@ -21,18 +22,12 @@ void cover_area(const AreaSpec& a, std::vector<RouteLeg>& r, bool full) {
   const double xm = a.x0 + 0.5 * a.size_x;
   r.push_back(go(x0, ya));
   r.push_back(go(x1, ya));
-  if (!full) {
-    r.push_back(go(xm, y1));
-    r.push_back(go(xm, y0));
-    return;
-  }
+  if (!full) return;
   r.push_back(go(x1, yb));
   r.push_back(go(x0, yb));
   r.push_back(go(xm, y1));
-  r.push_back(go(xm, y0));
-  r.push_back(RouteLeg{RouteLeg::kArc, 1.0, M_PI / 2});
-  r.push_back(go(x0, y0));
-  r.push_back(go(x1, y1));
+  r.push_back(go(xm, y0 + 0.8));
+  r.push_back(RouteLeg{RouteLeg::kArc, 0.8, M_PI / 2});
   r.push_back(go(x1, ya));
   r.push_back(go(x0, ya));
 }
@@ -95,13 +90,13 @@ ScenarioSpec preset_scenario(const std::string& name, uint64_t seed) {
     const bool train = name == "train";
     // Held-out terrain of the same kinds: validation draws other seeds.
     if (!train) s.seed = seed + 1000;
-    const double size = train ? 6.5 : 5.5;
+    const double size = train ? 5.0 : 4.0;
     s.areas = {rocky(0, s.seed), sandy(size + 2, s.seed), piles(2 * (size + 2), s.seed)};
     for (AreaSpec& a : s.areas) a.size_x = a.size_y = size;
     s.start_x = 0.6;
     s.start_y = 0.33 * size;
     for (const AreaSpec& a : s.areas) cover_area(a, s.route, train);
-    s.sensors.camera_rate = train ? 4 : 6;
+    s.sensors.camera_rate = train ? 3 : 6;
   } else if (name == "harsh") {
     AreaSpec a;
     a.name = "harsh";

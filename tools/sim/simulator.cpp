@@ -155,6 +155,14 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
       {sen.pose_att_sigma, 2.0, dt}, {sen.pose_att_sigma, 2.0, dt}, {sen.pose_att_sigma, 2.0, dt}};
   const double duration = traj.duration();
   rep.distance = traj.distance();
+  if (o.progress) {
+    const GridSpec& gs = terrain->spec();
+    std::fprintf(stderr,
+                 "r2d-sim %s: %zu area(s), world %.1f x %.1f m at %.0f mm, %zu rocks; route %.1f m "
+                 "in %.0f s; camera at %.1f Hz\n",
+                 s.name.c_str(), s.areas.size(), gs.nx * gs.resolution, gs.ny * gs.resolution,
+                 gs.resolution * 1000, ws.rocks, rep.distance, duration, s.sensors.camera_rate);
+  }
 
   HeightGrid pass_start = terrain->surface();
   int segment = -1;
