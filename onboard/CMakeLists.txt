@@ -11,13 +11,14 @@ target_link_libraries(r2d_core PUBLIC r2d::opencv_core Eigen3::Eigen)
 
 # LCM adapter: decodes wire messages into core views, encodes status.
 add_library(r2d_io
+  io/depth_frame_codec.cpp
   io/log_writer.cpp
   io/message_decoder.cpp
   io/onboard_process.cpp
   io/status_report.cpp)
 target_include_directories(r2d_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_io PRIVATE ${R2D_WARNINGS})
-target_link_libraries(r2d_io PUBLIC r2d_core r2d_lcmtypes)
+target_link_libraries(r2d_io PUBLIC r2d_core r2d_lcmtypes r2d::opencv_imgcodecs)
 
 add_executable(r2d-onboard app/main.cpp app/live_runner.cpp app/replay_runner.cpp)
 target_compile_options(r2d-onboard PRIVATE ${R2D_WARNINGS})

@@ -2,9 +2,6 @@
 // message of every r2d type, written by C++, read back by the Java classes.
 #include <gtest/gtest.h>
 
-#include "io/log_writer.hpp"
-#include "support/subprocess.hpp"
-
 #include <r2d/channel_stats_t.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/config_estimate_t.hpp>
@@ -18,6 +15,9 @@
 #include <r2d/status_t.hpp>
 #include <r2d/traversability_map_t.hpp>
 #include <r2d/wheel_truth_t.hpp>
+
+#include "io/log_writer.hpp"
+#include "support/subprocess.hpp"
 
 TEST(JavaTypes, EveryTypeDecodesInJava) {
   const std::string dir = r2d::test::make_temp_dir("java");
@@ -75,14 +75,17 @@ TEST(JavaTypes, EveryTypeDecodesInJava) {
     put(r2d::wheel_truth_t{});
     w.commit();
   }
-  const std::string cp = std::string(R2D_LCM_JAR_PATH) + ":" + R2D_LCM_TYPES_JAR + ":" + R2D_JAVA_TEST_CLASSES;
-  const int rc = r2d::test::run_command({"java", "-cp", cp, "DecodeLog", log}, 120, dir + "/java.txt");
+  const std::string cp =
+      std::string(R2D_LCM_JAR_PATH) + ":" + R2D_LCM_TYPES_JAR + ":" + R2D_JAVA_TEST_CLASSES;
+  const int rc =
+      r2d::test::run_command({"java", "-cp", cp, "DecodeLog", log}, 120, dir + "/java.txt");
   const std::string out = r2d::test::read_file(dir + "/java.txt");
   EXPECT_EQ(rc, 0) << out;
-  for (const char* type : {"depth_frame_t", "pose_t", "chassis_t", "elevation_map_t",
-                           "traversability_map_t", "pose_query_t", "pose_reply_t", "status_t",
-                           "sim_truth_t", "channel_stats_t", "config_estimate_t", "query_pose_t",
-                           "wheel_truth_t"}) {
-    EXPECT_NE(out.find(std::string("decoded ") + type + " 1"), std::string::npos) << type << "\n" << out;
+  for (const char* type :
+       {"depth_frame_t", "pose_t", "chassis_t", "elevation_map_t", "traversability_map_t",
+        "pose_query_t", "pose_reply_t", "status_t", "sim_truth_t", "channel_stats_t",
+        "config_estimate_t", "query_pose_t", "wheel_truth_t"}) {
+    EXPECT_NE(out.find(std::string("decoded ") + type + " 1"), std::string::npos) << type << "\n"
+                                                                                  << out;
   }
 }

@@ -45,6 +45,24 @@ struct TinyRun {
   }
 };
 
+// The final report counts every input message of `log` received and
+// accepted, and none missed.
+void expect_every_input_accepted(const r2d::status_t& last, const std::string& log,
+                                 const r2d::Config& cfg) {
+  const size_t expect[3] = {
+      r2d::test::read_messages<r2d::depth_frame_t>(log, cfg.channels.depth).size(),
+      r2d::test::read_messages<r2d::pose_t>(log, cfg.channels.pose).size(),
+      r2d::test::read_messages<r2d::chassis_t>(log, cfg.channels.chassis).size()};
+  ASSERT_EQ(last.nchannels, 3);
+  for (int c = 0; c < 3; ++c) {
+    SCOPED_TRACE(last.channels[c].channel);
+    EXPECT_GT(expect[c], 0u);
+    EXPECT_EQ(last.channels[c].received, static_cast<int64_t>(expect[c]));
+    EXPECT_EQ(last.channels[c].accepted, static_cast<int64_t>(expect[c]));
+    EXPECT_EQ(last.channels[c].missed, 0);
+  }
+}
+
 const TinyRun& tiny() {
   static const TinyRun run;
   return run;
@@ -164,16 +182,7 @@ TEST(SimLogs, OnboardReplayAcceptsEveryMessage) {
   const auto reports = r2d::test::read_status_log(out, cfg.channels.status);
   ASSERT_FALSE(reports.empty());
   const auto& last = reports.back();
-  const size_t expect[3] = {
-      r2d::test::read_messages<r2d::depth_frame_t>(tiny().log, cfg.channels.depth).size(),
-      r2d::test::read_messages<r2d::pose_t>(tiny().log, cfg.channels.pose).size(),
-      r2d::test::read_messages<r2d::chassis_t>(tiny().log, cfg.channels.chassis).size()};
-  for (int c = 0; c < 3; ++c) {
-    SCOPED_TRACE(last.channels[c].channel);
-    EXPECT_EQ(last.channels[c].received, static_cast<int64_t>(expect[c]));
-    EXPECT_EQ(last.channels[c].accepted, static_cast<int64_t>(expect[c]));
-    EXPECT_EQ(last.channels[c].missed, 0);
-  }
+  expect_every_input_accepted(last, tiny().log, cfg);
 }
 
 TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
@@ -207,16 +216,7 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
   ASSERT_FALSE(reports.empty());
   const auto& last = reports.back();
   ASSERT_EQ(last.shutting_down, 1);
-  const size_t expect[3] = {
-      r2d::test::read_messages<r2d::depth_frame_t>(tiny().log, cfg.channels.depth).size(),
-      r2d::test::read_messages<r2d::pose_t>(tiny().log, cfg.channels.pose).size(),
-      r2d::test::read_messages<r2d::chassis_t>(tiny().log, cfg.channels.chassis).size()};
-  for (int c = 0; c < 3; ++c) {
-    SCOPED_TRACE(last.channels[c].channel);
-    EXPECT_EQ(last.channels[c].received, static_cast<int64_t>(expect[c]));
-    EXPECT_EQ(last.channels[c].accepted, static_cast<int64_t>(expect[c]));
-    EXPECT_EQ(last.channels[c].missed, 0);
-  }
+  expect_every_input_accepted(last, tiny().log, cfg);
 }
 
 TEST(SimLogs, CameraSeesTheGroundBeforeTheFrontWheelsReachIt) {

@@ -328,6 +328,7 @@ TEST(Scenario, PresetsRoundTripThroughTheFileFormat) {
     ASSERT_EQ(l.route.size(), s.route.size());
     EXPECT_DOUBLE_EQ(l.areas.back().sand_fraction, s.areas.back().sand_fraction);
     EXPECT_EQ(l.areas.back().piles, s.areas.back().piles);
+    EXPECT_EQ(l.areas.back().pile_sites, s.areas.back().pile_sites);
     EXPECT_DOUBLE_EQ(l.route.back().a, s.route.back().a);
     EXPECT_DOUBLE_EQ(l.sensors.camera_rate, s.sensors.camera_rate);
     EXPECT_DOUBLE_EQ(Trajectory(l).duration(), Trajectory(s).duration());

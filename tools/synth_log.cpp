@@ -2,8 +2,6 @@
 
 #include <cmath>
 #include <map>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/pose_t.hpp>
@@ -11,6 +9,7 @@
 #include <stdexcept>
 
 #include "core/camera_model.hpp"
+#include "io/depth_frame_codec.hpp"
 #include "io/log_writer.hpp"
 
 namespace r2d {
@@ -100,28 +99,7 @@ SynthCounts write_synthetic_log(const Config& cfg, const SynthOptions& opt, cons
       body.translation() = body_pos;
       render_flat_ground(c, body * cam_in_body, rng, px);
       depth_frame_t f{};
-      f.utime = utime;
-      f.width = c.width;
-      f.height = c.height;
-      f.fx = c.fx;
-      f.fy = c.fy;
-      f.cx = c.cx;
-      f.cy = c.cy;
-      f.metres_per_unit = c.metres_per_unit;
-      if (opt.png) {
-        const cv::Mat img(c.height, c.width, CV_16UC1, px.data());
-        if (!cv::imencode(".png", img, f.data)) throw std::runtime_error("PNG encoding failed");
-        f.encoding = depth_frame_t::ENCODING_PNG_U16;
-      } else {
-        // Raw encoding is little-endian uint16.
-        f.data.resize(px.size() * 2);
-        for (size_t i = 0; i < px.size(); ++i) {
-          f.data[2 * i] = static_cast<uint8_t>(px[i] & 0xff);
-          f.data[2 * i + 1] = static_cast<uint8_t>(px[i] >> 8);
-        }
-        f.encoding = depth_frame_t::ENCODING_RAW_U16;
-      }
-      f.nbytes = static_cast<int32_t>(f.data.size());
+      encode_depth_frame(c, utime, px, opt.png, &f);
       log.write(cfg.channels.depth, utime, f);
       ++n.depth;
     }

@@ -79,6 +79,23 @@ void ContactSolver::clearances(const HeightGrid& surface, double x, double y, do
 
 Placement ContactSolver::solve(const HeightGrid& surface, double x, double y, double yaw,
                                const ChassisState* warm) const {
+  Placement p = solve_from(surface, x, y, yaw, warm);
+  if (!p.converged && warm != nullptr) {
+    // A warm start can sit in a kink of the clearance function; a level
+    // start often walks around it. Keep whichever fits better.
+    Placement cold = solve_from(surface, x, y, yaw, nullptr);
+    double a = 0, b = 0;
+    for (int i = 0; i < kNumWheels; ++i) {
+      a = std::max(a, std::fabs(p.clearance[i]));
+      b = std::max(b, std::fabs(cold.clearance[i]));
+    }
+    if (b < a) p = cold;
+  }
+  return p;
+}
+
+Placement ContactSolver::solve_from(const HeightGrid& surface, double x, double y, double yaw,
+                                    const ChassisState* warm) const {
   ChassisState s;
   if (warm != nullptr) {
     s = *warm;

@@ -45,6 +45,8 @@ class ContactSolver {
                   std::array<Eigen::Vector3d, kNumWheels>* axle = nullptr) const;
 
  private:
+  Placement solve_from(const HeightGrid& surface, double x, double y, double yaw,
+                       const ChassisState* warm) const;
   RoverGeometry g_;
   std::vector<double> cos_t_, sin_t_, width_offsets_;
 };

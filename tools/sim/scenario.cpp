@@ -32,7 +32,7 @@ void cover_area(const AreaSpec& a, std::vector<RouteLeg>& r, bool full) {
   r.push_back(go(x0, ya));
 }
 
-AreaSpec rocky(double x0, uint64_t) {
+AreaSpec rocky(double x0, double) {
   AreaSpec a;
   a.name = "rocky";
   a.x0 = x0;
@@ -46,7 +46,7 @@ AreaSpec rocky(double x0, uint64_t) {
   return a;
 }
 
-AreaSpec sandy(double x0, uint64_t) {
+AreaSpec sandy(double x0, double) {
   AreaSpec a;
   a.name = "sandy";
   a.x0 = x0;
@@ -62,10 +62,13 @@ AreaSpec sandy(double x0, uint64_t) {
   return a;
 }
 
-AreaSpec piles(double x0, uint64_t) {
+AreaSpec piles(double x0, double size) {
   AreaSpec a;
   a.name = "piles";
   a.x0 = x0;
+  // Two piles on the first lane, one on the second: the rover meets them.
+  a.pile_sites = {
+      {{0.45 * size, 0.33 * size}}, {{0.75 * size, 0.33 * size}}, {{0.3 * size, 0.67 * size}}};
   a.bedrock_fraction = 0.15;
   a.sand_fraction = 0.2;
   a.rock_density = 0.3;
@@ -91,7 +94,7 @@ ScenarioSpec preset_scenario(const std::string& name, uint64_t seed) {
     // Held-out terrain of the same kinds: validation draws other seeds.
     if (!train) s.seed = seed + 1000;
     const double size = train ? 5.0 : 4.0;
-    s.areas = {rocky(0, s.seed), sandy(size + 2, s.seed), piles(2 * (size + 2), s.seed)};
+    s.areas = {rocky(0, size), sandy(size + 2, size), piles(2 * (size + 2), size)};
     for (AreaSpec& a : s.areas) a.size_x = a.size_y = size;
     s.start_x = 0.6;
     s.start_y = 0.33 * size;
@@ -116,6 +119,7 @@ ScenarioSpec preset_scenario(const std::string& name, uint64_t seed) {
     a.pile_loose_probability = 1.0;
     a.pile_rock_min = 0.05;
     a.pile_rock_max = 0.1;
+    a.pile_sites = {{{2.0, 1.3}}, {{3.4, 2.7}}};  // on the route
     s.areas = {a};
     s.start_x = 0.6;
     s.start_y = 1.3;
@@ -250,6 +254,15 @@ ScenarioSpec load_scenario(const std::string& path, uint64_t seed) {
     rd.num(n, "pile_loose_probability", p, a.pile_loose_probability, 0, 1);
     rd.num(n, "pile_rock_min", p, a.pile_rock_min, 0.005, 1);
     rd.num(n, "pile_rock_max", p, a.pile_rock_max, a.pile_rock_min, 2);
+    const cv::FileNode sites = n["pile_sites"];
+    if (!sites.empty()) {
+      if (!sites.isSeq() || sites.size() % 2 != 0)
+        rd.fail(p + "pile_sites", "expected [x, y, x, y, ...]");
+      for (size_t q = 0; q + 1 < sites.size(); q += 2) {
+        a.pile_sites.push_back(
+            {sites[static_cast<int>(q)].real(), sites[static_cast<int>(q + 1)].real()});
+      }
+    }
     s.areas.push_back(a);
   }
   const cv::FileNode rn = r["route"];
@@ -306,7 +319,14 @@ void save_scenario(const ScenarioSpec& s, const std::string& path) {
        << "loose_single_fraction" << a.loose_single_fraction << "piles" << a.piles << "pile_rocks"
        << a.pile_rocks << "pile_radius" << a.pile_radius << "pile_loose_probability"
        << a.pile_loose_probability << "pile_rock_min" << a.pile_rock_min << "pile_rock_max"
-       << a.pile_rock_max << "}";
+       << a.pile_rock_max;
+    if (!a.pile_sites.empty()) {
+      fs << "pile_sites"
+         << "[:";
+      for (const auto& site : a.pile_sites) fs << site[0] << site[1];
+      fs << "]";
+    }
+    fs << "}";
   }
   fs << "]";
   fs << "route"

@@ -3,6 +3,7 @@
 // with the same fields (see README "Simulator").
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -35,6 +36,9 @@ struct AreaSpec {
   double pile_radius = 0.3;  // m
   double pile_loose_probability = 0.7;
   double pile_rock_min = 0.04, pile_rock_max = 0.08;  // m
+  // Centres (relative to x0, y0) of the first piles, e.g. on the route so the
+  // rover meets them; the rest are placed at random.
+  std::vector<std::array<double, 2>> pile_sites;
 };
 
 // One leg of the route. kGoto: turn in place to face (a, b), then drive

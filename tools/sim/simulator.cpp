@@ -5,8 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/pose_t.hpp>
@@ -18,6 +16,7 @@
 #include "core/camera_model.hpp"
 #include "deformation.hpp"
 #include "depth_renderer.hpp"
+#include "io/depth_frame_codec.hpp"
 #include "io/log_writer.hpp"
 #include "noise.hpp"
 #include "route.hpp"
@@ -186,28 +185,39 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
       segment = m.segment;
     }
     const auto t_phys = std::chrono::steady_clock::now();
-    // 1. Stand on the surface as it is, 2. load it, 3. settle into it.
+    // Stand on the surface as it is, load it, settle into it. A wheel that
+    // settles against soil it has not yet loaded (the front of its own rut)
+    // loads that too, as a wheel compacts what it pushes into.
     const Placement before =
         solver.solve(terrain->surface(), m.x, m.y, m.yaw, have_warm ? &warm_def : nullptr);
-    const Eigen::Matrix3d R = body_to_world(Attitude{before.state.roll, before.state.pitch, m.yaw});
-    const Eigen::Vector3d origin(m.x, m.y, before.state.z);
-    const auto piv = bogie_pivots_body(g, before.state.joints);
-    const std::array<double, 6> loads =
-        wheel_loads(before.contact, before.axle, origin, origin + R * piv[0], origin + R * piv[1],
-                    m.yaw, g.mass * s.gravity);
-    for (int i = 0; i < 6; ++i) {
-      const Eigen::Vector3d arm = before.axle[i] - origin;
-      Eigen::Vector2d v(m.vx - m.yaw_rate * arm.y(), m.vy + m.yaw_rate * arm.x());
-      if (v.norm() < 1e-9) v = Eigen::Vector2d(std::cos(m.yaw), std::sin(m.yaw));
-      deformer.apply(*terrain, WheelLoad{before.contact[i], v.normalized(), loads[i]});
+    Placement def = before;
+    std::array<double, 6> loads{};
+    for (int round = 0; round < 3; ++round) {
+      const Eigen::Matrix3d R = body_to_world(Attitude{def.state.roll, def.state.pitch, m.yaw});
+      const Eigen::Vector3d origin(m.x, m.y, def.state.z);
+      const auto piv = bogie_pivots_body(g, def.state.joints);
+      loads = wheel_loads(def.contact, def.axle, origin, origin + R * piv[0], origin + R * piv[1],
+                          m.yaw, g.mass * s.gravity);
+      for (int i = 0; i < 6; ++i) {
+        if (round > 0 && def.clearance[i] > -0.001) continue;
+        const Eigen::Vector3d arm = def.axle[i] - origin;
+        Eigen::Vector2d v(m.vx - m.yaw_rate * arm.y(), m.vy + m.yaw_rate * arm.x());
+        if (v.norm() < 1e-9) v = Eigen::Vector2d(std::cos(m.yaw), std::sin(m.yaw));
+        deformer.apply(*terrain, WheelLoad{def.contact[i], v.normalized(), loads[i]});
+      }
+      def = solver.solve(terrain->surface(), m.x, m.y, m.yaw, &def.state);
+      if (*std::min_element(def.clearance.begin(), def.clearance.end()) > -0.001) break;
     }
-    const Placement def = solver.solve(terrain->surface(), m.x, m.y, m.yaw, &before.state);
     const Placement rig =
         solver.solve(pass_start, m.x, m.y, m.yaw, have_warm ? &warm_rig : &def.state);
     warm_def = def.state;
     warm_rig = rig.state;
     have_warm = true;
     rep.unconverged += !def.converged;
+    double worst = 0;
+    for (double c : def.clearance) worst = std::max(worst, std::fabs(c));
+    rep.worst_clearance = std::max(rep.worst_clearance, worst);
+    rep.off_ground += worst > 0.005;
     rep.physics_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_phys).count();
 
@@ -282,29 +292,7 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
                       &px);
       const auto t_encode = std::chrono::steady_clock::now();
       rep.render_seconds += std::chrono::duration<double>(t_encode - t_render).count();
-      frame.utime = utime;
-      frame.width = cfg.camera.width;
-      frame.height = cfg.camera.height;
-      frame.fx = cfg.camera.fx;
-      frame.fy = cfg.camera.fy;
-      frame.cx = cfg.camera.cx;
-      frame.cy = cfg.camera.cy;
-      frame.metres_per_unit = cfg.camera.metres_per_unit;
-      if (sen.png) {
-        const cv::Mat img(frame.height, frame.width, CV_16UC1, px.data());
-        if (!cv::imencode(".png", img, frame.data, {cv::IMWRITE_PNG_COMPRESSION, 3})) {
-          throw std::runtime_error("PNG encoding failed");
-        }
-        frame.encoding = depth_frame_t::ENCODING_PNG_U16;
-      } else {
-        frame.data.resize(px.size() * 2);
-        for (size_t i = 0; i < px.size(); ++i) {
-          frame.data[2 * i] = static_cast<uint8_t>(px[i] & 0xff);
-          frame.data[2 * i + 1] = static_cast<uint8_t>(px[i] >> 8);
-        }
-        frame.encoding = depth_frame_t::ENCODING_RAW_U16;
-      }
-      frame.nbytes = static_cast<int32_t>(frame.data.size());
+      encode_depth_frame(cfg.camera, utime, px, sen.png, &frame);
       log.write(cfg.channels.depth, utime, frame);
       rep.encode_seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t_encode).count();
@@ -371,9 +359,11 @@ void print_report(const SimReport& r, std::FILE* out) {
   std::fprintf(
       out,
       "RMS rigid-vs-deformed [deg]: roll %.2f pitch %.2f a1 %.2f a2 %.2f; max sinkage %.1f cm; "
-      "unconverged placements %lld\n",
+      "unconverged placements %lld (worst wheel clearance %.1f mm; %lld with a wheel > 5 mm "
+      "clear)\n",
       r.diff_rms[0] * 180 / M_PI, r.diff_rms[1] * 180 / M_PI, r.diff_rms[2] * 180 / M_PI,
-      r.diff_rms[3] * 180 / M_PI, r.max_sinkage * 100, r.unconverged);
+      r.diff_rms[3] * 180 / M_PI, r.max_sinkage * 100, r.unconverged, r.worst_clearance * 1000,
+      r.off_ground);
 }
 
 }  // namespace r2d::sim

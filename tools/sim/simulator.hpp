@@ -30,7 +30,9 @@ struct SimReport {
   long long diff_hist[kBins] = {};
   double diff_rms[4] = {};  // rad, per angle
   double max_sinkage = 0;
-  long long unconverged = 0;
+  long long unconverged = 0;   // placements not within 0.02 mm on every wheel
+  double worst_clearance = 0;  // m, largest |clearance| of any wheel in any placement
+  long long off_ground = 0;    // placements with a wheel more than 5 mm clear
   size_t rocks = 0, loose_rocks = 0, piles = 0, loose_piles = 0;
   size_t cells_by_material[kNumMaterials] = {}, cells = 0;
   long long log_bytes = 0;

@@ -148,8 +148,12 @@ void place_rocks(Terrain& t, const AreaFields& f, WorldStats& st) {
   }
   for (int p = 0; p < a.piles; ++p) {
     const bool loose = rng.chance(a.pile_loose_probability);
-    const double cx = a.x0 + a.pile_radius + rng.uniform() * (a.size_x - 2 * a.pile_radius);
-    const double cy = a.y0 + a.pile_radius + rng.uniform() * (a.size_y - 2 * a.pile_radius);
+    double cx = a.x0 + a.pile_radius + rng.uniform() * (a.size_x - 2 * a.pile_radius);
+    double cy = a.y0 + a.pile_radius + rng.uniform() * (a.size_y - 2 * a.pile_radius);
+    if (static_cast<size_t>(p) < a.pile_sites.size()) {
+      cx = a.x0 + a.pile_sites[static_cast<size_t>(p)][0];
+      cy = a.y0 + a.pile_sites[static_cast<size_t>(p)][1];
+    }
     std::vector<Rock> pile;
     for (int k = 0; k < a.pile_rocks; ++k) {
       Rock r;
