@@ -2,12 +2,11 @@
 // (raw little-endian uint16 or 16-bit PNG).
 #pragma once
 
-#include "core/config.hpp"
-
-#include <r2d/depth_frame_t.hpp>
-
 #include <cstdint>
+#include <r2d/depth_frame_t.hpp>
 #include <vector>
+
+#include "core/config.hpp"
 
 namespace r2d {
 
