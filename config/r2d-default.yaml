@@ -40,6 +40,9 @@ map:
   resolution: 0.05            # m, grid cell edge
   size_cells: 256             # cells along each side (256 x 0.05 = 12.8 m)
   pose_max_gap: 0.1           # s, widest pose gap a depth frame may be interpolated across
+  depth_noise_k: 0.0015       # depth noise sigma = k * Z^2 (m), Kinect-like
+  publish_rate: 2.0           # Hz, elevation map messages; 0 = none
+  publish_cells: 160          # side of the published window (160 x 0.05 = 8 m)
 headings:
   bins: 32                    # heading discretisation of 2*pi
 channels:

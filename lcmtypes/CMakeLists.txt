@@ -23,6 +23,11 @@ add_dependencies(r2d_lcmtypes r2d_lcmtypes_cpp)
 # The generated headers are not ours to keep warning-free.
 target_include_directories(r2d_lcmtypes SYSTEM INTERFACE ${R2D_LCM_CPP_DIR})
 target_link_libraries(r2d_lcmtypes INTERFACE PkgConfig::LCM)
+# lcm_coretypes.h moves doubles and floats through int64_t*/int32_t* casts.
+# Under strict aliasing an optimising compiler may read a double back
+# unchanged after it was decoded that way (seen: poses decoded as zeros at
+# -O3), so every user of the generated types is built without it.
+target_compile_options(r2d_lcmtypes INTERFACE -fno-strict-aliasing)
 
 # Java jar so that lcm-spy can decode every r2d channel (tools/r2d-spy).
 set(R2D_LCM_JAR "" PARENT_SCOPE)

@@ -3,11 +3,16 @@ add_library(r2d_core
   core/camera_model.cpp
   core/config.cpp
   core/input_validator.cpp
+  core/mapping/depth_image.cpp
+  core/mapping/elevation_grid.cpp
+  core/mapping/elevation_mapper.cpp
+  core/mapping/pose_buffer.cpp
   core/reject_log.cpp
   core/rocker_bogie.cpp)
 target_include_directories(r2d_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_core PRIVATE ${R2D_WARNINGS})
-target_link_libraries(r2d_core PUBLIC r2d::opencv_core Eigen3::Eigen)
+find_package(ZLIB REQUIRED)
+target_link_libraries(r2d_core PUBLIC r2d::opencv_core Eigen3::Eigen ZLIB::ZLIB)
 
 # LCM adapter: decodes wire messages into core views, encodes status.
 add_library(r2d_io

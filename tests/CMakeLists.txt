@@ -41,7 +41,7 @@ set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT 900
 
 add_executable(test_sim_logs test_sim_logs.cpp)
 target_compile_options(test_sim_logs PRIVATE ${R2D_WARNINGS})
-target_link_libraries(test_sim_logs PRIVATE r2d_test_support GTest::gtest_main)
+target_link_libraries(test_sim_logs PRIVATE r2d_test_support r2d_eval GTest::gtest_main)
 target_compile_definitions(test_sim_logs PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:r2d-onboard>"
                                                  R2D_SIM_BIN="$<TARGET_FILE:r2d-sim>"
                                                  R2D_TEST_DATA_DIR="${R2D_TEST_DATA_DIR}")
@@ -65,3 +65,6 @@ if(R2D_LCM_JAR)
   target_compile_definitions(test_java_types PRIVATE R2D_LCM_JAR_PATH="${LCM_JAR}"
                              R2D_LCM_TYPES_JAR="${R2D_LCM_JAR}" R2D_JAVA_TEST_CLASSES="${_jclasses}")
 endif()
+
+r2d_test(test_mapper test_mapper.cpp support/alloc_counter.cpp)
+target_link_libraries(test_mapper PRIVATE r2d_sim)

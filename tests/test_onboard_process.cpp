@@ -7,6 +7,7 @@
 #include <random>
 
 #include "core/config.hpp"
+#include "io/depth_frame_codec.hpp"
 #include "io/onboard_process.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/scenario.hpp"
@@ -215,4 +216,43 @@ TEST(OnboardProcess, LostPosesShowAsMissed) {
   const auto e = p.encode_status(1, false);
   ASSERT_GT(s.decode(e.data, 0, static_cast<int>(e.size)), 0);
   EXPECT_EQ(s.channels[r2d::kPoseChannel].missed, 5);
+}
+
+TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
+  // Live order: a frame can arrive before the pose that brackets it. It is
+  // held, fused when that pose comes, and a newer frame replaces a held one.
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, nullptr);
+  auto send_pose = [&](int64_t t) {
+    r2d::pose_t m{};
+    m.utime = t;
+    m.orientation[0] = 1;
+    m.position[2] = 0.22;
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    p.handle(cfg().channels.pose.c_str(), b.data(), b.size());
+  };
+  auto send_frame = [&](int64_t t) {
+    r2d::depth_frame_t f{};
+    const auto& c = cfg().camera;
+    std::vector<uint16_t> px(static_cast<size_t>(c.width) * c.height, 2000);  // 2 m everywhere
+    r2d::encode_depth_frame(c, t, px, false, &f);
+    std::vector<uint8_t> b(static_cast<size_t>(f.getEncodedSize()));
+    f.encode(b.data(), 0, static_cast<int>(b.size()));
+    p.handle(cfg().channels.depth.c_str(), b.data(), b.size());
+  };
+  send_pose(1'000'000);
+  send_frame(1'010'000);  // its later pose has not arrived
+  EXPECT_EQ(p.frames_fused(), 0);
+  send_pose(1'020'000);
+  EXPECT_EQ(p.frames_fused(), 1);
+  send_frame(1'030'000);
+  send_frame(1'040'000);  // replaces the one before
+  send_pose(1'050'000);
+  EXPECT_EQ(p.frames_fused(), 2);
+  EXPECT_EQ(p.frames_superseded(), 1);
+  send_frame(500'000);  // older than every pose in the buffer: refused
+  EXPECT_EQ(p.counters(r2d::kDepthChannel).rejected[static_cast<int>(r2d::Reason::kTimeBackwards)],
+            1);
+  EXPECT_GT(p.mapper().grid().cells_known(), 100u);
+  EXPECT_TRUE(p.map_due(2'000'000) || cfg().map.publish_rate == 0);
 }

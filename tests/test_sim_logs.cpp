@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
+#include <r2d/elevation_map_t.hpp>
 #include <r2d/pose_t.hpp>
 #include <r2d/sim_truth_t.hpp>
 #include <thread>
@@ -17,6 +18,9 @@
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
 #include "core/rocker_bogie.hpp"
+#include "map_accuracy.hpp"
+#include "sim/scenario.hpp"
+#include "sim/terrain_io.hpp"
 #include "support/log_reader.hpp"
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
@@ -183,6 +187,50 @@ TEST(SimLogs, OnboardReplayAcceptsEveryMessage) {
   ASSERT_FALSE(reports.empty());
   const auto& last = reports.back();
   expect_every_input_accepted(last, tiny().log, cfg);
+  // Every frame found its pose (the simulator logs the pose first) and went
+  // into the map.
+  EXPECT_EQ(last.frames_fused, last.channels[0].accepted);
+  EXPECT_EQ(last.frames_no_pose, 0);
+  EXPECT_GT(last.map_cells_known, 1000);
+  // The published maps agree with the true terrain the camera saw.
+  const auto maps = r2d::test::read_messages<r2d::elevation_map_t>(out, cfg.channels.elevation);
+  ASSERT_GE(maps.size(), 10u);  // 2 Hz over 10 s
+  const r2d::sim::TerrainSnapshot before =
+      r2d::sim::load_terrain(tiny().log + ".before.r2dterrain");
+  const r2d::sim::TerrainSnapshot after = r2d::sim::load_terrain(tiny().log + ".after.r2dterrain");
+  const auto& m = maps.back();
+  double s2 = 0;
+  int known = 0;
+  for (int r = 0; r < m.rows; ++r) {
+    for (int c = 0; c < m.cols; ++c) {
+      const float h = m.height[static_cast<size_t>(r) * m.cols + c];
+      if (std::isnan(h)) continue;
+      // True height: mean of the 1 cm surface over the 5 cm cell.
+      double sum = 0;
+      int n = 0;
+      bool changed = false;
+      for (double y = 0.005; y < m.resolution; y += 0.01) {
+        for (double x = 0.005; x < m.resolution; x += 0.01) {
+          const int i = before.spec.i_of(m.origin_x + c * m.resolution + x);
+          const int j = before.spec.j_of(m.origin_y + r * m.resolution + y);
+          if (!before.spec.inside(i, j)) continue;
+          const size_t q = before.spec.index(i, j);
+          sum += before.height[q];
+          changed |= std::fabs(after.height[q] - before.height[q]) > 0.002f;
+          ++n;
+        }
+      }
+      if (n == 0 || changed) continue;  // driven over: the truth moved
+      s2 += std::pow(h - sum / n, 2);
+      ++known;
+    }
+  }
+  ASSERT_GT(known, 1000);
+  // A sanity bound over everything mapped out to 4.5 m, rocks included and
+  // with this seed's localisation error (a 10 s run sees only a few
+  // realisations of the 1 degree attitude error); the strict figure is
+  // MapAccuracy's test below.
+  EXPECT_LT(std::sqrt(s2 / known), 0.08);
 }
 
 TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
@@ -268,4 +316,28 @@ TEST(SimLogs, CameraSeesTheGroundBeforeTheFrontWheelsReachIt) {
   }
   ASSERT_GT(asked, 40);
   EXPECT_GE(seen, asked * 9 / 10) << seen << " of " << asked;
+}
+
+TEST(SimLogs, MapAccuracyOnRigidGroundAhead) {
+  // The mapper's own error: height RMSE over rigid cells 0.5-3 m ahead, seen
+  // before the wheels got there, <= 1.5 cm with the view covered. Measured
+  // on 'tiny' with exact localisation, so that the figure is the mapper's
+  // and not one 10 s draw of the pose error (r2d-logtool map-accuracy on
+  // 'validate' gives it with the full sensor model).
+  r2d::sim::ScenarioSpec s = r2d::sim::preset_scenario("tiny", 3);
+  s.sensors.pose_pos_sigma = 0;
+  s.sensors.pose_att_sigma = 0;
+  const std::string dir = r2d::test::make_temp_dir("acc");
+  r2d::sim::save_scenario(s, dir + "/exact-pose.yaml");
+  const std::string log = dir + "/exact.log";
+  ASSERT_EQ(run_command({R2D_SIM_BIN, "--scenario", dir + "/exact-pose.yaml", "--seed", "3",
+                         "--out", log, "--config", kConfig, "--quiet"},
+                        600),
+            0);
+  const r2d::MapAccuracy a =
+      r2d::evaluate_map_accuracy(r2d::load_config(log + ".config.yaml"), log);
+  EXPECT_GT(a.snapshots, 5);
+  EXPECT_LE(a.rms_rigid_05_3, 0.015);
+  EXPECT_GT(a.coverage_05_3, 0.95);
+  EXPECT_GT(a.cells_rigid[1], 1000);
 }

@@ -5,7 +5,7 @@ target_link_libraries(r2d_synth PUBLIC r2d_io r2d::opencv_imgcodecs)
 
 add_executable(r2d-logtool logtool_main.cpp)
 target_compile_options(r2d-logtool PRIVATE ${R2D_WARNINGS})
-target_link_libraries(r2d-logtool PRIVATE r2d_synth PkgConfig::LCM)
+target_link_libraries(r2d-logtool PRIVATE r2d_synth r2d_eval PkgConfig::LCM)
 
 # r2d-spy: lcm-spy with the r2d types on its class path.
 if(R2D_LCM_JAR)
@@ -30,6 +30,21 @@ target_include_directories(r2d_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_sim PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d_sim PUBLIC r2d_io r2d::opencv_imgcodecs assimp::assimp Threads::Threads)
 
+# Scoring r2d's outputs against simulator truth.
+add_library(r2d_eval map_accuracy.cpp)
+target_include_directories(r2d_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(r2d_eval PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d_eval PUBLIC r2d_sim PkgConfig::LCM)
+
 add_executable(r2d-sim sim/sim_main.cpp)
 target_compile_options(r2d-sim PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d-sim PRIVATE r2d_sim PkgConfig::LCM)
+
+# Benchmarks (Google Benchmark); they refuse to report from a Debug build.
+if(R2D_BUILD_TESTS)
+  add_executable(bench_mapper bench/bench_mapper.cpp)
+  target_compile_options(bench_mapper PRIVATE ${R2D_WARNINGS})
+  target_compile_definitions(bench_mapper PRIVATE R2D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(bench_mapper PRIVATE r2d_sim benchmark::benchmark ${OCTOMAP_LIBRARIES})
+  target_include_directories(bench_mapper SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+endif()

@@ -13,6 +13,7 @@
 
 #include "core/config.hpp"
 #include "io/status_report.hpp"
+#include "map_accuracy.hpp"
 #include "synth_log.hpp"
 
 namespace {
@@ -21,6 +22,7 @@ const char* kUsage =
     "usage: r2d-logtool synth   --config FILE --out LOG [--duration S] [--seed N]\n"
     "                           [--png] [--faults] [--force]\n"
     "       r2d-logtool summary --config FILE LOG\n"
+    "       r2d-logtool map-accuracy --config FILE LOG\n"
     "\n"
     "synth    write a deterministic input log: the rover drives straight over flat\n"
     "         ground at 0.2 m/s; depth at camera.rate, pose and chassis at 50 Hz.\n"
@@ -28,7 +30,11 @@ const char* kUsage =
     "         messages (garbage on each input channel, a NaN pose, a chassis\n"
     "         sample older than the last). Refuses to replace LOG without --force.\n"
     "summary  count the events per channel, check each r2d message decodes, and\n"
-    "         print the last status report found.\n";
+    "         print the last status report found.\n"
+    "map-accuracy  replay a simulated LOG through the elevation mapper and score\n"
+    "         it against LOG.before.r2dterrain once per second: RMSE of known\n"
+    "         cells ahead in view that the wheels have not reached, by range from\n"
+    "         the camera, over rigid ground and over all ground, with coverage.\n";
 
 int fail(const std::string& msg) {
   std::fprintf(stderr, "r2d-logtool: %s\n", msg.c_str());
@@ -140,6 +146,24 @@ int main(int argc, char** argv) {
       const r2d::SynthCounts n = r2d::write_synthetic_log(cfg, opt, out, force);
       std::printf("wrote %s: %lld depth (%s), %lld pose, %lld chassis, %lld malformed\n",
                   out.c_str(), n.depth, opt.png ? "png" : "raw", n.pose, n.chassis, n.faults);
+    } catch (const std::exception& e) {
+      return fail(e.what());
+    }
+    return 0;
+  }
+  if (cmd == "map-accuracy") {
+    if (positional.empty()) return fail("map-accuracy needs a log file");
+    try {
+      const r2d::MapAccuracy a = r2d::evaluate_map_accuracy(cfg, positional);
+      std::printf("%s: %lld snapshots\n%-12s %12s %10s %12s %10s\n", positional.c_str(),
+                  a.snapshots, "range [m]", "rigid RMSE", "coverage", "all RMSE", "cells");
+      for (int b = 0; b < r2d::MapAccuracy::kBands; ++b) {
+        std::printf("%4.1f - %-5.1f %9.2f cm %9.1f%% %9.2f cm %10lld\n",
+                    r2d::MapAccuracy::kEdges[b], r2d::MapAccuracy::kEdges[b + 1],
+                    a.rms_rigid[b] * 100, a.coverage[b] * 100, a.rms_all[b] * 100, a.cells_all[b]);
+      }
+      std::printf("rigid ground 0.5-3 m: RMSE %.2f cm, coverage %.1f%%\n", a.rms_rigid_05_3 * 100,
+                  a.coverage_05_3 * 100);
     } catch (const std::exception& e) {
       return fail(e.what());
     }

@@ -10,6 +10,7 @@ pkgs=(
   libeigen3-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   liboctomap-dev libnlopt-cxx-dev libassimp-dev
+  zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format python3
 )

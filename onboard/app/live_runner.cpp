@@ -57,7 +57,12 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
 
   proc.start(wall_utime());
   while (!g_stop) {
-    if (proc.status_due(wall_utime())) publish_status(lcm, proc, cfg.channels.status, false);
+    const int64_t now = wall_utime();
+    if (proc.status_due(now)) publish_status(lcm, proc, cfg.channels.status, false);
+    if (proc.map_due(now)) {
+      const EncodedMessage m = proc.encode_map(now);
+      lcm_publish(lcm, cfg.channels.elevation.c_str(), m.data, static_cast<unsigned>(m.size));
+    }
     // Short timeout: status stays on time and a signal is noticed promptly.
     lcm_handle_timeout(lcm, 50);
   }

@@ -28,7 +28,8 @@ struct ReplayResult {
 // Feeds every event of `in` through the process, writing status reports on
 // the log's own clock. Returns what was read.
 ReplayResult replay_events(lcm_eventlog_t* in, OnboardProcess& proc, LogWriter& out,
-                           const std::string& status_channel, status_t* final_status) {
+                           const Channels& channels, status_t* final_status) {
+  const std::string& status_channel = channels.status;
   ReplayResult res;
   int64_t now = 0;
   bool started = false;
@@ -41,6 +42,10 @@ ReplayResult replay_events(lcm_eventlog_t* in, OnboardProcess& proc, LogWriter& 
     if (proc.status_due(now)) {
       const EncodedMessage m = proc.encode_status(now, false);
       out.write_raw(status_channel, now, m.data, m.size);
+    }
+    if (proc.map_due(now)) {
+      const EncodedMessage m = proc.encode_map(now);
+      out.write_raw(channels.elevation, now, m.data, m.size);
     }
     if (!proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen))) ++res.ignored;
     ++res.events;
@@ -67,7 +72,7 @@ int run_replay(const Config& cfg, const ReplayOptions& opt) {
   ReplayResult res;
   try {
     LogWriter out(opt.output_log, opt.force);
-    res = replay_events(in, proc, out, cfg.channels.status, &final_status);
+    res = replay_events(in, proc, out, cfg.channels, &final_status);
     out.commit();
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "r2d-onboard: %s\n", e.what());

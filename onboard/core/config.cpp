@@ -150,6 +150,9 @@ Config load_config(const std::string& path) {
   c.map.resolution = r.number("map.resolution", 0.005, 1.0);
   c.map.size_cells = r.integer("map.size_cells", 16, 8192);
   c.map.pose_max_gap = r.number("map.pose_max_gap", 0.001, 10.0);
+  c.map.depth_noise_k = r.number("map.depth_noise_k", 0.0, 0.1);
+  c.map.publish_rate = r.number("map.publish_rate", 0.0, 100.0);
+  c.map.publish_cells = r.integer("map.publish_cells", 1, c.map.size_cells);
 
   c.heading_bins = r.integer("headings.bins", 1, 1024);
 

@@ -42,6 +42,9 @@ struct MapConfig {
   double resolution;
   int size_cells;
   double pose_max_gap;
+  double depth_noise_k;  // sigma_depth = k * Z^2
+  double publish_rate;   // Hz; 0 = never
+  int publish_cells;     // side of the published window, centred on the rover
 };
 
 struct Channels {

@@ -1,8 +1,10 @@
 #include "onboard_process.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace r2d {
 
@@ -13,6 +15,7 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
       validator_(ValidationLimits{cfg.onboard.max_depth_width, cfg.onboard.max_depth_height,
                                   cfg.max_depth_bytes(), cfg.max_time_jump_us()}),
       rejects_(log),
+      mapper_(cfg),
       status_period_us_(static_cast<int64_t>(std::llround(cfg.onboard.status_period * 1e6))) {
   const std::string* names[kNumInputChannels] = {&cfg.channels.depth, &cfg.channels.pose,
                                                  &cfg.channels.chassis};
@@ -31,22 +34,96 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
     status_.channels[c].channel = *names[c];
     rejects_.set_channel_name(c, names[c]->c_str());
   }
-  status_.nstages = 1;
-  status_.stage_name = {ingest_perf_.name};
-  status_.stage_last_ms.assign(1, 0.f);
-  status_.stage_max_ms.assign(1, 0.f);
-  status_.stage_runs.assign(1, 0);
+  map_perf_.name = "map";
+  status_.nstages = 2;
+  status_.stage_name = {ingest_perf_.name, map_perf_.name};
+  status_.stage_last_ms.assign(2, 0.f);
+  status_.stage_max_ms.assign(2, 0.f);
+  status_.stage_runs.assign(2, 0);
+  pending_bytes_.resize(static_cast<size_t>(cfg.max_depth_bytes()));
+  // The published map window: every array sized once.
+  const int w = cfg.map.publish_cells;
+  map_msg_.resolution = cfg.map.resolution;
+  map_msg_.rows = map_msg_.cols = w;
+  map_msg_.ncells = w * w;
+  map_msg_.height.assign(static_cast<size_t>(w) * w, 0.f);
+  map_msg_.height_std.assign(static_cast<size_t>(w) * w, 0.f);
+  map_msg_.count.assign(static_cast<size_t>(w) * w, 0);
+  map_buf_.resize(static_cast<size_t>(map_msg_.getEncodedSize()));
+  if (cfg.map.publish_rate > 0) {
+    map_period_us_ = static_cast<int64_t>(std::llround(1e6 / cfg.map.publish_rate));
+  }
   status_buf_.resize(static_cast<size_t>(status_.getEncodedSize()));
   status_.heap_bytes = static_cast<int64_t>(preallocated_bytes());
 }
 
 size_t OnboardProcess::preallocated_bytes() const {
-  return decoder_.reserved_bytes() + status_buf_.capacity() + sizeof(*this);
+  return decoder_.reserved_bytes() + status_buf_.capacity() + sizeof(*this) + mapper_.bytes() +
+         pending_bytes_.capacity() + map_buf_.capacity() +
+         map_msg_.height.capacity() * (2 * sizeof(float) + sizeof(int16_t));
 }
 
 void OnboardProcess::start(int64_t now_utime) {
   start_utime_ = now_utime;
   next_status_utime_ = now_utime;
+  next_map_utime_ = now_utime;
+}
+
+void OnboardProcess::on_pose(const PoseSample& p) {
+  mapper_.add_pose(p);
+  last_pose_utime_ = p.utime;
+  if (has_pending_ && pending_.utime <= p.utime) {
+    has_pending_ = false;
+    fuse(pending_);
+  }
+}
+
+void OnboardProcess::on_depth(const DepthFrameView& f) {
+  if (f.utime > last_pose_utime_) {
+    // The pose after this frame is still on its way: hold the frame.
+    if (has_pending_) ++frames_superseded_;
+    std::memcpy(pending_bytes_.data(), f.data, f.nbytes);
+    pending_ = f;
+    pending_.data = pending_bytes_.data();
+    has_pending_ = true;
+    return;
+  }
+  fuse(f);
+}
+
+void OnboardProcess::fuse(const DepthFrameView& f) {
+  ScopedTimer timer(map_perf_);
+  switch (mapper_.add_frame(f)) {
+    case FrameResult::kFused:
+      ++frames_fused_;
+      last_fused_utime_ = f.utime;
+      break;
+    case FrameResult::kNoPose: ++frames_no_pose_; break;
+    case FrameResult::kBadImage: ++frames_bad_image_; break;
+  }
+}
+
+EncodedMessage OnboardProcess::encode_map(int64_t now_utime) {
+  const ElevationGrid& g = mapper_.grid();
+  const int w = cfg_.map.publish_cells;
+  const int64_t gx0 = g.origin_gx() + (g.size() - w) / 2, gy0 = g.origin_gy() + (g.size() - w) / 2;
+  map_msg_.utime = last_fused_utime_;
+  map_msg_.origin_x = static_cast<double>(gx0) * g.resolution();
+  map_msg_.origin_y = static_cast<double>(gy0) * g.resolution();
+  for (int r = 0; r < w; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const size_t i = g.index(gx0 + c, gy0 + r);
+      const size_t o = static_cast<size_t>(r) * w + c;
+      const bool known = g.known(i);
+      map_msg_.height[o] = known ? g.height(i) : std::numeric_limits<float>::quiet_NaN();
+      map_msg_.height_std[o] =
+          known ? std::sqrt(g.variance(i)) : std::numeric_limits<float>::quiet_NaN();
+      map_msg_.count[o] = static_cast<int16_t>(std::min<int>(g.count(i), 32767));
+    }
+  }
+  while (next_map_utime_ <= now_utime) next_map_utime_ += map_period_us_;
+  const int n = map_msg_.encode(map_buf_.data(), 0, static_cast<int>(map_buf_.size()));
+  return EncodedMessage{map_buf_.data(), n < 0 ? 0 : static_cast<size_t>(n)};
 }
 
 int OnboardProcess::channel_index(const char* channel) const {
@@ -67,31 +144,31 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len) {
   return true;
 }
 
+template <typename Sample>
+Reason OnboardProcess::validate(int ch, Reason decoded, const Sample& s) {
+  const Reason r = decoded == Reason::kAccepted ? validator_.check(s) : decoded;
+  if (r == Reason::kAccepted)
+    counters_[ch].accepted_at(s.utime, validator_.limits().max_time_jump_us);
+  return r;
+}
+
 Reason OnboardProcess::ingest(int ch, const void* data, size_t len) {
   switch (ch) {
     case kDepthChannel: {
       DepthFrameView f;
-      Reason r = decoder_.decode_depth(data, len, &f);
-      if (r == Reason::kAccepted) r = validator_.check(f);
-      if (r == Reason::kAccepted)
-        counters_[ch].accepted_at(f.utime, validator_.limits().max_time_jump_us);
+      const Reason r = validate(ch, decoder_.decode_depth(data, len, &f), f);
+      if (r == Reason::kAccepted) on_depth(f);
       return r;
     }
     case kPoseChannel: {
       PoseSample p;
-      Reason r = decoder_.decode_pose(data, len, &p);
-      if (r == Reason::kAccepted) r = validator_.check(p);
-      if (r == Reason::kAccepted)
-        counters_[ch].accepted_at(p.utime, validator_.limits().max_time_jump_us);
+      const Reason r = validate(ch, decoder_.decode_pose(data, len, &p), p);
+      if (r == Reason::kAccepted) on_pose(p);
       return r;
     }
     default: {
       ChassisSample c;
-      Reason r = decoder_.decode_chassis(data, len, &c);
-      if (r == Reason::kAccepted) r = validator_.check(c);
-      if (r == Reason::kAccepted)
-        counters_[ch].accepted_at(c.utime, validator_.limits().max_time_jump_us);
-      return r;
+      return validate(ch, decoder_.decode_chassis(data, len, &c), c);
     }
   }
 }
@@ -114,7 +191,16 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.stage_last_ms[0] = timings ? static_cast<float>(ingest_perf_.last_ms) : 0.f;
   status_.stage_max_ms[0] = timings ? static_cast<float>(ingest_perf_.max_ms) : 0.f;
   status_.stage_runs[0] = ingest_perf_.runs;
+  status_.stage_last_ms[1] = timings ? static_cast<float>(map_perf_.last_ms) : 0.f;
+  status_.stage_max_ms[1] = timings ? static_cast<float>(map_perf_.max_ms) : 0.f;
+  status_.stage_runs[1] = map_perf_.runs;
+  status_.frames_fused = frames_fused_;
+  status_.frames_no_pose = frames_no_pose_;
+  status_.frames_superseded = frames_superseded_;
+  status_.frames_bad_image = frames_bad_image_;
+  status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
   ingest_perf_.reset_interval();
+  map_perf_.reset_interval();
   rejects_.close_interval();
 
   const int n = status_.encode(status_buf_.data(), 0, static_cast<int>(status_buf_.size()));

@@ -6,11 +6,13 @@
 
 #include <array>
 #include <cstdio>
+#include <r2d/elevation_map_t.hpp>
 #include <r2d/status_t.hpp>
 #include <vector>
 
 #include "core/config.hpp"
 #include "core/input_validator.hpp"
+#include "core/mapping/elevation_mapper.hpp"
 #include "core/perf_counter.hpp"
 #include "core/reject_log.hpp"
 #include "message_decoder.hpp"
@@ -42,6 +44,16 @@ class OnboardProcess {
   // Encodes a report for time now and schedules the next one.
   EncodedMessage encode_status(int64_t now_utime, bool final_report);
 
+  // The elevation map window around the rover, at map.publish_rate.
+  bool map_due(int64_t now_utime) const {
+    return map_period_us_ > 0 && frames_fused_ > 0 && now_utime >= next_map_utime_;
+  }
+  EncodedMessage encode_map(int64_t now_utime);
+  const ElevationMapper& mapper() const { return mapper_; }
+  int64_t frames_fused() const { return frames_fused_; }
+  int64_t frames_no_pose() const { return frames_no_pose_; }
+  int64_t frames_superseded() const { return frames_superseded_; }
+
   const ChannelCounters& counters(InputChannel c) const { return counters_[c]; }
   const PerfCounter& ingest_perf() const { return ingest_perf_; }
   const Config& config() const { return cfg_; }
@@ -50,6 +62,11 @@ class OnboardProcess {
  private:
   int channel_index(const char* channel) const;
   Reason ingest(int ch, const void* data, size_t len);
+  template <typename Sample>
+  Reason validate(int ch, Reason decoded, const Sample& s);
+  void on_depth(const DepthFrameView& f);
+  void on_pose(const PoseSample& p);
+  void fuse(const DepthFrameView& f);
 
   const Config& cfg_;
   const int8_t mode_;
@@ -57,7 +74,18 @@ class OnboardProcess {
   InputValidator validator_;
   std::array<ChannelCounters, kNumInputChannels> counters_{};
   RejectLog rejects_;
-  PerfCounter ingest_perf_;
+  PerfCounter ingest_perf_, map_perf_;
+  ElevationMapper mapper_;
+  // A frame that arrived before the pose that follows it in time waits in
+  // this one slot; a newer frame replaces it (counted as superseded).
+  std::vector<uint8_t> pending_bytes_;
+  DepthFrameView pending_{};
+  bool has_pending_ = false;
+  int64_t last_pose_utime_ = 0;
+  int64_t frames_fused_ = 0, frames_no_pose_ = 0, frames_superseded_ = 0, frames_bad_image_ = 0;
+  elevation_map_t map_msg_;
+  std::vector<uint8_t> map_buf_;
+  int64_t next_map_utime_ = 0, map_period_us_ = 0, last_fused_utime_ = 0;
   int64_t start_utime_ = 0;
   int64_t next_status_utime_ = 0;
   int64_t status_period_us_;

@@ -34,6 +34,13 @@ void print_status_table(const status_t& s, std::FILE* out) {
                    s.stage_last_ms[i], s.stage_max_ms[i]);
     }
   }
+  std::fprintf(out,
+               "map: %lld frames fused, %lld without a bracketing pose, %lld superseded, %lld "
+               "undecodable; %lld cells known\n",
+               static_cast<long long>(s.frames_fused), static_cast<long long>(s.frames_no_pose),
+               static_cast<long long>(s.frames_superseded),
+               static_cast<long long>(s.frames_bad_image),
+               static_cast<long long>(s.map_cells_known));
   std::fprintf(out, "preallocated %lld bytes, queue drops %lld%s\n",
                static_cast<long long>(s.heap_bytes), static_cast<long long>(s.queue_dropped),
                s.shutting_down ? ", final report" : "");

@@ -1,0 +1,77 @@
+// A rover-centred square grid of terrain heights in fixed memory, as a
+// circular buffer: moving it shifts an integer start index and clears only
+// the strips that enter; nothing is ever copied. Cells are addressed by
+// global integer indices (floor(x / resolution)), so an index stays valid
+// however far the map moves. Unknown cells are explicit (count 0).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace r2d {
+
+class ElevationGrid {
+ public:
+  ElevationGrid(double resolution, int size);
+
+  // Bytes of storage for a grid of size x size cells.
+  static size_t bytes_for(int size) {
+    return static_cast<size_t>(size) * static_cast<size_t>(size) * kBytesPerCell;
+  }
+  static constexpr size_t kBytesPerCell =
+      2 * sizeof(float) + sizeof(uint16_t) + sizeof(uint8_t) + sizeof(int64_t);
+
+  // Centres the window on (x, y), clearing the cells that enter it.
+  void recenter(double x, double y);
+
+  double resolution() const { return res_; }
+  int size() const { return n_; }
+  int64_t gx_of(double x) const { return static_cast<int64_t>(std::floor(x / res_)); }
+  int64_t gy_of(double y) const { return static_cast<int64_t>(std::floor(y / res_)); }
+  int64_t origin_gx() const { return ox_; }  // first column of the window
+  int64_t origin_gy() const { return oy_; }
+  bool inside(int64_t gx, int64_t gy) const {
+    return gx >= ox_ && gy >= oy_ && gx < ox_ + n_ && gy < oy_ + n_;
+  }
+  // Storage index of an inside cell.
+  size_t index(int64_t gx, int64_t gy) const {
+    return static_cast<size_t>(wrap(gy)) * static_cast<size_t>(n_) + static_cast<size_t>(wrap(gx));
+  }
+
+  bool known(size_t i) const { return count_[i] > 0; }
+  float height(size_t i) const { return height_[i]; }
+  float variance(size_t i) const { return var_[i]; }
+  uint16_t count(size_t i) const { return count_[i]; }
+  int64_t last_update(size_t i) const { return last_[i]; }
+  // NaN when outside the window or unknown.
+  float height_at(double x, double y) const;
+
+  // One measurement (height z with variance v) of a cell: a 1-D Kalman
+  // update, gated at `gate` standard deviations. A cell whose measurements
+  // disagree `reset_after` times in a row is re-initialised from the latest:
+  // the terrain there changed, or the old estimate was wrong.
+  // Returns false when the measurement was gated out.
+  bool fuse(size_t i, float z, float v, int64_t utime, float gate, int reset_after, float min_var);
+
+  size_t cells_known() const;
+
+ private:
+  int64_t wrap(int64_t g) const {
+    const int64_t m = g % n_;
+    return m < 0 ? m + n_ : m;
+  }
+  void clear_column(int64_t gx);
+  void clear_row(int64_t gy);
+  void clear_cell(size_t i);
+
+  double res_;
+  int n_;
+  int64_t ox_ = 0, oy_ = 0;
+  std::vector<float> height_, var_;
+  std::vector<uint16_t> count_;
+  std::vector<uint8_t> outliers_;
+  std::vector<int64_t> last_;
+};
+
+}  // namespace r2d

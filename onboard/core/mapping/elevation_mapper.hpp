@@ -1,0 +1,71 @@
+// Depth frames to the elevation grid in one pass: pose interpolated to the
+// frame's time, a per-pixel ray table (rebuilt only when the intrinsics
+// change), world points binned per cell, then one gated Kalman update per
+// touched cell. Every buffer is sized at construction; a frame allocates
+// nothing.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/inputs.hpp"
+#include "depth_image.hpp"
+#include "elevation_grid.hpp"
+#include "pose_buffer.hpp"
+
+namespace r2d {
+
+struct MapperParams {
+  float gate = 3.0f;           // Mahalanobis gate of a cell update
+  int reset_after = 3;         // disagreeing frames before a cell is re-initialised
+  float min_std = 0.003f;      // m, floor of a cell's standard deviation
+  size_t pose_capacity = 512;  // poses kept for interpolation (~10 s at 50 Hz)
+};
+
+enum class FrameResult { kFused, kNoPose, kBadImage };
+
+struct FrameStats {
+  int pixels = 0;  // with a return in range
+  int cells = 0;   // touched
+  int gated = 0;   // cell updates refused by the gate
+  double ms = 0;   // processing time
+};
+
+class ElevationMapper {
+ public:
+  ElevationMapper(const Config& cfg, const MapperParams& p = MapperParams{});
+
+  void add_pose(const PoseSample& p) { poses_.push(p); }
+  FrameResult add_frame(const DepthFrameView& f, FrameStats* stats = nullptr);
+
+  const ElevationGrid& grid() const { return grid_; }
+  // Bytes allocated at start-up: grid + scratch + decoder + ray table + poses.
+  size_t bytes() const;
+  const char* last_error() const { return decoder_.error(); }
+
+ private:
+  void build_rays(const DepthFrameView& f);
+
+  Config cfg_;
+  MapperParams p_;
+  Eigen::Isometry3d optical_to_body_;
+  PoseBuffer poses_;
+  DepthImageDecoder decoder_;
+  ElevationGrid grid_;
+  // Ray table (optical frame, z = 1) for the current intrinsics.
+  std::vector<float> ray_x_, ray_y_;
+  int ray_w_ = 0, ray_h_ = 0;
+  double ray_fx_ = 0, ray_fy_ = 0, ray_cx_ = 0, ray_cy_ = 0;
+  // Per-frame binning, indexed by grid storage index; one struct per cell
+  // so that a point touches one cache line.
+  struct Bin {
+    float sum_z = 0, sum_var = 0;
+    uint32_t n = 0;
+  };
+  std::vector<Bin> bins_;
+  std::vector<uint32_t> touched_;
+  size_t n_touched_ = 0;
+};
+
+}  // namespace r2d

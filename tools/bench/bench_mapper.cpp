@@ -1,0 +1,143 @@
+// Mapper speed per 640x480 frame, side by side with (a) the floor: plain
+// max-height binning of the same frame's already-projected points, and
+// (b) OctoMap insertPointCloud of the same points at the map resolution.
+#include <benchmark/benchmark.h>
+#include <octomap/octomap.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "core/camera_model.hpp"
+#include "core/config.hpp"
+#include "core/mapping/elevation_mapper.hpp"
+#include "core/rocker_bogie.hpp"
+#include "io/depth_frame_codec.hpp"
+#include "sim/depth_renderer.hpp"
+#include "sim/scenario.hpp"
+#include "sim/terrain_gen.hpp"
+
+namespace {
+
+struct Fixture {
+  r2d::Config cfg;
+  r2d::depth_frame_t raw, png;
+  std::vector<float> pts;  // x, y, z of the frame's world points
+  Eigen::Vector3d origin;
+  Fixture() {
+    cfg = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
+    r2d::sim::ScenarioSpec s = r2d::sim::preset_scenario("validate", 1);
+    auto world = r2d::sim::generate_world(s);
+    r2d::sim::DepthRenderer ren(cfg.camera, s.sensors, 2);
+    ren.update_surface(world->surface());
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    body.translation() = Eigen::Vector3d(1.0, 1.3, world->height(1.0, 1.3) + 0.22);
+    const Eigen::Isometry3d cam = body * r2d::optical_to_body(cfg.camera);
+    origin = cam.translation();
+    std::vector<uint16_t> px;
+    ren.render(cam, 1, &px);
+    r2d::encode_depth_frame(cfg.camera, 1'000'000, px, false, &raw);
+    r2d::encode_depth_frame(cfg.camera, 1'000'000, px, true, &png);
+    const auto& c = cfg.camera;
+    for (int v = 0; v < c.height; ++v) {
+      for (int u = 0; u < c.width; ++u) {
+        const uint16_t d = px[static_cast<size_t>(v) * c.width + u];
+        if (d == 0) continue;
+        const Eigen::Vector3d p =
+            cam * (d * c.metres_per_unit * r2d::optical_ray(u, v, c.fx, c.fy, c.cx, c.cy));
+        pts.insert(pts.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
+                               static_cast<float>(p.z())});
+      }
+    }
+  }
+};
+
+const Fixture& fx() {
+  static const Fixture f;
+  return f;
+}
+
+r2d::DepthFrameView view(const r2d::depth_frame_t& f, int64_t utime) {
+  return r2d::DepthFrameView{utime,      f.width,       f.height,     f.fx,
+                             f.fy,       f.cx,          f.cy,         f.metres_per_unit,
+                             f.encoding, f.data.data(), f.data.size()};
+}
+
+void run_mapper(benchmark::State& state, const r2d::depth_frame_t& frame) {
+  const Fixture& f = fx();
+  r2d::ElevationMapper m(f.cfg);
+  r2d::PoseSample p{};
+  p.position[0] = 1.0;
+  p.position[1] = 1.3;
+  p.position[2] = f.origin.z() - 0.7;
+  p.orientation[0] = 1;
+  int64_t t = 1'000'000;
+  for (auto _ : state) {
+    p.utime = t;
+    m.add_pose(p);
+    benchmark::DoNotOptimize(m.add_frame(view(frame, t)));
+    t += 33'333;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["points"] = static_cast<double>(f.pts.size() / 3);
+}
+
+void BM_MapperFrame(benchmark::State& state) { run_mapper(state, fx().raw); }
+void BM_MapperFramePng(benchmark::State& state) { run_mapper(state, fx().png); }
+
+// The floor: max-height binning of points already in the world frame.
+void BM_BinningFloor(benchmark::State& state) {
+  const Fixture& f = fx();
+  const int n = f.cfg.map.size_cells;
+  const float inv = static_cast<float>(1.0 / f.cfg.map.resolution);
+  const float half = 0.5f * static_cast<float>(n) / inv;
+  const float x0 = 1.0f - half, y0 = 1.3f - half;
+  std::vector<float> grid(static_cast<size_t>(n) * n);
+  for (auto _ : state) {
+    std::fill(grid.begin(), grid.end(), -1e30f);
+    for (size_t i = 0; i < f.pts.size(); i += 3) {
+      const int gx = static_cast<int>((f.pts[i] - x0) * inv),
+                gy = static_cast<int>((f.pts[i + 1] - y0) * inv);
+      if (gx < 0 || gy < 0 || gx >= n || gy >= n) continue;
+      float& c = grid[static_cast<size_t>(gy) * n + gx];
+      c = std::max(c, f.pts[i + 2]);
+    }
+    benchmark::DoNotOptimize(grid.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_OctoMapInsert(benchmark::State& state) {
+  const Fixture& f = fx();
+  octomap::Pointcloud cloud;
+  for (size_t i = 0; i < f.pts.size(); i += 3)
+    cloud.push_back(f.pts[i], f.pts[i + 1], f.pts[i + 2]);
+  const octomap::point3d origin(static_cast<float>(f.origin.x()), static_cast<float>(f.origin.y()),
+                                static_cast<float>(f.origin.z()));
+  for (auto _ : state) {
+    octomap::OcTree tree(f.cfg.map.resolution);
+    tree.insertPointCloud(cloud, origin);
+    benchmark::DoNotOptimize(tree.size());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+}  // namespace
+
+BENCHMARK(BM_MapperFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MapperFramePng)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BinningFloor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OctoMapInsert)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+int main(int argc, char** argv) {
+#ifndef NDEBUG
+  std::fprintf(stderr,
+               "bench_mapper: refusing to report from a build without NDEBUG (Debug); "
+               "build with CMAKE_BUILD_TYPE=Release\n");
+  return 1;
+#endif
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,140 @@
+#include "map_accuracy.hpp"
+
+#include <lcm/eventlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <r2d/pose_t.hpp>
+#include <stdexcept>
+
+#include "core/camera_model.hpp"
+#include "io/onboard_process.hpp"
+#include "sim/terrain.hpp"
+#include "sim/terrain_io.hpp"
+
+namespace r2d {
+
+namespace {
+
+struct Acc {
+  double s2 = 0;
+  long long n = 0, seen = 0, all = 0;
+};
+
+bool rigid(uint8_t m) {
+  const auto mat = static_cast<sim::Material>(m);
+  return mat == sim::Material::kBedrock || mat == sim::Material::kCompactSoil ||
+         mat == sim::Material::kStableRock;
+}
+
+}  // namespace
+
+MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
+  const sim::TerrainSnapshot before = sim::load_terrain(log + ".before.r2dterrain");
+  const sim::TerrainSnapshot after = sim::load_terrain(log + ".after.r2dterrain");
+  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
+  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr);
+  const ElevationGrid& g = proc.mapper().grid();
+  const sim::GridSpec& fs = before.spec;
+  const int sub = std::max(1, static_cast<int>(std::lround(g.resolution() / fs.resolution)));
+  std::array<Acc, MapAccuracy::kBands> rig{}, all{};
+  int64_t next_eval = 0;
+  pose_t last_pose{};
+  bool have_pose = false;
+  MapAccuracy out;
+  const Eigen::Isometry3d cam_in_body = optical_to_body(cfg.camera);
+  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
+    proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen));
+    if (cfg.channels.pose == ev->channel && last_pose.decode(ev->data, 0, ev->datalen) > 0)
+      have_pose = true;
+    const int64_t t = ev->timestamp;
+    lcm_eventlog_free_event(ev);
+    if (!have_pose || proc.frames_fused() == 0) continue;
+    if (next_eval == 0) next_eval = t;
+    if (t < next_eval) continue;
+    next_eval += 1'000'000;
+    ++out.snapshots;
+    // Camera position and heading from the (noisy) pose the rover itself has.
+    const Eigen::Quaterniond q(last_pose.orientation[0], last_pose.orientation[1],
+                               last_pose.orientation[2], last_pose.orientation[3]);
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    body.linear() = q.normalized().toRotationMatrix();
+    body.translation() =
+        Eigen::Vector3d(last_pose.position[0], last_pose.position[1], last_pose.position[2]);
+    const Eigen::Isometry3d world_to_optical = (body * cam_in_body).inverse();
+    const Eigen::Vector3d cam = (body * cam_in_body).translation();
+    const CameraConfig& k = cfg.camera;
+    for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy) {
+      for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
+        const double cx = (static_cast<double>(gx) + 0.5) * g.resolution();
+        const double cy = (static_cast<double>(gy) + 0.5) * g.resolution();
+        const double dx = cx - cam.x(), dy = cy - cam.y();
+        const double r = std::hypot(dx, dy);
+        if (r < MapAccuracy::kEdges[0] || r >= MapAccuracy::kEdges[MapAccuracy::kBands]) continue;
+        // In view: the cell centre (at the terrain's height) projects into the image.
+        const Eigen::Vector3d pc =
+            world_to_optical *
+            Eigen::Vector3d(cx, cy,
+                            before.height[fs.index(std::clamp(fs.i_of(cx), 0, fs.nx - 1),
+                                                   std::clamp(fs.j_of(cy), 0, fs.ny - 1))]);
+        if (pc.z() <= 0) continue;
+        const double u = k.fx * pc.x() / pc.z() + k.cx, v = k.fy * pc.y() / pc.z() + k.cy;
+        if (u < 0 || v < 0 || u >= k.width || v >= k.height) continue;
+        int band = 0;
+        while (r >= MapAccuracy::kEdges[band + 1]) ++band;
+        // Truth: the mean of the fine cells inside this cell, before the
+        // traverse; cells that changed during it (ruts, moved rocks) are
+        // left out, since the wheels reached them.
+        const int i0 = fs.i_of(static_cast<double>(gx) * g.resolution() + 0.5 * fs.resolution);
+        const int j0 = fs.j_of(static_cast<double>(gy) * g.resolution() + 0.5 * fs.resolution);
+        double sum = 0;
+        int n = 0;
+        bool changed = false, all_rigid = true;
+        for (int j = j0; j < j0 + sub; ++j) {
+          for (int i = i0; i < i0 + sub; ++i) {
+            if (!fs.inside(i, j)) continue;
+            const size_t c = fs.index(i, j);
+            sum += before.height[c];
+            changed |= std::fabs(after.height[c] - before.height[c]) > 0.002f;
+            all_rigid &= rigid(before.material[c]);
+            ++n;
+          }
+        }
+        if (n == 0 || changed) continue;
+        const size_t cell = g.index(gx, gy);
+        Acc& a = all[band];
+        ++a.all;
+        if (all_rigid) ++rig[band].all;
+        if (!g.known(cell)) continue;
+        const double e = g.height(cell) - sum / n;
+        a.s2 += e * e;
+        ++a.n;
+        if (all_rigid) {
+          rig[band].s2 += e * e;
+          ++rig[band].n;
+        }
+      }
+    }
+  }
+  lcm_eventlog_destroy(in);
+  double s2 = 0, n = 0, seen_all = 0;
+  for (int b = 0; b < MapAccuracy::kBands; ++b) {
+    out.rms_rigid[b] = rig[b].n ? std::sqrt(rig[b].s2 / static_cast<double>(rig[b].n)) : NAN;
+    out.rms_all[b] = all[b].n ? std::sqrt(all[b].s2 / static_cast<double>(all[b].n)) : NAN;
+    out.coverage[b] =
+        rig[b].all ? static_cast<double>(rig[b].n) / static_cast<double>(rig[b].all) : 0;
+    out.cells_rigid[b] = rig[b].n;
+    out.cells_all[b] = all[b].n;
+    if (b < 3) {
+      s2 += rig[b].s2;
+      n += static_cast<double>(rig[b].n);
+      seen_all += static_cast<double>(rig[b].all);
+    }
+  }
+  out.rms_rigid_05_3 = n > 0 ? std::sqrt(s2 / n) : NAN;
+  out.coverage_05_3 = seen_all > 0 ? n / seen_all : 0;
+  return out;
+}
+
+}  // namespace r2d

@@ -1,0 +1,28 @@
+// Elevation-map accuracy against simulator truth: replays a log through the
+// onboard process and, once per second of log time, scores the grid's known
+// cells ahead of the rover - cells the wheels have not reached, so only
+// frames seen before the wheels got there contribute - against the true
+// terrain before the traverse.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "core/config.hpp"
+
+namespace r2d {
+
+struct MapAccuracy {
+  static constexpr int kBands = 4;
+  static constexpr double kEdges[kBands + 1] = {0.5, 1.0, 2.0, 3.0, 4.5};  // m from the camera
+  std::array<double, kBands> rms_rigid{}, rms_all{};
+  std::array<double, kBands> coverage{};  // known / all rigid cells in view
+  std::array<long long, kBands> cells_rigid{}, cells_all{};
+  double rms_rigid_05_3 = 0, coverage_05_3 = 0;
+  long long snapshots = 0;
+};
+
+// Throws std::runtime_error if the log or its terrain files cannot be read.
+MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log);
+
+}  // namespace r2d
