@@ -1,9 +1,12 @@
 // r2d-sim as a user runs it: deterministic logs, truth that agrees with
 // physics on a flat rigid plane, and logs that r2d-onboard accepts whole,
 // in-process and live through the real lcm-logplayer.
+#include <assimp/scene.h>
 #include <gtest/gtest.h>
+#include <octomap/octomap.h>
 #include <unistd.h>
 
+#include <assimp/Importer.hpp>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -19,6 +22,7 @@
 #include "core/config.hpp"
 #include "core/rocker_bogie.hpp"
 #include "map_accuracy.hpp"
+#include "map_export.hpp"
 #include "sim/scenario.hpp"
 #include "sim/terrain_io.hpp"
 #include "support/log_reader.hpp"
@@ -340,4 +344,36 @@ TEST(SimLogs, MapAccuracyOnRigidGroundAhead) {
   EXPECT_LE(a.rms_rigid_05_3, 0.015);
   EXPECT_GT(a.coverage_05_3, 0.95);
   EXPECT_GT(a.cells_rigid[1], 1000);
+}
+
+TEST(SimLogs, ExportsOpenInTheirOwnTools) {
+  ASSERT_EQ(tiny().rc, 0);
+  const r2d::Config cfg = r2d::load_config(tiny().log + ".config.yaml");
+  const std::string dir = r2d::test::make_temp_dir("export");
+  r2d::ExportOptions opt;
+  opt.octomap = dir + "/traverse.bt";
+  opt.png = dir + "/elevation.png";
+  opt.mesh = dir + "/elevation.ply";
+  const r2d::ExportReport rep = r2d::export_map(cfg, tiny().log, opt);
+  EXPECT_GT(rep.frames, 40);
+  // OctoMap reads its own file back.
+  octomap::OcTree tree(0.1);
+  ASSERT_TRUE(tree.readBinary(opt.octomap));
+  EXPECT_DOUBLE_EQ(tree.getResolution(), cfg.map.resolution);
+  EXPECT_EQ(tree.size(), rep.octomap_nodes);
+  EXPECT_GT(tree.size(), 1000u);
+  // The PNG decodes at the reported size.
+  const cv::Mat img = cv::imread(opt.png);
+  EXPECT_EQ(img.cols, rep.png_width);
+  EXPECT_EQ(img.rows, rep.png_height);
+  // assimp reads the mesh: one vertex per mapped cell, the triangles between.
+  Assimp::Importer imp;
+  const aiScene* s = imp.ReadFile(opt.mesh, 0);
+  ASSERT_NE(s, nullptr) << imp.GetErrorString();
+  ASSERT_EQ(s->mNumMeshes, 1u);
+  EXPECT_EQ(s->mMeshes[0]->mNumVertices, rep.mesh_vertices);
+  EXPECT_EQ(s->mMeshes[0]->mNumFaces, rep.mesh_faces);
+  EXPECT_EQ(rep.mesh_vertices, rep.mosaic_cells);
+  // Existing files are kept unless forced.
+  EXPECT_THROW(r2d::export_map(cfg, tiny().log, opt), std::runtime_error);
 }

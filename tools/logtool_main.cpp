@@ -14,6 +14,7 @@
 #include "core/config.hpp"
 #include "io/status_report.hpp"
 #include "map_accuracy.hpp"
+#include "map_export.hpp"
 #include "synth_log.hpp"
 
 namespace {
@@ -23,6 +24,8 @@ const char* kUsage =
     "                           [--png] [--faults] [--force]\n"
     "       r2d-logtool summary --config FILE LOG\n"
     "       r2d-logtool map-accuracy --config FILE LOG\n"
+    "       r2d-logtool export --config FILE LOG [--octomap F.bt] [--png F.png]\n"
+    "                          [--mesh F.ply|F.obj|F.stl] [--force]\n"
     "\n"
     "synth    write a deterministic input log: the rover drives straight over flat\n"
     "         ground at 0.2 m/s; depth at camera.rate, pose and chassis at 50 Hz.\n"
@@ -34,7 +37,10 @@ const char* kUsage =
     "map-accuracy  replay a simulated LOG through the elevation mapper and score\n"
     "         it against LOG.before.r2dterrain once per second: RMSE of known\n"
     "         cells ahead in view that the wheels have not reached, by range from\n"
-    "         the camera, over rigid ground and over all ground, with coverage.\n";
+    "         the camera, over rigid ground and over all ground, with coverage.\n"
+    "export   replay LOG through the onboard mapper and write the traverse as an\n"
+    "         OctoMap (octovis), a colour-mapped elevation PNG with scale bars, and\n"
+    "         a mesh (assimp, format by extension) for MeshLab or Blender.\n";
 
 int fail(const std::string& msg) {
   std::fprintf(stderr, "r2d-logtool: %s\n", msg.c_str());
@@ -101,6 +107,7 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   std::string config_path, out, positional;
+  r2d::ExportOptions ex;
   r2d::SynthOptions opt;
   bool force = false;
   for (int i = 2; i < argc; ++i) {
@@ -114,6 +121,12 @@ int main(int argc, char** argv) {
       opt.duration_s = std::atof(argv[++i]);
     } else if (a == "--seed" && has_value) {
       opt.seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--png" && cmd == "export" && has_value) {
+      ex.png = argv[++i];
+    } else if (a == "--octomap" && has_value) {
+      ex.octomap = argv[++i];
+    } else if (a == "--mesh" && has_value) {
+      ex.mesh = argv[++i];
     } else if (a == "--png") {
       opt.png = true;
     } else if (a == "--faults") {
@@ -146,6 +159,32 @@ int main(int argc, char** argv) {
       const r2d::SynthCounts n = r2d::write_synthetic_log(cfg, opt, out, force);
       std::printf("wrote %s: %lld depth (%s), %lld pose, %lld chassis, %lld malformed\n",
                   out.c_str(), n.depth, opt.png ? "png" : "raw", n.pose, n.chassis, n.faults);
+    } catch (const std::exception& e) {
+      return fail(e.what());
+    }
+    return 0;
+  }
+  if (cmd == "export") {
+    if (positional.empty()) return fail("export needs a log file");
+    if (ex.octomap.empty() && ex.png.empty() && ex.mesh.empty())
+      return fail("export needs --octomap, --png or --mesh");
+    ex.force = force;
+    try {
+      const r2d::ExportReport r = r2d::export_map(cfg, positional, ex);
+      std::printf("%lld frames mapped, %zu cells in the traverse mosaic\n", r.frames,
+                  r.mosaic_cells);
+      if (!ex.octomap.empty()) {
+        std::printf("octomap %s: %zu nodes from %lld frames\n", ex.octomap.c_str(), r.octomap_nodes,
+                    r.octomap_frames);
+      }
+      if (!ex.png.empty()) {
+        std::printf("png %s: %d x %d px, heights %.2f .. %.2f m\n", ex.png.c_str(), r.png_width,
+                    r.png_height, r.min_height, r.max_height);
+      }
+      if (!ex.mesh.empty()) {
+        std::printf("mesh %s: %zu vertices, %zu triangles\n", ex.mesh.c_str(), r.mesh_vertices,
+                    r.mesh_faces);
+      }
     } catch (const std::exception& e) {
       return fail(e.what());
     }

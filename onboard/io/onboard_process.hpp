@@ -50,6 +50,8 @@ class OnboardProcess {
   }
   EncodedMessage encode_map(int64_t now_utime);
   const ElevationMapper& mapper() const { return mapper_; }
+  // For ground-station tools that also want the frames' points.
+  ElevationMapper& mapper_for_export() { return mapper_; }
   int64_t frames_fused() const { return frames_fused_; }
   int64_t frames_no_pose() const { return frames_no_pose_; }
   int64_t frames_superseded() const { return frames_superseded_; }

@@ -46,6 +46,29 @@ void ElevationMapper::build_rays(const DepthFrameView& f) {
   ray_cy_ = f.cy;
 }
 
+bool ElevationMapper::world_points(const DepthFrameView& f, int stride, std::vector<float>* xyz,
+                                   Eigen::Vector3d* camera) {
+  RigidPose pose;
+  const int64_t max_gap = static_cast<int64_t>(cfg_.map.pose_max_gap * 1e6);
+  if (!poses_.interpolate(f.utime, max_gap, &pose) || !decoder_.decode(f)) return false;
+  Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+  body.linear() = pose.orientation.toRotationMatrix();
+  body.translation() = pose.position;
+  const Eigen::Isometry3d cam = body * optical_to_body_;
+  *camera = cam.translation();
+  xyz->clear();
+  for (int v = 0; v < f.height; v += stride) {
+    for (int u = 0; u < f.width; u += stride) {
+      const double d = decoder_.counts()[static_cast<size_t>(v) * f.width + u] * f.metres_per_unit;
+      if (!(d >= cfg_.camera.min_range && d <= cfg_.camera.max_range)) continue;
+      const Eigen::Vector3d p = cam * (d * optical_ray(u, v, f.fx, f.fy, f.cx, f.cy));
+      xyz->insert(xyz->end(), {static_cast<float>(p.x()), static_cast<float>(p.y()),
+                               static_cast<float>(p.z())});
+    }
+  }
+  return true;
+}
+
 FrameResult ElevationMapper::add_frame(const DepthFrameView& f, FrameStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   RigidPose pose;

@@ -40,6 +40,13 @@ class ElevationMapper {
   FrameResult add_frame(const DepthFrameView& f, FrameStats* stats = nullptr);
 
   const ElevationGrid& grid() const { return grid_; }
+
+  // World points of a frame (every `stride`-th pixel in both directions),
+  // with the camera's position: for ground-station exports, which allocate;
+  // the onboard path never calls this. False if the frame has no pose or
+  // does not decode.
+  bool world_points(const DepthFrameView& f, int stride, std::vector<float>* xyz,
+                    Eigen::Vector3d* camera);
   // Bytes allocated at start-up: grid + scratch + decoder + ray table + poses.
   size_t bytes() const;
   const char* last_error() const { return decoder_.error(); }
