@@ -19,13 +19,15 @@ ElevationMapper::ElevationMapper(const Config& cfg, const MapperParams& p)
   ray_x_.resize(max_px);
   ray_y_.resize(max_px);
   const size_t cells = static_cast<size_t>(cfg.map.size_cells) * cfg.map.size_cells;
-  bins_.assign(cells, Bin{});
-  touched_.resize(cells);
+  bins_.assign(cells + 1, Bin{});
+  point_cell_.resize(max_px);
+  point_z_.resize(max_px);
 }
 
 size_t ElevationMapper::bytes() const {
   const size_t cells = static_cast<size_t>(grid_.size()) * grid_.size();
-  return ElevationGrid::bytes_for(grid_.size()) + cells * (sizeof(Bin) + sizeof(uint32_t)) +
+  return ElevationGrid::bytes_for(grid_.size()) + (cells + 1) * sizeof(Bin) +
+         point_cell_.capacity() * (sizeof(uint32_t) + sizeof(float)) +
          (ray_x_.capacity() + ray_y_.capacity()) * sizeof(float) + decoder_.bytes() +
          p_.pose_capacity * sizeof(PoseSample);
 }
@@ -107,39 +109,54 @@ FrameResult ElevationMapper::add_frame(const DepthFrameView& f, FrameStats* stat
       static_cast<int>(grid_.index(ox, oy) % static_cast<size_t>(n));  // storage column of ox
   const int wy = static_cast<int>(grid_.index(ox, oy) / static_cast<size_t>(n));
   const float fn = static_cast<float>(n);
+  // Two loops: the first projects every pixel and is branch-free, so the
+  // compiler vectorises it; the second scatters into the bins. A point that
+  // is invalid or off the grid goes to a spare bin past the grid's cells.
+  const size_t spare = static_cast<size_t>(n) * static_cast<size_t>(n);
+  const uint32_t spare32 = static_cast<uint32_t>(spare);
+  const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1),
+              r12 = R(1, 2);
+  const float r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  const float ax = o.x() - corner_x, ay = o.y() - corner_y, az = o.z();
+  const int ni = n;
+  uint32_t* __restrict cell_of = point_cell_.data();
+  float* __restrict z_of = point_z_.data();
+  const float* __restrict rxs = ray_x_.data();
+  const float* __restrict rys = ray_y_.data();
   for (size_t i = 0; i < npx; ++i) {
-    const uint16_t c = counts[i];
-    if (c == 0) continue;
-    const float d = c * mpu;
-    if (!(d >= zmin && d <= zmax)) continue;
-    const float rx = ray_x_[i], ry = ray_y_[i];
-    const float wz = R(2, 0) * rx + R(2, 1) * ry + R(2, 2);  // vertical part of the ray
-    const float lx = (o.x() - corner_x + d * (R(0, 0) * rx + R(0, 1) * ry + R(0, 2))) * inv_res;
-    const float ly = (o.y() - corner_y + d * (R(1, 0) * rx + R(1, 1) * ry + R(1, 2))) * inv_res;
-    if (!(lx >= 0.f && ly >= 0.f && lx < fn && ly < fn)) continue;
-    int col = static_cast<int>(lx) + wx, row = static_cast<int>(ly) + wy;
-    if (col >= n) col -= n;
-    if (row >= n) row -= n;
-    const size_t cell =
-        static_cast<size_t>(row) * static_cast<size_t>(n) + static_cast<size_t>(col);
-    Bin& b = bins_[cell];
-    if (b.n == 0) touched_[n_touched_++] = static_cast<uint32_t>(cell);
-    const float sd = k * d * d * wz;  // depth noise seen vertically
-    b.sum_z += o.z() + d * wz;
-    b.sum_var += sd * sd;
-    ++b.n;
-    ++pixels;
+    const float d = static_cast<float>(counts[i]) * mpu;
+    const float rx = rxs[i], ry = rys[i];
+    const float lx = (ax + d * (r00 * rx + r01 * ry + r02)) * inv_res;
+    const float ly = (ay + d * (r10 * rx + r11 * ry + r12)) * inv_res;
+    const bool ok = (d >= zmin) & (d <= zmax) & (lx >= 0.f) & (ly >= 0.f) & (lx < fn) & (ly < fn);
+    int col = static_cast<int>(ok ? lx : 0.f) + wx, row = static_cast<int>(ok ? ly : 0.f) + wy;
+    col -= col >= ni ? ni : 0;
+    row -= row >= ni ? ni : 0;
+    cell_of[i] = ok ? static_cast<uint32_t>(row * ni + col) : spare32;
+    z_of[i] = az + d * (r20 * rx + r21 * ry + r22);
   }
+  for (size_t i = 0; i < npx; ++i) {
+    Bin& bin = bins_[cell_of[i]];
+    bin.sum_z += z_of[i];
+    ++bin.n;
+  }
+  pixels = static_cast<int>(npx - bins_[spare].n);
+  bins_[spare] = Bin{};
 
-  // Pass 2: one measurement per cell. Points of one frame share its pose
-  // error, so that part of the variance does not shrink with their number.
+  // Pass 2: one measurement per cell. The depth noise of its points, seen
+  // vertically, is taken at the cell's mean point (a cell spans a few
+  // pixels, all at nearly the same depth) and averages down with their
+  // number; the pose error, shared by the whole frame, does not.
+  const Eigen::Vector3f axis = R.col(2);
   const double att = pose.attitude_std.head<2>().norm();
   const float pose_var_z = static_cast<float>(pose.position_std.z() * pose.position_std.z());
   int gated = 0;
   const float min_var = p_.min_std * p_.min_std;
-  for (size_t t = 0; t < n_touched_; ++t) {
-    const size_t cell = touched_[t];
+  n_touched_ = 0;
+  for (size_t cell = 0; cell < spare; ++cell) {
     Bin& b = bins_[cell];
+    if (b.n == 0) continue;
+    ++n_touched_;
     const float m = static_cast<float>(b.n);
     const float z = b.sum_z / m;
     // Horizontal range from the camera to this cell's points, for the
@@ -149,7 +166,10 @@ FrameResult ElevationMapper::add_frame(const DepthFrameView& f, FrameStats* stat
     const double cx = (static_cast<double>(gx) + 0.5) * grid_.resolution() - o.x();
     const double cy = (static_cast<double>(gy) + 0.5) * grid_.resolution() - o.y();
     const float lever_var = static_cast<float>((cx * cx + cy * cy) * att * att);
-    const float v = b.sum_var / (m * m) + pose_var_z + lever_var;
+    const Eigen::Vector3f ray(static_cast<float>(cx), static_cast<float>(cy), z - o.z());
+    const float d = ray.dot(axis);
+    const float sd = k * d * d * (ray.z() / d);
+    const float v = sd * sd / m + pose_var_z + lever_var;
     if (!grid_.fuse(cell, z, v, f.utime, p_.gate, p_.reset_after, min_var)) ++gated;
     b = Bin{};
   }

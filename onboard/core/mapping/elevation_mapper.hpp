@@ -67,12 +67,14 @@ class ElevationMapper {
   // Per-frame binning, indexed by grid storage index; one struct per cell
   // so that a point touches one cache line.
   struct Bin {
-    float sum_z = 0, sum_var = 0;
+    float sum_z = 0;
     uint32_t n = 0;
   };
   std::vector<Bin> bins_;
-  std::vector<uint32_t> touched_;
   size_t n_touched_ = 0;
+  // Per pixel of the current frame: its cell and height.
+  std::vector<uint32_t> point_cell_;
+  std::vector<float> point_z_;
 };
 
 }  // namespace r2d
