@@ -112,13 +112,18 @@ TEST(InputValidator, PngHeader) {
   EXPECT_FALSE(r2d::png_header_matches(h.data(), h.size(), 16, 12));
 }
 
+namespace {
+// What the validator does with one message's utime.
+Reason check_and_commit(r2d::TimeGate& g, int64_t t) {
+  const Reason r = g.check(t);
+  g.commit(t, r);
+  return r;
+}
+}  // namespace
+
 TEST(TimeGate, SingleBogusStampIsRefusedAndDoesNotLockTheChannel) {
   r2d::TimeGate g(5'000'000);
-  auto feed = [&](int64_t t) {
-    const Reason r = g.check(t);
-    g.commit(t, r);
-    return r;
-  };
+  auto feed = [&](int64_t t) { return check_and_commit(g, t); };
   EXPECT_EQ(feed(1'000'000), Reason::kAccepted);
   EXPECT_EQ(feed(1'020'000), Reason::kAccepted);
   EXPECT_EQ(feed(INT64_MAX), Reason::kTimeJump);  // corrupt stamp
@@ -128,11 +133,7 @@ TEST(TimeGate, SingleBogusStampIsRefusedAndDoesNotLockTheChannel) {
 
 TEST(TimeGate, GenuineJumpIsReanchoredOnTheSecondMessage) {
   r2d::TimeGate g(5'000'000);
-  auto feed = [&](int64_t t) {
-    const Reason r = g.check(t);
-    g.commit(t, r);
-    return r;
-  };
+  auto feed = [&](int64_t t) { return check_and_commit(g, t); };
   EXPECT_EQ(feed(1'000'000), Reason::kAccepted);
   EXPECT_EQ(feed(61'000'000), Reason::kTimeJump);  // a minute's pause
   EXPECT_EQ(feed(61'020'000), Reason::kAccepted);  // confirmed

@@ -250,7 +250,12 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
   send_pose(1'050'000);
   EXPECT_EQ(p.frames_fused(), 2);
   EXPECT_EQ(p.frames_superseded(), 1);
-  send_frame(500'000);  // older than every pose in the buffer: refused
+  // Bracketed by poses 2 s apart (beyond map.pose_max_gap): refused, counted.
+  send_pose(4'050'000);
+  send_frame(3'000'000);
+  EXPECT_EQ(p.frames_no_pose(), 1);
+  EXPECT_EQ(p.frames_fused(), 2);
+  send_frame(500'000);  // older than the channel's last frame: refused
   EXPECT_EQ(p.counters(r2d::kDepthChannel).rejected[static_cast<int>(r2d::Reason::kTimeBackwards)],
             1);
   EXPECT_GT(p.mapper().grid().cells_known(), 100u);

@@ -39,6 +39,15 @@ Terrain flat_world(Material m, double size = 4.0, double res = 0.01) {
   return t;
 }
 
+// The camera without noise, quantisation or random dropouts.
+SensorSpec noiseless_sensor() {
+  SensorSpec s;
+  s.depth_noise_k = 0;
+  s.disparity_step = 0;
+  s.dropout = 0;
+  return s;
+}
+
 WheelLoad load_at(double x, double y, double n) {
   return WheelLoad{Eigen::Vector3d(x, y, 0), Eigen::Vector2d(1, 0), n};
 }
@@ -146,10 +155,7 @@ TEST(DepthRenderer, KnownPlaneMatchesAnalyticDepth) {
   // Ground plane z = 0; camera from the config on a body 0.25 m up, rolled
   // and pitched a little so no symmetry hides an error.
   Terrain t = flat_world(Material::kBedrock, 14.0, 0.01);
-  SensorSpec clean;
-  clean.depth_noise_k = 0;
-  clean.disparity_step = 0;
-  clean.dropout = 0;
+  const SensorSpec clean = noiseless_sensor();
   DepthRenderer r(cfg().camera, clean, 2);
   r.update_surface(t.surface());
   Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
@@ -215,10 +221,7 @@ TEST(DepthRenderer, NearerSurfaceOccludesWhatIsBehind) {
     }
   }
   t.rebuild_surface();
-  SensorSpec clean;
-  clean.depth_noise_k = 0;
-  clean.disparity_step = 0;
-  clean.dropout = 0;
+  const SensorSpec clean = noiseless_sensor();
   DepthRenderer r(cfg().camera, clean, 1);
   r.update_surface(t.surface());
   Eigen::Isometry3d body = Eigen::Isometry3d::Identity();

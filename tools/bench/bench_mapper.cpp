@@ -6,6 +6,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "core/camera_model.hpp"
@@ -129,6 +132,35 @@ BENCHMARK(BM_MapperFramePng)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BinningFloor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OctoMapInsert)->Unit(benchmark::kMillisecond)->Iterations(3);
 
+// Prints the console table, then the ratios the targets are stated in.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  RatioReporter() : ConsoleReporter(OO_Tabular) {}
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) ms_[r.benchmark_name()] = r.GetAdjustedRealTime();
+  }
+  void Ratios() const {
+    auto get = [&](const char* prefix) {
+      for (const auto& [name, t] : ms_) {
+        if (name.rfind(prefix, 0) == 0 &&
+            (name.size() == std::strlen(prefix) || name[std::strlen(prefix)] == '/'))
+          return t;
+      }
+      return 0.0;
+    };
+    const double mapper = get("BM_MapperFrame"), floor = get("BM_BinningFloor"),
+                 octo = get("BM_OctoMapInsert");
+    if (mapper > 0 && floor > 0)
+      std::printf("ratio BM_MapperFrame / BM_BinningFloor = %.2f\n", mapper / floor);
+    if (mapper > 0 && octo > 0)
+      std::printf("ratio BM_OctoMapInsert / BM_MapperFrame = %.1f\n", octo / mapper);
+  }
+
+ private:
+  std::map<std::string, double> ms_;
+};
+
 int main(int argc, char** argv) {
 #ifndef NDEBUG
   std::fprintf(stderr,
@@ -137,7 +169,9 @@ int main(int argc, char** argv) {
   return 1;
 #endif
   benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  reporter.Ratios();
   benchmark::Shutdown();
   return 0;
 }
