@@ -7,7 +7,9 @@
 #include <map>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
+#include <r2d/elevation_map_t.hpp>
 #include <r2d/pose_t.hpp>
+#include <r2d/sim_truth_t.hpp>
 #include <r2d/status_t.hpp>
 #include <string>
 
@@ -73,6 +75,8 @@ int summary(const r2d::Config& cfg, const std::string& path) {
     if (ch == cfg.channels.depth) ok = decodes_as<r2d::depth_frame_t>(ev);
     if (ch == cfg.channels.pose) ok = decodes_as<r2d::pose_t>(ev);
     if (ch == cfg.channels.chassis) ok = decodes_as<r2d::chassis_t>(ev);
+    if (ch == cfg.channels.elevation) ok = decodes_as<r2d::elevation_map_t>(ev);
+    if (ch == cfg.channels.truth) ok = decodes_as<r2d::sim_truth_t>(ev);
     if (ch == cfg.channels.status) {
       r2d::status_t s;
       ok = s.decode(ev->data, 0, ev->datalen) == ev->datalen;

@@ -136,11 +136,18 @@ int OnboardProcess::channel_index(const char* channel) const {
 bool OnboardProcess::handle(const char* channel, const void* data, size_t len) {
   const int ch = channel_index(channel);
   if (ch < 0) return false;
-  ScopedTimer timer(ingest_perf_);
-  const Reason r = ingest(ch, data, len);
+  Reason r;
+  {
+    ScopedTimer timer(ingest_perf_);  // decode + validate; mapping is its own stage
+    r = ingest(ch, data, len);
+  }
   counters_[ch].count(r);
-  if (r == Reason::kAccepted) return true;
-  rejects_.note(ch, r, decoder_.detail());
+  if (r != Reason::kAccepted) {
+    rejects_.note(ch, r, decoder_.detail());
+    return true;
+  }
+  if (ch == kDepthChannel) on_depth(last_depth_);
+  if (ch == kPoseChannel) on_pose(last_pose_);
   return true;
 }
 
@@ -154,18 +161,10 @@ Reason OnboardProcess::validate(int ch, Reason decoded, const Sample& s) {
 
 Reason OnboardProcess::ingest(int ch, const void* data, size_t len) {
   switch (ch) {
-    case kDepthChannel: {
-      DepthFrameView f;
-      const Reason r = validate(ch, decoder_.decode_depth(data, len, &f), f);
-      if (r == Reason::kAccepted) on_depth(f);
-      return r;
-    }
-    case kPoseChannel: {
-      PoseSample p;
-      const Reason r = validate(ch, decoder_.decode_pose(data, len, &p), p);
-      if (r == Reason::kAccepted) on_pose(p);
-      return r;
-    }
+    case kDepthChannel:
+      return validate(ch, decoder_.decode_depth(data, len, &last_depth_), last_depth_);
+    case kPoseChannel:
+      return validate(ch, decoder_.decode_pose(data, len, &last_pose_), last_pose_);
     default: {
       ChassisSample c;
       return validate(ch, decoder_.decode_chassis(data, len, &c), c);

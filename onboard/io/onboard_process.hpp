@@ -77,6 +77,8 @@ class OnboardProcess {
   std::array<ChannelCounters, kNumInputChannels> counters_{};
   RejectLog rejects_;
   PerfCounter ingest_perf_, map_perf_;
+  DepthFrameView last_depth_{};  // the message being handled, once decoded
+  PoseSample last_pose_{};
   ElevationMapper mapper_;
   // A frame that arrived before the pose that follows it in time waits in
   // this one slot; a newer frame replaces it (counted as superseded).
