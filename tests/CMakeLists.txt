@@ -68,3 +68,5 @@ endif()
 
 r2d_test(test_mapper test_mapper.cpp support/alloc_counter.cpp)
 target_link_libraries(test_mapper PRIVATE r2d_sim)
+r2d_test(test_dem_kin test_dem_kin.cpp)
+target_link_libraries(test_dem_kin PRIVATE r2d_sim)

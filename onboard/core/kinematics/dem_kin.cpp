@@ -1,0 +1,108 @@
+#include "dem_kin.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace r2d {
+
+DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(grid_resolution) {
+  // The footprint: the wheel's width across, its ground patch (a third of a
+  // diameter) along, sampled at half a cell.
+  const double step = 0.5 * res_;
+  const double half_w = 0.5 * g.wheel_width, half_l = g.wheel_radius / 3.0;
+  for (double a = -half_l; a <= half_l + 1e-9; a += step) {
+    for (double c = -half_w; c <= half_w + 1e-9; c += step) offsets_.emplace_back(a, c);
+  }
+  // Bogie: rear axle -> middle axle; rocker: bogie pivot -> front axle.
+  const double bdx = g.middle_wheel_x - g.rear_wheel_x;
+  bogie_len_ = bdx;  // both axles at axle_z: the line is level at the nominal pose
+  bogie_incl0_ = 0;
+  const double fdx = g.front_wheel_x - g.bogie_pivot_x, fdz = g.axle_z - g.bogie_pivot_z;
+  front_len_ = std::hypot(fdx, fdz);
+  front_incl0_ = std::atan2(fdz, fdx);
+}
+
+bool DemKin::footprint_max(const ElevationGrid& grid, double x, double y, double c, double s,
+                           double* h, int* known, int* total) const {
+  double best = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector2d& o : offsets_) {
+    const double px = x + c * o.x() - s * o.y(), py = y + s * o.x() + c * o.y();
+    const int64_t gx = grid.gx_of(px), gy = grid.gy_of(py);
+    ++*total;
+    if (!grid.inside(gx, gy)) continue;
+    const size_t i = grid.index(gx, gy);
+    if (!grid.known(i)) continue;
+    ++*known;
+    best = std::max(best, static_cast<double>(grid.height(i)));
+  }
+  *h = best;
+  return std::isfinite(best);
+}
+
+DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double yaw) const {
+  DemKinResult r;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const auto axles = axle_centres_body(g_, Joints{});
+  int known = 0, total = 0;
+  bool all = true;
+  for (int i = 0; i < kNumWheels; ++i) {
+    const double wx = x + c * axles[i].x() - s * axles[i].y();
+    const double wy = y + s * axles[i].x() + c * axles[i].y();
+    all &= footprint_max(grid, wx, wy, c, s, &r.contact_z[i], &known, &total);
+  }
+  r.known_fraction = total ? static_cast<double>(known) / total : 0;
+  if (!all) return r;
+
+  // Per side, in the vertical plane along the heading; heights of the axles.
+  double pivot_z[2], rocker_incl[2], bogie_incl[2];
+  for (int side = 0; side < 2; ++side) {
+    const int b = 3 * side;
+    const double zf = r.contact_z[b] + g_.wheel_radius;
+    const double zm = r.contact_z[b + 1] + g_.wheel_radius;
+    const double zr = r.contact_z[b + 2] + g_.wheel_radius;
+    // Bogie: its two axles fix its inclination and so its pivot.
+    const double gb = std::asin(std::clamp((zm - zr) / bogie_len_, -1.0, 1.0)) - bogie_incl0_;
+    const double px = g_.bogie_pivot_x - g_.rear_wheel_x, pz = g_.bogie_pivot_z - g_.axle_z;
+    const double zp = zr + std::sin(gb) * px + std::cos(gb) * pz;
+    // Rocker: its front axle and the bogie pivot fix its inclination.
+    const double gr = std::asin(std::clamp((zf - zp) / front_len_, -1.0, 1.0)) - front_incl0_;
+    // Rocker pivot: from the front axle back along the rocker.
+    const double ox = -g_.front_wheel_x, oz = -g_.axle_z;
+    pivot_z[side] = zf + std::sin(gr) * ox + std::cos(gr) * oz;
+    rocker_incl[side] = gr;
+    bogie_incl[side] = gb;
+  }
+  const double body_incl = 0.5 * (rocker_incl[0] + rocker_incl[1]);  // the differential
+  r.pitch = -body_incl;
+  r.roll = std::asin(std::clamp((pivot_z[0] - pivot_z[1]) / (2 * g_.half_track), -1.0, 1.0));
+  r.rocker = 0.5 * (rocker_incl[0] - rocker_incl[1]);
+  r.bogie_left = bogie_incl[0] - rocker_incl[0];
+  r.bogie_right = bogie_incl[1] - rocker_incl[1];
+  r.body_z = 0.5 * (pivot_z[0] + pivot_z[1]);
+  // Belly: the highest known cell under the body footprint against the
+  // belly plane (level chassis approximation).
+  double worst = std::numeric_limits<double>::infinity();
+  for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
+    for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
+      const double bz = r.body_z + g_.belly_z - a * std::sin(body_incl) + b * std::sin(r.roll);
+      const float h = grid.height_at(x + c * a - s * b, y + s * a + c * b);
+      if (!std::isnan(h)) worst = std::min(worst, bz - h);
+    }
+  }
+  r.belly_clearance = worst;
+  r.valid = true;
+  return r;
+}
+
+void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols,
+                   double yaw, DemKinResult* out) const {
+  for (int rr = 0; rr < rows; ++rr) {
+    for (int cc = 0; cc < cols; ++cc) {
+      const double x = (static_cast<double>(gx0 + cc) + 0.5) * grid.resolution();
+      const double y = (static_cast<double>(gy0 + rr) + 0.5) * grid.resolution();
+      out[static_cast<size_t>(rr) * cols + cc] = at(grid, x, y, yaw);
+    }
+  }
+}
+
+}  // namespace r2d

@@ -1,0 +1,63 @@
+// DEM-Kin: the rocker-bogie chassis placed on the rigid elevation grid, in
+// closed form (after Tarokh & McDermott). Each wheel rests on the highest
+// known cell under its footprint; each bogie takes the inclination its two
+// wheels give it, each rocker the one its front wheel and bogie pivot give
+// it, and the body sits between the rockers (the differential) with the
+// roll their pivot heights give. Horizontal wheel positions are those of the
+// level chassis at the pose; the error that leaves is a few millimetres at
+// the inclinations a rover drives.
+//
+// Where a wheel's footprint holds no known cell, the result is unknown; where
+// only part of it is known, it is flagged by the known fraction - never
+// filled in.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/mapping/elevation_grid.hpp"
+#include "core/rocker_bogie.hpp"
+
+namespace r2d {
+
+struct DemKinResult {
+  bool valid = false;          // every wheel found ground
+  double known_fraction = 0;   // of the footprint cells, over all wheels
+  double roll = 0, pitch = 0;  // Z-Y-X, as the rest of r2d
+  double bogie_left = 0, bogie_right = 0;
+  double rocker = 0;  // left rocker relative to the body (rocker_diff = 2x)
+  double body_z = 0;
+  std::array<double, 6> contact_z{};  // terrain height each wheel stands on
+  double belly_clearance = 0;         // lowest gap between the belly and the terrain under it
+};
+
+class DemKin {
+ public:
+  DemKin(const RoverGeometry& g, double grid_resolution);
+
+  DemKinResult at(const ElevationGrid& grid, double x, double y, double yaw) const;
+
+  // One heading layer over a region: results for rows x cols cells starting
+  // at global cell (gx0, gy0), row-major, into out (resized once by the caller).
+  void layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols, double yaw,
+             DemKinResult* out) const;
+
+ private:
+  struct Side {
+    double f_x, p_x, p_z;  // nominal front axle x, bogie pivot (x, z), relative to the rocker pivot
+    double m_x, r_x, a_z;
+  };
+  // Highest known cell under a wheel footprint centred at (x, y), heading yaw.
+  bool footprint_max(const ElevationGrid& g, double x, double y, double c, double s, double* h,
+                     int* known, int* total) const;
+
+  RoverGeometry g_;
+  double res_;
+  std::vector<Eigen::Vector2d> offsets_;  // footprint sample points, wheel frame (along, across)
+  // Fixed lengths and nominal inclinations of the links.
+  double bogie_len_, bogie_incl0_;  // middle axle -> rear axle... see .cpp
+  double front_len_, front_incl0_;  // bogie pivot -> front axle
+};
+
+}  // namespace r2d
