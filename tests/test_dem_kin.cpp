@@ -177,3 +177,36 @@ TEST(DemKin, AgreesWithTheSimulatorsContactSolverOnRigidGround) {
                 n);
   }
 }
+
+TEST(DemKin, HeadingLayerEqualsPosePerPose) {
+  // The precomputed layer and the pose-by-pose path agree everywhere,
+  // including where the footprint runs off the known map.
+  const ElevationGrid g = grid_of([](double x, double y) {
+    return (x > 1.5 ? std::numeric_limits<double>::quiet_NaN()
+                    : 0.05 * std::sin(3 * x) * std::cos(2 * y));
+  });
+  const DemKin k(cfg().rover, 0.05);
+  const int rows = 30, cols = 40;
+  std::vector<r2d::DemKinResult> layer(rows * cols);
+  for (int h = 0; h < 32; h += 5) {
+    const double yaw = 2 * M_PI * h / 32;
+    k.layer(g, 0, -15, rows, cols, yaw, layer.data());
+    int valid = 0;
+    for (int r = 0; r < rows; ++r) {
+      for (int c = 0; c < cols; ++c) {
+        const auto& a = layer[static_cast<size_t>(r) * cols + c];
+        const auto b = k.at(g, (c + 0.5) * 0.05, (r - 15 + 0.5) * 0.05, yaw);
+        ASSERT_EQ(a.valid, b.valid) << r << "," << c;
+        EXPECT_NEAR(a.known_fraction, b.known_fraction, 0.15);
+        if (!a.valid) continue;
+        ++valid;
+        EXPECT_NEAR(a.roll, b.roll, 1e-6);
+        EXPECT_NEAR(a.pitch, b.pitch, 1e-6);
+        EXPECT_NEAR(a.bogie_left, b.bogie_left, 1e-6);
+        EXPECT_NEAR(a.bogie_right, b.bogie_right, 1e-6);
+        EXPECT_NEAR(a.belly_clearance, b.belly_clearance, 0.02);
+      }
+    }
+    EXPECT_GT(valid, 100);
+  }
+}

@@ -1,5 +1,6 @@
 #include "dem_kin.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -10,8 +11,12 @@ DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(gri
   // diameter) along, sampled at half a cell.
   const double step = 0.5 * res_;
   const double half_w = 0.5 * g.wheel_width, half_l = g.wheel_radius / 3.0;
+  // A millimetre off the half-cell lattice, so that no sample sits exactly
+  // on a cell boundary (where rounding would pick either cell).
+  const double nudge = 1e-3;
   for (double a = -half_l; a <= half_l + 1e-9; a += step) {
-    for (double c = -half_w; c <= half_w + 1e-9; c += step) offsets_.emplace_back(a, c);
+    for (double c = -half_w; c <= half_w + 1e-9; c += step)
+      offsets_.emplace_back(a + nudge, c + nudge);
   }
   // Bogie: rear axle -> middle axle; rocker: bogie pivot -> front axle.
   const double bdx = g.middle_wheel_x - g.rear_wheel_x;
@@ -52,6 +57,25 @@ DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double ya
   }
   r.known_fraction = total ? static_cast<double>(known) / total : 0;
   if (!all) return r;
+  solve(&r);
+  // Belly: the highest known cell under the body footprint against the
+  // belly plane (level chassis approximation).
+  const double body_incl = -r.pitch;
+  double worst = std::numeric_limits<double>::infinity();
+  for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
+    for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
+      const double bz = r.body_z + g_.belly_z - a * std::sin(body_incl) + b * std::sin(r.roll);
+      const float h = grid.height_at(x + c * a - s * b, y + s * a + c * b);
+      if (!std::isnan(h)) worst = std::min(worst, bz - h);
+    }
+  }
+  r.belly_clearance = worst;
+  r.valid = true;
+  return r;
+}
+
+void DemKin::solve(DemKinResult* out) const {
+  DemKinResult& r = *out;
 
   // Per side, in the vertical plane along the heading; heights of the axles.
   double pivot_z[2], rocker_incl[2], bogie_incl[2];
@@ -79,28 +103,79 @@ DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double ya
   r.bogie_left = bogie_incl[0] - rocker_incl[0];
   r.bogie_right = bogie_incl[1] - rocker_incl[1];
   r.body_z = 0.5 * (pivot_z[0] + pivot_z[1]);
-  // Belly: the highest known cell under the body footprint against the
-  // belly plane (level chassis approximation).
-  double worst = std::numeric_limits<double>::infinity();
-  for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
-    for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
-      const double bz = r.body_z + g_.belly_z - a * std::sin(body_incl) + b * std::sin(r.roll);
-      const float h = grid.height_at(x + c * a - s * b, y + s * a + c * b);
-      if (!std::isnan(h)) worst = std::min(worst, bz - h);
-    }
-  }
-  r.belly_clearance = worst;
-  r.valid = true;
-  return r;
 }
 
 void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols,
                    double yaw, DemKinResult* out) const {
+  // Poses sit at cell centres, so for one heading every wheel's footprint
+  // and the belly cover the same cells relative to the pose's cell: work
+  // those out once, then each pose is lookups and the closed form.
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const auto axles = axle_centres_body(g_, Joints{});
+  for (int i = 0; i < kNumWheels; ++i) {
+    plan_wheel_[i].clear();
+    for (const Eigen::Vector2d& o : offsets_) {
+      const double dx = c * (axles[i].x() + o.x()) - s * (axles[i].y() + o.y());
+      const double dy = s * (axles[i].x() + o.x()) + c * (axles[i].y() + o.y());
+      const std::pair<int, int> cell{static_cast<int>(std::floor(0.5 + dx / res_)),
+                                     static_cast<int>(std::floor(0.5 + dy / res_))};
+      if (std::find(plan_wheel_[i].begin(), plan_wheel_[i].end(), cell) == plan_wheel_[i].end()) {
+        plan_wheel_[i].push_back(cell);
+      }
+    }
+  }
+  plan_belly_.clear();
+  for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
+    for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
+      plan_belly_.push_back(BellyCell{static_cast<int>(std::floor(0.5 + (c * a - s * b) / res_)),
+                                      static_cast<int>(std::floor(0.5 + (s * a + c * b) / res_)), a,
+                                      b});
+    }
+  }
+  const int n = grid.size();
+  const int64_t ox = grid.origin_gx(), oy = grid.origin_gy();
+  const int wx = static_cast<int>(grid.index(ox, oy) % static_cast<size_t>(n));
+  const int wy = static_cast<int>(grid.index(ox, oy) / static_cast<size_t>(n));
+  // Storage index of the cell at window-local (lx, ly), or -1 outside.
+  auto local = [&](int lx, int ly) -> long {
+    if (lx < 0 || ly < 0 || lx >= n || ly >= n) return -1;
+    int col = lx + wx, row = ly + wy;
+    col -= col >= n ? n : 0;
+    row -= row >= n ? n : 0;
+    return static_cast<long>(row) * n + col;
+  };
   for (int rr = 0; rr < rows; ++rr) {
     for (int cc = 0; cc < cols; ++cc) {
-      const double x = (static_cast<double>(gx0 + cc) + 0.5) * grid.resolution();
-      const double y = (static_cast<double>(gy0 + rr) + 0.5) * grid.resolution();
-      out[static_cast<size_t>(rr) * cols + cc] = at(grid, x, y, yaw);
+      DemKinResult& r = out[static_cast<size_t>(rr) * cols + cc];
+      r = DemKinResult{};
+      const int lx = static_cast<int>(gx0 + cc - ox), ly = static_cast<int>(gy0 + rr - oy);
+      int known = 0, total = 0;
+      bool all = true;
+      for (int i = 0; i < kNumWheels; ++i) {
+        float best = -std::numeric_limits<float>::infinity();
+        for (const auto& [dx, dy] : plan_wheel_[i]) {
+          ++total;
+          const long k = local(lx + dx, ly + dy);
+          if (k < 0 || !grid.known(static_cast<size_t>(k))) continue;
+          ++known;
+          best = std::max(best, grid.height(static_cast<size_t>(k)));
+        }
+        all &= std::isfinite(best);
+        r.contact_z[i] = best;
+      }
+      r.known_fraction = total ? static_cast<double>(known) / total : 0;
+      if (!all) continue;
+      solve(&r);
+      const double si = std::sin(-r.pitch), sr = std::sin(r.roll);
+      double worst = std::numeric_limits<double>::infinity();
+      for (const BellyCell& b : plan_belly_) {
+        const long k = local(lx + b.dgx, ly + b.dgy);
+        if (k < 0 || !grid.known(static_cast<size_t>(k))) continue;
+        worst = std::min(worst, r.body_z + g_.belly_z - b.a * si + b.b * sr -
+                                    grid.height(static_cast<size_t>(k)));
+      }
+      r.belly_clearance = worst;
+      r.valid = true;
     }
   }
 }

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <utility>
 #include <vector>
 
 #include "core/config.hpp"
@@ -39,14 +40,17 @@ class DemKin {
   DemKinResult at(const ElevationGrid& grid, double x, double y, double yaw) const;
 
   // One heading layer over a region: results for rows x cols cells starting
-  // at global cell (gx0, gy0), row-major, into out (resized once by the caller).
+  // at global cell (gx0, gy0), row-major, into out (sized by the caller).
+  // Not thread-safe: it reuses per-heading scratch held by this object.
   void layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols, double yaw,
              DemKinResult* out) const;
 
  private:
-  struct Side {
-    double f_x, p_x, p_z;  // nominal front axle x, bogie pivot (x, z), relative to the rocker pivot
-    double m_x, r_x, a_z;
+  // From the six contact heights to the configuration.
+  void solve(DemKinResult* r) const;
+  struct BellyCell {
+    int dgx, dgy;  // cell offset from the pose's cell
+    double a, b;   // body-frame position (along, across)
   };
   // Highest known cell under a wheel footprint centred at (x, y), heading yaw.
   bool footprint_max(const ElevationGrid& g, double x, double y, double c, double s, double* h,
@@ -58,6 +62,8 @@ class DemKin {
   // Fixed lengths and nominal inclinations of the links.
   double bogie_len_, bogie_incl0_;  // middle axle -> rear axle... see .cpp
   double front_len_, front_incl0_;  // bogie pivot -> front axle
+  mutable std::array<std::vector<std::pair<int, int>>, kNumWheels> plan_wheel_;
+  mutable std::vector<BellyCell> plan_belly_;
 };
 
 }  // namespace r2d
