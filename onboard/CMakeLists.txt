@@ -3,6 +3,7 @@ add_library(r2d_core
   core/camera_model.cpp
   core/config.cpp
   core/input_validator.cpp
+  core/kinematics/curvature.cpp
   core/kinematics/dem_kin.cpp
   core/mapping/depth_image.cpp
   core/mapping/elevation_grid.cpp
