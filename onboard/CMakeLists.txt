@@ -2,6 +2,7 @@
 add_library(r2d_core
   core/camera_model.cpp
   core/config.cpp
+  core/file_output.cpp
   core/input_validator.cpp
   core/kinematics/curvature.cpp
   core/kinematics/dem_kin.cpp

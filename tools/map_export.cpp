@@ -3,8 +3,6 @@
 #include <assimp/scene.h>
 #include <lcm/eventlog.h>
 #include <octomap/octomap.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <assimp/Exporter.hpp>
 #include <cmath>
@@ -15,6 +13,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "core/file_output.hpp"
 #include "io/message_decoder.hpp"
 #include "io/onboard_process.hpp"
 
@@ -23,25 +22,6 @@ namespace r2d {
 namespace {
 
 int64_t key(int64_t gx, int64_t gy) { return (gx << 32) ^ (gy & 0xffffffff); }
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
-
-std::string temp_name(const std::string& path) {
-  // Keeps the extension: writers pick the format from it.
-  const size_t dot = path.find_last_of('.');
-  const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
-  return path + ".partial." + std::to_string(::getpid()) + ext;
-}
-
-void commit(const std::string& tmp, const std::string& path) {
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path);
-  }
-}
 
 struct Mosaic {
   double res = 0.05;
@@ -116,9 +96,9 @@ void write_png(const Mosaic& m, const std::string& path, ExportReport* rep) {
   cv::line(img, cv::Point(bx, y), cv::Point(bx + px_per_m, y), cv::Scalar(0, 0, 0), 2);
   cv::putText(img, "1 m", cv::Point(bx, y - 6), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0),
               1, cv::LINE_AA);
-  const std::string tmp = temp_name(path);
+  const std::string tmp = temporary_path_for(path);
   if (!cv::imwrite(tmp, img)) throw std::runtime_error("cannot write " + tmp);
-  commit(tmp, path);
+  commit_temporary(tmp, path);
   rep->png_width = img.cols;
   rep->png_height = img.rows;
   rep->min_height = lo;
@@ -173,12 +153,12 @@ void write_mesh(const Mosaic& m, const std::string& path, ExportReport* rep) {
   for (char& ch : fmt) ch = static_cast<char>(std::tolower(ch));
   if (fmt == "ply") fmt = "plyb";  // binary PLY: a fraction of the size
   Assimp::Exporter exporter;
-  const std::string tmp = temp_name(path);
+  const std::string tmp = temporary_path_for(path);
   if (exporter.Export(&scene, fmt, tmp) != AI_SUCCESS) {
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot export mesh " + path + ": " + exporter.GetErrorString());
   }
-  commit(tmp, path);
+  commit_temporary(tmp, path);
   rep->mesh_vertices = verts.size();
   rep->mesh_faces = faces.size();
 }
@@ -187,8 +167,7 @@ void write_mesh(const Mosaic& m, const std::string& path, ExportReport* rep) {
 
 ExportReport export_map(const Config& cfg, const std::string& log, const ExportOptions& opt) {
   for (const std::string* p : {&opt.octomap, &opt.png, &opt.mesh}) {
-    if (!p->empty() && !opt.force && exists(*p))
-      throw std::runtime_error(*p + " exists; pass --force to replace it");
+    if (!p->empty()) refuse_to_replace(*p, opt.force);
   }
   lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
   if (in == nullptr) throw std::runtime_error("cannot read " + log);
@@ -236,9 +215,9 @@ ExportReport export_map(const Config& cfg, const std::string& log, const ExportO
   if (rep.frames == 0) throw std::runtime_error(log + ": no depth frame could be mapped");
   if (!opt.octomap.empty()) {
     tree.updateInnerOccupancy();
-    const std::string tmp = temp_name(opt.octomap);
+    const std::string tmp = temporary_path_for(opt.octomap);
     if (!tree.writeBinary(tmp)) throw std::runtime_error("cannot write " + tmp);
-    commit(tmp, opt.octomap);
+    commit_temporary(tmp, opt.octomap);
     rep.octomap_nodes = tree.size();
   }
   if (!opt.png.empty()) write_png(mosaic, opt.png, &rep);

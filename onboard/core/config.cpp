@@ -5,6 +5,8 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 
+#include "file_output.hpp"
+
 namespace r2d {
 
 ConfigError::ConfigError(const std::string& file, const std::string& field,
@@ -192,22 +194,14 @@ Config load_config(const std::string& path) {
 }
 
 namespace {
-struct Fnv1a {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) {
-      h ^= b[i];
-      h *= 1099511628211ull;
-    }
-  }
-  void num(double v) { bytes(&v, sizeof v); }
-  void num(int v) { bytes(&v, sizeof v); }
+struct ValueHash : Fnv1a64 {
+  void num(double v) { add(&v, sizeof v); }
+  void num(int v) { add(&v, sizeof v); }
 };
 }  // namespace
 
 uint64_t model_relevant_hash(const Config& c) {
-  Fnv1a f;
+  ValueHash f;
   const RoverGeometry& g = c.rover;
   for (double v : {g.wheel_radius, g.wheel_width, g.half_track, g.front_wheel_x, g.bogie_pivot_x,
                    g.bogie_pivot_z, g.middle_wheel_x, g.rear_wheel_x, g.axle_z, g.body_length,

@@ -1,20 +1,18 @@
 #include "log_writer.hpp"
 
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 
+#include "core/file_output.hpp"
+
 namespace r2d {
 
 LogWriter::LogWriter(const std::string& path, bool force) : path_(path) {
-  struct stat st {};
-  if (!force && ::stat(path.c_str(), &st) == 0) {
-    throw std::runtime_error(path + " exists; pass --force to replace it");
-  }
-  tmp_ = path + ".partial." + std::to_string(::getpid());
+  refuse_to_replace(path, force);
+  tmp_ = temporary_path_for(path);
   log_ = lcm_eventlog_create(tmp_.c_str(), "w");
   if (log_ == nullptr)
     throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
@@ -44,10 +42,11 @@ void LogWriter::commit() {
   const bool flushed = std::fflush(log_->f) == 0 && ::fsync(fileno(log_->f)) == 0;
   lcm_eventlog_destroy(log_);
   log_ = nullptr;
-  if (!flushed || std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+  if (!flushed) {
     std::remove(tmp_.c_str());
     throw std::runtime_error("cannot finish " + path_ + ": " + std::strerror(errno));
   }
+  commit_temporary(tmp_, path_);
 }
 
 }  // namespace r2d

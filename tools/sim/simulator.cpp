@@ -14,6 +14,7 @@
 
 #include "contact_solver.hpp"
 #include "core/camera_model.hpp"
+#include "core/file_output.hpp"
 #include "deformation.hpp"
 #include "depth_renderer.hpp"
 #include "io/depth_frame_codec.hpp"
@@ -40,11 +41,6 @@ class GaussMarkov {
 
 double quantise(double v, double step) { return step > 0 ? std::round(v / step) * step : v; }
 
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
-
 // The project config with camera.rate set to the simulated rate, so that
 // r2d's nominal rates agree with the log.
 std::string config_with_rate(const Config& cfg, double rate) {
@@ -60,16 +56,6 @@ std::string config_with_rate(const Config& cfg, double rate) {
   std::snprintf(buf, sizeof buf, "%.6g", rate);
   text.replace(at + key.size(), end - at - key.size(), buf);
   return text;
-}
-
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write " + path);
 }
 
 sim_truth_t make_truth(int64_t utime, const Motion& m, const Placement& def, const Placement& rig,
@@ -116,11 +102,7 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
                  o.out + ".scenario.yaml"};
   const std::string config_out = o.out + ".config.yaml";
   // Refuse before minutes of work, not after.
-  if (!o.force) {
-    for (const std::string& p : rep.outputs) {
-      if (exists(p)) throw std::runtime_error(p + " exists; pass --force to replace it");
-    }
-  }
+  for (const std::string& p : rep.outputs) refuse_to_replace(p, o.force);
   if (s.route.empty()) throw std::runtime_error("scenario has no route");
 
   WorldStats ws;
@@ -134,7 +116,7 @@ SimReport run_simulation(const Config& cfg, const ScenarioSpec& s, const SimOpti
   save_terrain(snapshot_of(*terrain), rep.outputs[1], o.force);
   save_scenario(s, rep.outputs[3]);
   const std::string cfg_text = config_with_rate(cfg, s.sensors.camera_rate);
-  if (!cfg_text.empty()) write_text_atomic(config_out, cfg_text);
+  if (!cfg_text.empty()) write_file_atomically(config_out, cfg_text, true);
 
   const Trajectory traj(s);
   const RoverGeometry& g = cfg.rover;

@@ -1,13 +1,12 @@
 #include "terrain_io.hpp"
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "core/file_output.hpp"
 
 namespace r2d::sim {
 
@@ -17,12 +16,9 @@ constexpr char kMagic[8] = {'R', '2', 'D', 'T', 'E', 'R', 'R', 'N'};
 constexpr uint32_t kVersion = 1;
 
 uint64_t fnv1a(const std::string& b) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : b) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
+  Fnv1a64 f;
+  f.add(b.data(), b.size());
+  return f.h;
 }
 
 template <typename T>
@@ -56,10 +52,7 @@ TerrainSnapshot snapshot_of(const Terrain& t) {
 }
 
 void save_terrain(const TerrainSnapshot& s, const std::string& path, bool force) {
-  struct stat st {};
-  if (!force && ::stat(path.c_str(), &st) == 0) {
-    throw std::runtime_error(path + " exists; pass --force to replace it");
-  }
+  refuse_to_replace(path, force);
   std::string b;
   b.append(kMagic, 8);
   put(b, kVersion);
@@ -71,16 +64,7 @@ void save_terrain(const TerrainSnapshot& s, const std::string& path, bool force)
   b.append(reinterpret_cast<const char*>(s.height.data()), s.height.size() * sizeof(float));
   b.append(reinterpret_cast<const char*>(s.material.data()), s.material.size());
   put(b, fnv1a(b));
-  const std::string tmp = path + ".partial." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(b.data(), static_cast<std::streamsize>(b.size()));
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot replace " + path);
-  }
+  write_file_atomically(path, b, true);
 }
 
 TerrainSnapshot load_terrain(const std::string& path) {

@@ -1,0 +1,53 @@
+#include "file_output.hpp"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+
+namespace r2d {
+
+void refuse_to_replace(const std::string& path, bool force) {
+  struct stat st {};
+  if (!force && ::stat(path.c_str(), &st) == 0) {
+    throw std::runtime_error(path + " exists; pass --force to replace it");
+  }
+}
+
+std::string temporary_path_for(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const size_t dot = path.find_last_of('.');
+  const std::string ext = (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+                              ? ""
+                              : path.substr(dot);
+  return path + ".partial." + std::to_string(::getpid()) + ext;
+}
+
+void commit_temporary(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write " + path + ": " + why);
+  }
+}
+
+void write_file_atomically(const std::string& path, const std::string& bytes, bool force) {
+  refuse_to_replace(path, force);
+  const std::string tmp = temporary_path_for(path);
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("cannot write " + tmp);
+    }
+  }
+  commit_temporary(tmp, path);
+}
+
+}  // namespace r2d

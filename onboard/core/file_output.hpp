@@ -1,0 +1,35 @@
+// What every file r2d writes shares: a 64-bit FNV-1a checksum, refusing to
+// replace an existing file unless forced, and writing to a temporary name
+// beside the target that is renamed over it only when complete, so a reader
+// never sees half a file and an interrupted write leaves the old one intact.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace r2d {
+
+// FNV-1a, 64 bit; feed it in pieces.
+struct Fnv1a64 {
+  uint64_t h = 1469598103934665603ull;
+  void add(const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= b[i];
+      h *= 1099511628211ull;
+    }
+  }
+};
+
+// Throws std::runtime_error("PATH exists; pass --force to replace it").
+void refuse_to_replace(const std::string& path, bool force);
+// A temporary path beside `path`, keeping its extension (writers that pick
+// the format from it still do).
+std::string temporary_path_for(const std::string& path);
+// Renames `tmp` over `path`; on failure removes `tmp` and throws.
+void commit_temporary(const std::string& tmp, const std::string& path);
+// The whole sequence for bytes in memory.
+void write_file_atomically(const std::string& path, const std::string& bytes, bool force);
+
+}  // namespace r2d
