@@ -11,16 +11,14 @@
 #include "sim/contact_solver.hpp"
 #include "sim/height_grid.hpp"
 #include "sim/noise.hpp"
+#include "support/default_config.hpp"
 
 using r2d::DemKin;
 using r2d::ElevationGrid;
 
 namespace {
 
-const r2d::Config& cfg() {
-  static const r2d::Config c = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
-  return c;
-}
+constexpr auto& cfg = r2d::test::default_config;
 
 // A 5 cm grid around the origin holding f at each cell centre.
 ElevationGrid grid_of(const std::function<double(double, double)>& f) {

@@ -20,6 +20,7 @@
 #include "sim/depth_renderer.hpp"
 #include "sim/terrain.hpp"
 #include "support/alloc_counter.hpp"
+#include "support/default_config.hpp"
 
 using r2d::ElevationGrid;
 using r2d::ElevationMapper;
@@ -27,10 +28,7 @@ using r2d::FrameResult;
 
 namespace {
 
-const r2d::Config& cfg() {
-  static const r2d::Config c = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
-  return c;
-}
+constexpr auto& cfg = r2d::test::default_config;
 
 r2d::PoseSample pose_at(int64_t utime, double x, double y, double z, double yaw, double std_pos = 0,
                         double std_att = 0) {

@@ -10,15 +10,13 @@
 #include "io/depth_frame_codec.hpp"
 #include "io/onboard_process.hpp"
 #include "support/alloc_counter.hpp"
+#include "support/default_config.hpp"
 #include "support/scenario.hpp"
 #include "support/subprocess.hpp"
 
 namespace {
 
-const r2d::Config& cfg() {
-  static const r2d::Config c = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
-  return c;
-}
+constexpr auto& cfg = r2d::test::default_config;
 
 std::FILE* devnull() {
   static std::FILE* f = std::fopen("/dev/null", "w");

@@ -8,6 +8,7 @@
 #include "core/rocker_bogie.hpp"
 #include "sim/contact_solver.hpp"
 #include "sim/height_grid.hpp"
+#include "support/default_config.hpp"
 
 using r2d::sim::ContactSolver;
 using r2d::sim::GridSpec;
@@ -15,10 +16,7 @@ using r2d::sim::HeightGrid;
 
 namespace {
 
-const r2d::Config& cfg() {
-  static const r2d::Config c = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
-  return c;
-}
+constexpr auto& cfg = r2d::test::default_config;
 
 HeightGrid make_grid(const std::function<double(double, double)>& f, double half = 1.5,
                      double res = 0.005) {

@@ -16,16 +16,14 @@
 #include "sim/terrain.hpp"
 #include "sim/terrain_gen.hpp"
 #include "sim/terrain_io.hpp"
+#include "support/default_config.hpp"
 #include "support/subprocess.hpp"
 
 using namespace r2d::sim;
 
 namespace {
 
-const r2d::Config& cfg() {
-  static const r2d::Config c = r2d::load_config(R2D_SOURCE_DIR "/config/r2d-default.yaml");
-  return c;
-}
+constexpr auto& cfg = r2d::test::default_config;
 
 // A flat world of one ground material, no rocks.
 Terrain flat_world(Material m, double size = 4.0, double res = 0.01) {

@@ -21,7 +21,6 @@ DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(gri
   // Bogie: rear axle -> middle axle; rocker: bogie pivot -> front axle.
   const double bdx = g.middle_wheel_x - g.rear_wheel_x;
   bogie_len_ = bdx;  // both axles at axle_z: the line is level at the nominal pose
-  bogie_incl0_ = 0;
   const double fdx = g.front_wheel_x - g.bogie_pivot_x, fdz = g.axle_z - g.bogie_pivot_z;
   front_len_ = std::hypot(fdx, fdz);
   front_incl0_ = std::atan2(fdz, fdx);
@@ -85,7 +84,7 @@ void DemKin::solve(DemKinResult* out) const {
     const double zm = r.contact_z[b + 1] + g_.wheel_radius;
     const double zr = r.contact_z[b + 2] + g_.wheel_radius;
     // Bogie: its two axles fix its inclination and so its pivot.
-    const double gb = std::asin(std::clamp((zm - zr) / bogie_len_, -1.0, 1.0)) - bogie_incl0_;
+    const double gb = std::asin(std::clamp((zm - zr) / bogie_len_, -1.0, 1.0));
     const double px = g_.bogie_pivot_x - g_.rear_wheel_x, pz = g_.bogie_pivot_z - g_.axle_z;
     const double zp = zr + std::sin(gb) * px + std::cos(gb) * pz;
     // Rocker: its front axle and the bogie pivot fix its inclination.

@@ -60,7 +60,7 @@ class DemKin {
   double res_;
   std::vector<Eigen::Vector2d> offsets_;  // footprint sample points, wheel frame (along, across)
   // Fixed lengths and nominal inclinations of the links.
-  double bogie_len_, bogie_incl0_;  // middle axle -> rear axle... see .cpp
+  double bogie_len_;                // rear axle -> middle axle (level at the nominal pose)
   double front_len_, front_incl0_;  // bogie pivot -> front axle
   mutable std::array<std::vector<std::pair<int, int>>, kNumWheels> plan_wheel_;
   mutable std::vector<BellyCell> plan_belly_;
