@@ -6,6 +6,9 @@ add_library(r2d_core
   core/input_validator.cpp
   core/kinematics/curvature.cpp
   core/kinematics/dem_kin.cpp
+  core/kinematics/kin_gp_ve.cpp
+  core/kinematics/rigid_predictor.cpp
+  core/model/kin_gp_ve_file.cpp
   core/mapping/depth_image.cpp
   core/mapping/elevation_grid.cpp
   core/mapping/elevation_mapper.cpp

@@ -1,2 +1,10 @@
-# r2d-train (offline fitting on the ground station) is built here once the
-# GP engine exists; see the open trainer issue. Nothing is built yet.
+# The offline trainer (ground station): experience from logs, kernel and
+# hyperparameter fitting (NLopt), evaluation, model files.
+add_library(r2d_trainer experience.cpp kernel_learning.cpp rigid_eval.cpp)
+target_include_directories(r2d_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(r2d_trainer PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d_trainer PUBLIC r2d_io PkgConfig::LCM NLopt::nlopt)
+
+add_executable(r2d-train train_main.cpp)
+target_compile_options(r2d-train PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d-train PRIVATE r2d_trainer)

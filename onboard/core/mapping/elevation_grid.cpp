@@ -66,6 +66,7 @@ float ElevationGrid::height_at(double x, double y) const {
 
 bool ElevationGrid::fuse(size_t i, float z, float v, int64_t utime, float gate, int reset_after,
                          float min_var) {
+  if (frozen(i)) return false;
   last_[i] = utime;
   if (count_[i] == 0) {
     height_[i] = z;

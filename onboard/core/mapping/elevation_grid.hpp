@@ -54,6 +54,13 @@ class ElevationGrid {
   // Returns false when the measurement was gated out.
   bool fuse(size_t i, float z, float v, int64_t utime, float gate, int reset_after, float min_var);
 
+  // A frozen cell takes no more measurements until it leaves the window.
+  // The trainer freezes the cells the wheels have reached, so that what the
+  // rover's prediction rests on is terrain as seen *before* it was driven
+  // over (ruts seen afterwards would leak the answer).
+  void freeze(size_t i) { outliers_[i] |= kFrozen; }
+  bool frozen(size_t i) const { return (outliers_[i] & kFrozen) != 0; }
+
   size_t cells_known() const;
 
  private:
@@ -61,6 +68,7 @@ class ElevationGrid {
     const int64_t m = g % n_;
     return m < 0 ? m + n_ : m;
   }
+  static constexpr uint8_t kFrozen = 0x80;  // in outliers_, beside the disagreement count
   void clear_column(int64_t gx);
   void clear_row(int64_t gy);
   void clear_cell(size_t i);

@@ -40,6 +40,12 @@ class ElevationMapper {
   FrameResult add_frame(const DepthFrameView& f, FrameStats* stats = nullptr);
 
   const ElevationGrid& grid() const { return grid_; }
+  // Freezes the cell under (x, y) if it is in the window (see
+  // ElevationGrid::freeze): for the trainer, never on the rover.
+  void freeze_at(double x, double y) {
+    const int64_t gx = grid_.gx_of(x), gy = grid_.gy_of(y);
+    if (grid_.inside(gx, gy)) grid_.freeze(grid_.index(gx, gy));
+  }
 
   // World points of a frame (every `stride`-th pixel in both directions),
   // with the camera's position: for ground-station exports, which allocate;

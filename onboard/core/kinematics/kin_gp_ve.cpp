@@ -1,0 +1,296 @@
+#include "kin_gp_ve.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <stdexcept>
+
+namespace r2d {
+
+const std::array<const char*, kNumAngles> kAngleNames = {"roll", "pitch", "bogie_left",
+                                                         "bogie_right"};
+
+std::string check_params(const KinGpVeParams& p, int heading_bins) {
+  if (p.half_cells < 0 || p.half_cells > 4) return "half_cells must be in [0, 4]";
+  if (p.half_headings < 0 || 2 * p.half_headings + 1 > heading_bins)
+    return "half_headings must be >= 0 and the window no wider than the heading bins";
+  if ((2 * p.half_cells + 1) * (2 * p.half_cells + 1) * (2 * p.half_headings + 1) > 243)
+    return "the window may hold at most 243 samples";
+  for (int a = 0; a < kNumAngles; ++a) {
+    const StateKernel& k = p.kernel[a];
+    const std::string n = kAngleNames[a];
+    if (!std::isfinite(k.mean) || std::fabs(k.mean) > 1.0)
+      return n + ".mean must be in [-1, 1] rad";
+    if (!(k.signal_var > 0) || !std::isfinite(k.signal_var)) return n + ".signal_var must be > 0";
+    if (!(k.length_xy > 0) || !std::isfinite(k.length_xy)) return n + ".length_xy must be > 0";
+    if (!(k.length_yaw > 0) || !std::isfinite(k.length_yaw)) return n + ".length_yaw must be > 0";
+    // The noise keeps every window covariance well conditioned; a kernel
+    // without it would make the stencil meaningless.
+    if (!(k.noise_var >= 1e-6 * k.signal_var) || !std::isfinite(k.noise_var))
+      return n + ".noise_var must be >= 1e-6 * signal_var";
+  }
+  return {};
+}
+
+bool cholesky_in_place(double* a, int n, int ld) {
+  for (int j = 0; j < n; ++j) {
+    double* rj = a + static_cast<size_t>(j) * ld;
+    double d = rj[j];
+    for (int k = 0; k < j; ++k) d -= rj[k] * rj[k];
+    if (!(d > 0)) return false;
+    d = std::sqrt(d);
+    rj[j] = d;
+    for (int i = j + 1; i < n; ++i) {
+      double* ri = a + static_cast<size_t>(i) * ld;
+      double s = ri[j];
+      for (int k = 0; k < j; ++k) s -= ri[k] * rj[k];
+      ri[j] = s / d;
+    }
+  }
+  return true;
+}
+
+void cholesky_solve_in_place(const double* l, int n, int ld, double* b) {
+  for (int i = 0; i < n; ++i) {
+    const double* ri = l + static_cast<size_t>(i) * ld;
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= ri[k] * b[k];
+    b[i] = s / ri[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    double s = b[i];
+    for (int k = i + 1; k < n; ++k) s -= l[static_cast<size_t>(k) * ld + i] * b[k];
+    b[i] = s / l[static_cast<size_t>(i) * ld + i];
+  }
+}
+
+KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins)
+    : p_(p), res_(resolution), bin_(2.0 * M_PI / heading_bins), bins_(heading_bins) {
+  const std::string err = check_params(p, heading_bins);
+  if (!err.empty()) throw std::invalid_argument("Kin-GP-VE parameters: " + err);
+  for (int db = -p.half_headings; db <= p.half_headings; ++db) {
+    for (int dr = -p.half_cells; dr <= p.half_cells; ++dr) {
+      for (int dc = -p.half_cells; dc <= p.half_cells; ++dc) off_.push_back({dc, dr, db});
+    }
+  }
+  n_ = static_cast<int>(off_.size());
+  const int c = n_ / 2;  // the centre offset (0, 0, 0)
+  for (int a = 0; a < kNumAngles; ++a) {
+    const StateKernel& k = p.kernel[a];
+    PerAngle& pa = pa_[a];
+    Eigen::MatrixXd K(n_, n_);
+    for (int i = 0; i < n_; ++i) {
+      for (int j = 0; j < n_; ++j) {
+        K(i, j) = k.cov((off_[i].dc - off_[j].dc) * res_, (off_[i].dr - off_[j].dr) * res_,
+                        (off_[i].db - off_[j].db) * bin_);
+      }
+      K(i, i) += k.noise_var;
+    }
+    const Eigen::LLT<Eigen::MatrixXd> llt(K);
+    if (llt.info() != Eigen::Success)
+      throw std::invalid_argument("Kin-GP-VE parameters: window covariance not positive definite");
+    const Eigen::MatrixXd Ainv = llt.solve(Eigen::MatrixXd::Identity(n_, n_));
+    pa.K.resize(static_cast<size_t>(n_) * n_);
+    pa.Ainv.resize(static_cast<size_t>(n_) * n_);
+    for (int i = 0; i < n_; ++i) {
+      for (int j = 0; j < n_; ++j) {
+        pa.K[static_cast<size_t>(i) * n_ + j] = K(i, j);
+        pa.Ainv[static_cast<size_t>(i) * n_ + j] = Ainv(i, j);
+      }
+    }
+    pa.k0.resize(n_);
+    for (int i = 0; i < n_; ++i) pa.k0[i] = K(i, c) - (i == c ? k.noise_var : 0.0);
+    const Eigen::VectorXd w0 = llt.solve(Eigen::Map<const Eigen::VectorXd>(pa.k0.data(), n_));
+    pa.w0.assign(w0.data(), w0.data() + n_);
+    pa.var0 =
+        std::max(0.0, k.signal_var - w0.dot(Eigen::Map<const Eigen::VectorXd>(pa.k0.data(), n_)));
+  }
+  S_.resize(n_);
+  M_.resize(n_);
+  kq_.resize(n_);
+  v_.resize(n_);
+  t_.resize(n_);
+  wq_.resize(n_);
+  cell_.resize(n_);
+  base_.resize(n_);
+  mat_.resize(static_cast<size_t>(n_) * n_);
+  y_.resize(static_cast<size_t>(kNumAngles) * n_);
+  known_.resize(n_);
+}
+
+size_t KinGpVe::bytes() const {
+  size_t b = 0;
+  for (const PerAngle& pa : pa_) {
+    b += (pa.K.size() + pa.Ainv.size() + pa.w0.size() + pa.k0.size()) * sizeof(double);
+  }
+  b += (S_.size() + M_.size()) * sizeof(int) + (cell_.size() + base_.size()) * sizeof(size_t);
+  b += (kq_.size() + v_.size() + t_.size() + wq_.size() + mat_.size() + y_.size()) * sizeof(double);
+  return b + known_.size() + off_.size() * sizeof(Offset);
+}
+
+// With A = K^-1 for the whole window and w = A kq its weights, the weights
+// of the known samples alone are v_S = w_S - A_SM A_MM^-1 w_M (block
+// inverse), so a window missing few samples costs one small factor of
+// A_MM; one missing many is solved on K_SS directly, whichever is cheaper.
+bool KinGpVe::weights(const PerAngle& pa, const double* kq, bool at_node, double* v) {
+  const int nS = n_known_, nM = n_ - nS;
+  std::fill(v, v + n_, 0.0);
+  const double* A = pa.Ainv.data();
+  auto at = [this](const double* mtx, int i, int j) {
+    return mtx[static_cast<size_t>(i) * n_ + j];
+  };
+  const double schur = nM * (nM * nM / 6.0 + nS), direct = nS * (nS * nS / 6.0 + nS);
+  if (nM == 0 || schur <= direct) {
+    const double* w = pa.w0.data();
+    if (!at_node) {
+      for (int i = 0; i < n_; ++i) {
+        double acc = 0;
+        for (int j = 0; j < n_; ++j) acc += at(A, i, j) * kq[j];
+        wq_[i] = acc;
+      }
+      w = wq_.data();
+    }
+    if (nM == 0) {
+      std::copy(w, w + n_, v);
+      return true;
+    }
+    for (int a = 0; a < nM; ++a) {
+      t_[a] = w[M_[a]];
+      for (int b = 0; b < nM; ++b) mat_[static_cast<size_t>(a) * nM + b] = at(A, M_[a], M_[b]);
+    }
+    if (!cholesky_in_place(mat_.data(), nM, nM)) return false;
+    cholesky_solve_in_place(mat_.data(), nM, nM, t_.data());
+    for (int a = 0; a < nS; ++a) {
+      const int i = S_[a];
+      const double* Ai = A + static_cast<size_t>(i) * n_;
+      double acc = w[i];
+      for (int b = 0; b < nM; ++b) acc -= Ai[M_[b]] * t_[b];
+      v[i] = acc;
+    }
+    return true;
+  }
+  for (int a = 0; a < nS; ++a) {
+    for (int b = 0; b < nS; ++b)
+      mat_[static_cast<size_t>(a) * nS + b] = at(pa.K.data(), S_[a], S_[b]);
+    t_[a] = kq[S_[a]];
+  }
+  if (!cholesky_in_place(mat_.data(), nS, nS)) return false;
+  cholesky_solve_in_place(mat_.data(), nS, nS, t_.data());
+  for (int a = 0; a < nS; ++a) v[S_[a]] = t_[a];
+  return true;
+}
+
+void KinGpVe::predict(const double* y, const uint8_t* known, double qx, double qy, double qyaw,
+                      bool with_var, GpPrediction* out) {
+  int nS = 0, nM = 0;
+  for (int i = 0; i < n_; ++i) {
+    known_[i] = known[i] ? 1 : 0;
+    (known_[i] ? S_[nS++] : M_[nM++]) = i;
+  }
+  n_known_ = nS;
+  out->samples = nS;
+  const bool at_node = qx == 0 && qy == 0 && qyaw == 0;
+  for (int a = 0; a < kNumAngles; ++a) {
+    const StateKernel& k = p_.kernel[a];
+    const PerAngle& pa = pa_[a];
+    out->mean[a] = k.mean;
+    out->var[a] = k.signal_var;
+    if (nS == 0) continue;
+    const double* kq = pa.k0.data();
+    if (!at_node) {
+      for (int i = 0; i < n_; ++i) {
+        kq_[i] = k.cov(off_[i].dc * res_ - qx, off_[i].dr * res_ - qy, off_[i].db * bin_ - qyaw);
+      }
+      kq = kq_.data();
+    }
+    const double* v = pa.w0.data();
+    if (!at_node || nS < n_) {
+      if (!weights(pa, kq, at_node, v_.data())) {
+        out->samples = 0;  // the prior, honestly wide, rather than a failed solve
+        continue;
+      }
+      v = v_.data();
+    }
+    const double* ya = y + static_cast<size_t>(a) * n_;
+    double m = 0, kv = 0;
+    for (int i = 0; i < n_; ++i) {
+      if (!known_[i]) continue;
+      m += v[i] * (ya[i] - k.mean);
+      kv += kq[i] * v[i];
+    }
+    out->mean[a] = k.mean + m;
+    if (with_var) out->var[a] = std::max(0.0, k.signal_var - kv);
+  }
+}
+
+void KinGpVe::refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats) {
+  const int R = in.rows, C = in.cols, B = in.bins;
+  const size_t layer = static_cast<size_t>(R) * C;
+  const int hc = p_.half_cells;
+  const bool with_var = out.var[0] != nullptr;
+  GpPrediction pred;
+  for (int b = 0; b < B; ++b) {
+    // Each sample's layer, with the heading wrapped once per layer.
+    for (int k = 0; k < n_; ++k) {
+      const Offset& o = off_[k];
+      base_[k] = static_cast<size_t>(((b + o.db) % B + B) % B) * layer;
+    }
+    for (int r = 0; r < R; ++r) {
+      for (int c = 0; c < C; ++c) {
+        const size_t node = b * layer + static_cast<size_t>(r) * C + c;
+        const bool interior = r >= hc && c >= hc && r < R - hc && c < C - hc;
+        int nS = 0;
+        for (int k = 0; k < n_; ++k) {
+          const Offset& o = off_[k];
+          const int rr = r + o.dr, cc = c + o.dc;
+          cell_[k] = kNoCell;
+          if (!interior && (rr < 0 || cc < 0 || rr >= R || cc >= C)) continue;
+          const size_t idx = base_[k] + static_cast<size_t>(rr) * C + cc;
+          if (in.valid[idx]) {
+            cell_[k] = idx;
+            ++nS;
+          }
+        }
+        if (nS == n_) {
+          // The stencil: the hot path of a refresh.
+          for (int a = 0; a < kNumAngles; ++a) {
+            const double mu = p_.kernel[a].mean;
+            const float* f = in.angle[a];
+            const double* w = pa_[a].w0.data();
+            double m = 0;
+            for (int k = 0; k < n_; ++k) m += w[k] * (f[cell_[k]] - mu);
+            out.mean[a][node] = static_cast<float>(mu + m);
+            if (with_var) out.var[a][node] = static_cast<float>(pa_[a].var0);
+          }
+          out.support[node] = kSupportFull;
+          if (stats) ++stats->full;
+          continue;
+        }
+        for (int k = 0; k < n_; ++k) {
+          const size_t idx = cell_[k];
+          known_[k] = idx != kNoCell ? 1 : 0;
+          for (int a = 0; a < kNumAngles; ++a) {
+            y_[static_cast<size_t>(a) * n_ + k] = idx != kNoCell ? in.angle[a][idx] : 0.0;
+          }
+        }
+        predict(y_.data(), known_.data(), 0, 0, 0, with_var, &pred);
+        const bool ok = pred.samples > 0;
+        for (int a = 0; a < kNumAngles; ++a) {
+          out.mean[a][node] = static_cast<float>(pred.mean[a]);
+          if (with_var) out.var[a][node] = static_cast<float>(pred.var[a]);
+        }
+        out.support[node] = ok ? kSupportPartial : kSupportNone;
+        if (stats) {
+          if (ok) {
+            ++stats->partial;
+          } else {
+            ++stats->none;
+            if (nS > 0) ++stats->solve_failures;
+          }
+        }
+      }
+    }
+  }
+}
+
+}  // namespace r2d

@@ -1,0 +1,63 @@
+// The rigid-terrain prediction at one state (x, y, heading), as the rover
+// and the trainer both compute it: DEM-Kin at the state itself; Kin-GP-VE
+// at the state from the DEM-Kin lattice around it; and the curvature
+// features of each angle's Kin-GP-VE field over the 3 x 3 lattice nodes
+// around the state's node, at its heading bin (paper Eqs. 1-3). Buffers are
+// sized at construction; a query allocates nothing.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/kinematics/dem_kin.hpp"
+#include "core/kinematics/kin_gp_ve.hpp"
+#include "core/mapping/elevation_grid.hpp"
+
+namespace r2d {
+
+struct RigidFeatures {
+  DemKinResult dem;  // at the exact state
+  GpPrediction gp;   // Kin-GP-VE at the exact state (samples 0: no lattice data)
+  bool curv_valid = false;
+  std::array<double, kNumAngles> curv{};  // combined curvature of each angle's field
+  // The lattice node the state falls in.
+  int64_t gx = 0, gy = 0;
+  int bin = 0;
+};
+
+// DEM-Kin's configuration as the four angles Kin-GP-VE models.
+inline std::array<double, kNumAngles> angles_of(const DemKinResult& r) {
+  return {r.roll, r.pitch, r.bogie_left, r.bogie_right};
+}
+
+class RigidPredictor {
+ public:
+  // Without Kin-GP-VE parameters only DEM-Kin is computed (the trainer's
+  // first pass, before the kernel is learnt).
+  RigidPredictor(const Config& cfg, const std::optional<KinGpVeParams>& gp);
+
+  void at(const ElevationGrid& grid, double x, double y, double yaw, RigidFeatures* out);
+
+  bool has_gp() const { return gp_ != nullptr; }
+  int heading_bins() const { return bins_; }
+  double bin_width() const { return bin_w_; }
+  // The heading bin nearest yaw, in [0, bins).
+  int bin_of(double yaw) const;
+
+ private:
+  DemKin dem_;
+  std::unique_ptr<KinGpVe> gp_;
+  double res_, bin_w_;
+  int bins_;
+  int hc_ = 0, hb_ = 0;      // window half sizes
+  int side_ = 0;             // the union of the 3 x 3 nodes' windows: side x side x (2 hb + 1)
+  std::vector<double> val_;  // kNumAngles x union, DEM-Kin angles
+  std::vector<uint8_t> ok_;  // union
+  std::vector<double> y_;    // one window's samples
+  std::vector<uint8_t> known_;
+};
+
+}  // namespace r2d

@@ -1,0 +1,194 @@
+#include "experience.hpp"
+
+#include <lcm/eventlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <r2d/chassis_t.hpp>
+#include <r2d/pose_t.hpp>
+#include <r2d/sim_truth_t.hpp>
+#include <stdexcept>
+
+#include "core/rocker_bogie.hpp"
+#include "io/onboard_process.hpp"
+
+namespace r2d {
+
+namespace {
+
+struct Encoders {
+  int64_t utime;
+  double left, right;
+};
+
+struct Truth {
+  int64_t utime;
+  Angles deformed, rigid;
+};
+
+struct Side {
+  std::vector<Encoders> enc;
+  std::vector<Truth> truth;
+};
+
+// Encoders and truth are small: read them first so each pose can be paired
+// with the samples on both sides of it.
+Side read_side_channels(const Config& cfg, const std::string& log) {
+  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
+  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  Side s;
+  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
+    if (cfg.channels.chassis == ev->channel) {
+      chassis_t c;
+      if (c.decode(ev->data, 0, ev->datalen) > 0 &&
+          (c.valid & (chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT)) ==
+              (chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT) &&
+          std::isfinite(c.bogie_left) && std::isfinite(c.bogie_right) &&
+          (s.enc.empty() || c.utime > s.enc.back().utime)) {
+        s.enc.push_back({c.utime, c.bogie_left, c.bogie_right});
+      }
+    } else if (cfg.channels.truth == ev->channel) {
+      sim_truth_t t;
+      if (t.decode(ev->data, 0, ev->datalen) > 0 &&
+          (s.truth.empty() || t.utime > s.truth.back().utime)) {
+        s.truth.push_back({t.utime,
+                           {t.roll, t.pitch, t.bogie_left, t.bogie_right},
+                           {t.rigid_roll, t.rigid_pitch, t.rigid_bogie_left, t.rigid_bogie_right}});
+      }
+    }
+    lcm_eventlog_free_event(ev);
+  }
+  lcm_eventlog_destroy(in);
+  return s;
+}
+
+bool encoders_at(const std::vector<Encoders>& e, int64_t t, double max_gap_s, double* l,
+                 double* r) {
+  auto it = std::lower_bound(e.begin(), e.end(), t,
+                             [](const Encoders& a, int64_t v) { return a.utime < v; });
+  if (it != e.end() && it->utime == t) {
+    *l = it->left;
+    *r = it->right;
+    return true;
+  }
+  if (it == e.begin() || it == e.end()) return false;
+  const Encoders& b = *it;
+  const Encoders& a = *(it - 1);
+  if (static_cast<double>(b.utime - a.utime) * 1e-6 > max_gap_s) return false;
+  const double w = static_cast<double>(t - a.utime) / static_cast<double>(b.utime - a.utime);
+  *l = a.left + w * (b.left - a.left);
+  *r = a.right + w * (b.right - a.right);
+  return true;
+}
+
+const Truth* truth_at(const std::vector<Truth>& tr, int64_t t) {
+  auto it = std::lower_bound(tr.begin(), tr.end(), t,
+                             [](const Truth& a, int64_t v) { return a.utime < v; });
+  const Truth* best = nullptr;
+  int64_t gap = 5000;  // us: the same simulator step
+  for (auto j : {it, it == tr.begin() ? it : it - 1}) {
+    if (j == tr.end()) continue;
+    const int64_t d = std::llabs(j->utime - t);
+    if (d <= gap) {
+      gap = d;
+      best = &*j;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+double max_abs_diff(const Angles& a, const Angles& b) {
+  double m = 0;
+  for (int i = 0; i < kNumAngles; ++i) m = std::max(m, std::fabs(a[i] - b[i]));
+  return m;
+}
+
+std::vector<ExperienceRecord> collect_experience(const Config& cfg,
+                                                 const std::optional<KinGpVeParams>& gp,
+                                                 const std::string& log, int log_index,
+                                                 const ExperienceOptions& opt,
+                                                 ExperienceStats* stats, const Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Side side = read_side_channels(cfg, log);
+  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
+  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr);
+  RigidPredictor pred(cfg, gp);
+  const auto axles = axle_centres_body(cfg.rover, Joints{});
+  const double res = cfg.map.resolution;
+  const double half_l = cfg.rover.wheel_radius, half_w = 0.5 * cfg.rover.wheel_width + 0.5 * res;
+  std::vector<ExperienceRecord> out;
+  ExperienceStats st;
+  auto last_report = t0;
+  pose_t pose;
+  long long pose_count = 0;
+  int64_t first_utime = -1;
+  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
+    const bool is_pose = cfg.channels.pose == ev->channel;
+    const auto before = proc.counters(kPoseChannel).accepted;
+    proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen));
+    const bool accepted = is_pose && proc.counters(kPoseChannel).accepted > before &&
+                          pose.decode(ev->data, 0, ev->datalen) > 0;
+    lcm_eventlog_free_event(ev);
+    if (!accepted) continue;
+    ++st.poses;
+    if (first_utime < 0) first_utime = pose.utime;
+    if (pose_count++ % opt.stride != 0) continue;
+    const Attitude att = attitude_from_quaternion(pose.orientation[0], pose.orientation[1],
+                                                  pose.orientation[2], pose.orientation[3]);
+    ExperienceRecord r;
+    r.utime = pose.utime;
+    r.x = pose.position[0];
+    r.y = pose.position[1];
+    r.yaw = att.yaw;
+    r.log_index = log_index;
+    double bl, br;
+    if (!encoders_at(side.enc, pose.utime, opt.max_encoder_gap, &bl, &br)) {
+      ++st.no_encoders;
+    } else {
+      r.experienced = {att.roll, att.pitch, bl, br};
+      pred.at(proc.mapper().grid(), r.x, r.y, r.yaw, &r.rigid);
+      if (const Truth* t = truth_at(side.truth, pose.utime)) {
+        r.has_truth = true;
+        r.truth_deformed = t->deformed;
+        r.truth_rigid = t->rigid;
+      }
+      out.push_back(r);
+    }
+    if (opt.freeze_tracks) {
+      // The wheels have now reached these cells.
+      const double c = std::cos(att.yaw), s = std::sin(att.yaw);
+      ElevationMapper& m = proc.mapper_for_export();
+      for (const auto& a : axles) {
+        for (double u = -half_l; u <= half_l + 1e-9; u += 0.5 * res) {
+          for (double v = -half_w; v <= half_w + 1e-9; v += 0.5 * res) {
+            const double bx = a.x() + u, by = a.y() + v;
+            m.freeze_at(r.x + c * bx - s * by, r.y + s * bx + c * by);
+          }
+        }
+      }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (progress && now - last_report > std::chrono::seconds(2)) {
+      last_report = now;
+      char line[200];
+      std::snprintf(line, sizeof line, "%s: %.0f s of log, %lld states, %lld frames fused, %.0f s",
+                    log.c_str(), static_cast<double>(pose.utime - first_utime) * 1e-6,
+                    static_cast<long long>(out.size()), static_cast<long long>(proc.frames_fused()),
+                    std::chrono::duration<double>(now - t0).count());
+      progress(line);
+    }
+  }
+  lcm_eventlog_destroy(in);
+  st.states = static_cast<long long>(out.size());
+  st.frames_fused = proc.frames_fused();
+  st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace r2d
