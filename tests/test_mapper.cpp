@@ -310,3 +310,28 @@ TEST(Mapper, LeftIsLeftAndAheadIsAhead) {
   EXPECT_NEAR(m.grid().height_at(0.75, 1.8), 0.0, 0.01);
   EXPECT_TRUE(std::isnan(m.grid().height_at(0.0, -1.8)));  // behind: never seen
 }
+
+// The trainer freezes cells the wheels have reached: later measurements
+// leave them as they were, until the cell leaves the window.
+TEST(ElevationGrid, FrozenCellsTakeNoMeasurementsUntilTheyLeave) {
+  r2d::ElevationGrid g(0.05, 64);
+  g.recenter(0, 0);
+  const size_t i = g.index(3, -2), j = g.index(4, -2);
+  ASSERT_TRUE(g.fuse(i, 0.10f, 1e-4f, 1, 3.f, 3, 1e-6f));
+  ASSERT_TRUE(g.fuse(j, 0.10f, 1e-4f, 1, 3.f, 3, 1e-6f));
+  g.freeze(i);
+  EXPECT_TRUE(g.frozen(i));
+  EXPECT_FALSE(g.frozen(j));
+  for (int k = 0; k < 10; ++k) {  // a rut seen afterwards, repeatedly
+    EXPECT_FALSE(g.fuse(i, 0.05f, 1e-4f, 2 + k, 3.f, 3, 1e-6f));
+    g.fuse(j, 0.05f, 1e-4f, 2 + k, 3.f, 3, 1e-6f);
+  }
+  EXPECT_FLOAT_EQ(g.height(i), 0.10f);
+  EXPECT_EQ(g.count(i), 1);
+  EXPECT_NEAR(g.height(j), 0.05f, 1e-3);  // re-initialised after three disagreements
+  // Out of the window and back: a fresh, unfrozen, unknown cell.
+  g.recenter(100, 0);
+  g.recenter(0, 0);
+  EXPECT_FALSE(g.frozen(g.index(3, -2)));
+  EXPECT_FALSE(g.known(g.index(3, -2)));
+}

@@ -20,9 +20,13 @@
 
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
+#include "core/model/kin_gp_ve_file.hpp"
 #include "core/rocker_bogie.hpp"
+#include "experience.hpp"
+#include "kernel_learning.hpp"
 #include "map_accuracy.hpp"
 #include "map_export.hpp"
+#include "rigid_eval.hpp"
 #include "sim/scenario.hpp"
 #include "sim/terrain_io.hpp"
 #include "support/log_reader.hpp"
@@ -376,4 +380,107 @@ TEST(SimLogs, ExportsOpenInTheirOwnTools) {
   EXPECT_EQ(rep.mesh_vertices, rep.mosaic_cells);
   // Existing files are kept unless forced.
   EXPECT_THROW(r2d::export_map(cfg, tiny().log, opt), std::runtime_error);
+}
+
+namespace {
+
+const std::string& tiny_config() {
+  static const std::string c = tiny().log + ".config.yaml";
+  return c;
+}
+
+double rmse_deg(const std::vector<double>& e) {
+  double s = 0;
+  for (double v : e) s += v * v;
+  return e.empty() ? NAN : std::sqrt(s / static_cast<double>(e.size())) * 180 / M_PI;
+}
+
+}  // namespace
+
+// The rigid predictors on the tiny log, through the real mapper and only
+// depth seen before the wheels: DEM-Kin against the simulator's own rigid
+// configuration at the true pose, and both predictors against experience.
+TEST(SimLogs, RigidPredictionsAgainstSimulatorTruth) {
+  ASSERT_EQ(tiny().rc, 0);
+  const r2d::Config cfg = r2d::load_config(tiny_config());
+  r2d::ExperienceStats st;
+  const auto first =
+      r2d::collect_experience(cfg, std::nullopt, tiny().log, 0, r2d::ExperienceOptions{}, &st, {});
+  EXPECT_EQ(st.no_encoders, 0);
+  EXPECT_EQ(st.states, st.poses);
+  ASSERT_GT(first.size(), 400u);
+  r2d::KinGpVeLearnReport rep;
+  const r2d::KinGpVeParams p = r2d::learn_kin_gp_ve(first, r2d::KinGpVeLearnOptions{}, &rep);
+  ASSERT_EQ(r2d::check_params(p, cfg.heading_bins), "");
+  const auto recs =
+      r2d::collect_experience(cfg, p, tiny().log, 0, r2d::ExperienceOptions{}, &st, {});
+  std::array<std::vector<double>, 4> vs_truth;
+  for (const auto& r : recs) {
+    if (!r.rigid.dem.valid || !r.has_truth) continue;
+    const auto d = r2d::angles_of(r.rigid.dem);
+    for (int a = 0; a < 4; ++a) vs_truth[a].push_back(d[a] - r.truth_rigid[a]);
+  }
+  ASSERT_GT(vs_truth[0].size(), 150u);
+  // The map, the 2 cm / 1 degree pose error the rover maps with, and DEM-Kin's
+  // own approximations, all in one number per angle.
+  for (int a = 0; a < 4; ++a) {
+    std::printf("DEM-Kin vs simulator rigid truth, %s: %.2f deg RMSE over %zu states\n",
+                r2d::kAngleNames[a], rmse_deg(vs_truth[a]), vs_truth[a].size());
+    EXPECT_LT(rmse_deg(vs_truth[a]), 4.0) << r2d::kAngleNames[a];
+  }
+  const r2d::RigidEval e = r2d::evaluate_rigid(recs, p, 0.1);
+  EXPECT_TRUE(e.split_by_truth);
+  EXPECT_GT(e.states[r2d::kRigidGround], 150);
+  for (int a = 0; a < 4; ++a) {
+    SCOPED_TRACE(r2d::kAngleNames[a]);
+    const double dem = e.rmse[r2d::kDemKin][r2d::kRigidGround][a];
+    const double gp = e.rmse[r2d::kKinGpVe][r2d::kRigidGround][a];
+    EXPECT_LT(dem, 6.0);
+    EXPECT_LT(gp, 6.0);
+    // Kin-GP-VE smooths DEM-Kin's lattice; it must not wander off it.
+    EXPECT_LT(gp, 1.5 * dem + 0.5);
+  }
+}
+
+// The trainer's CLI end to end: a kernel file that loads, never silently
+// replaced, and the accuracy table.
+TEST(SimLogs, TrainerCliLearnsAKernelAndPrintsTheRigidTable) {
+  ASSERT_EQ(tiny().rc, 0);
+  const std::string dir = r2d::test::make_temp_dir("train");
+  const std::string kernel = dir + "/kin_gp_ve.yaml";
+  ASSERT_EQ(run_command({R2D_TRAIN_BIN, "kernel", "--log", tiny().log, "--config", tiny_config(),
+                         "--out", kernel, "--quiet"},
+                        300, dir + "/kernel.txt"),
+            0)
+      << r2d::test::read_file(dir + "/kernel.txt");
+  const r2d::Config cfg = r2d::load_config(tiny_config());
+  const r2d::KinGpVeFile f = r2d::load_kin_gp_ve(kernel, cfg);
+  EXPECT_EQ(f.logs, std::vector<std::string>{tiny().log});
+  EXPECT_GT(f.states, 400);
+  const std::string before = r2d::test::read_file(kernel);
+  EXPECT_NE(run_command({R2D_TRAIN_BIN, "kernel", "--log", tiny().log, "--config", tiny_config(),
+                         "--out", kernel, "--quiet"},
+                        300, dir + "/again.txt"),
+            0);
+  EXPECT_NE(r2d::test::read_file(dir + "/again.txt").find("--force"), std::string::npos);
+  EXPECT_EQ(r2d::test::read_file(kernel), before);
+  ASSERT_EQ(run_command({R2D_TRAIN_BIN, "rigid-eval", "--kernel", kernel, "--log", tiny().log,
+                         "--config", tiny_config(), "--quiet"},
+                        300, dir + "/eval.txt"),
+            0);
+  const std::string table = r2d::test::read_file(dir + "/eval.txt");
+  EXPECT_NE(table.find("RMSE [deg]"), std::string::npos) << table;
+  for (const char* a : r2d::kAngleNames) EXPECT_NE(table.find(a), std::string::npos) << table;
+  // The same kernel against another rover's configuration is refused.
+  std::string other = r2d::test::read_file(tiny_config());
+  const size_t at = other.find("half_track: 0.28");
+  ASSERT_NE(at, std::string::npos);
+  other.replace(at, 16, "half_track: 0.31");
+  r2d::test::write_file(dir + "/other-rover.yaml", other);
+  EXPECT_EQ(run_command({R2D_TRAIN_BIN, "rigid-eval", "--kernel", kernel, "--log", tiny().log,
+                         "--config", dir + "/other-rover.yaml", "--quiet"},
+                        300, dir + "/foreign.txt"),
+            1);
+  EXPECT_NE(r2d::test::read_file(dir + "/foreign.txt").find("config_hash"), std::string::npos)
+      << r2d::test::read_file(dir + "/foreign.txt");
 }

@@ -7,7 +7,10 @@
 #  3. the same log goes live over LCM: lcm-logplayer -> r2d-onboard ->
 #     lcm-logger (UDP multicast, ttl=0: this host only);
 #  4. a log with deliberately malformed messages shows each one rejected
-#     under its reason.
+#     under its reason;
+#  5. the rigid-terrain stage: r2d-train learns the Kin-GP-VE kernel from a
+#     second, held-out drive ('validate') and scores DEM-Kin and Kin-GP-VE
+#     against what the rover experienced on the harsh area.
 # Everything lands in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -52,6 +55,14 @@ echo "== 4. malformed input: 3 s of flat-ground traffic plus 5 damaged messages"
   --duration 3 --png --faults --force
 "$bin/onboard/r2d-onboard" --config config/r2d-default.yaml --replay "$out/faults.log" \
   --out "$out/faults-status.log" --force
+
+echo
+echo "== 5. rigid-terrain prediction: kernel learnt on 'validate', scored on 'harsh'"
+"$bin/tools/r2d-sim" --scenario validate --seed 1 --out "$out/validate.log" --force --quiet
+"$bin/trainer/r2d-train" kernel --log "$out/validate.log" --config "$out/validate.log.config.yaml" \
+  --out "$out/kin_gp_ve.yaml" --force --quiet
+"$bin/trainer/r2d-train" rigid-eval --kernel "$out/kin_gp_ve.yaml" --log "$out/marsyard.log" \
+  --config "$cfg" --quiet | tee "$out/rigid-eval.txt"
 
 echo
 echo "demo done: outputs in $out/ (true terrain before/after: $out/marsyard.log.*.r2dterrain)"
