@@ -34,3 +34,11 @@ target_link_libraries(r2d_io PUBLIC r2d_core r2d_lcmtypes r2d::opencv_imgcodecs)
 add_executable(r2d-onboard app/main.cpp app/live_runner.cpp app/replay_runner.cpp)
 target_compile_options(r2d-onboard PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d-onboard PRIVATE r2d_io PkgConfig::LCM)
+
+# GP training engine (exact, multi-output convolution process, PITC): used
+# by the trainer and the tests; OpenMP parallelises its big products.
+find_package(OpenMP REQUIRED)
+add_library(r2d_gp core/gp/linalg.cpp core/gp/exact_gp.cpp core/gp/conv_mogp.cpp)
+target_include_directories(r2d_gp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(r2d_gp PRIVATE ${R2D_WARNINGS})
+target_link_libraries(r2d_gp PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)

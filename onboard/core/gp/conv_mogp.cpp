@@ -1,0 +1,417 @@
+#include "conv_mogp.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace r2d::gp {
+
+ConvParams::ConvParams(int q, int r, int d)
+    : Q(q),
+      R(r),
+      D(d),
+      S(static_cast<size_t>(q) * r, 1.0),
+      log_len(static_cast<size_t>(q) * r * d, 0.0),
+      log_lat(static_cast<size_t>(r) * d, 0.0),
+      log_noise(q, std::log(0.1)) {}
+
+std::vector<double> ConvParams::to_vector() const {
+  std::vector<double> v;
+  v.reserve(size());
+  v.insert(v.end(), S.begin(), S.end());
+  v.insert(v.end(), log_len.begin(), log_len.end());
+  v.insert(v.end(), log_lat.begin(), log_lat.end());
+  v.insert(v.end(), log_noise.begin(), log_noise.end());
+  return v;
+}
+
+void ConvParams::from_vector(const std::vector<double>& v) {
+  if (static_cast<int>(v.size()) != size()) throw std::invalid_argument("ConvParams: wrong size");
+  auto it = v.begin();
+  S.assign(it, it + Q * R);
+  it += Q * R;
+  log_len.assign(it, it + Q * R * D);
+  it += Q * R * D;
+  log_lat.assign(it, it + R * D);
+  it += R * D;
+  log_noise.assign(it, it + Q);
+}
+
+double ConvParams::len2(int q, int r, int d) const {
+  return std::exp(2 * log_len[(static_cast<size_t>(q) * R + r) * D + d]);
+}
+double ConvParams::lat2(int r, int d) const {
+  return std::exp(2 * log_lat[static_cast<size_t>(r) * D + d]);
+}
+
+double gauss_diag(const double* tau, const double* v, int D) {
+  double e = 0, lc = 0;
+  for (int d = 0; d < D; ++d) {
+    e += tau[d] * tau[d] / v[d];
+    lc += std::log(2 * M_PI * v[d]);
+  }
+  return std::exp(-0.5 * (e + lc));
+}
+
+namespace {
+
+// A Gaussian N(. | 0, diag v) with its constant precomputed.
+struct Gauss {
+  std::vector<double> v, iv;
+  double logc = 0;
+  void set(const std::vector<double>& var) {
+    v = var;
+    iv.resize(v.size());
+    logc = 0;
+    for (size_t d = 0; d < v.size(); ++d) {
+      iv[d] = 1.0 / v[d];
+      logc -= 0.5 * std::log(2 * M_PI * v[d]);
+    }
+  }
+  double at(const double* a, const double* b) const {
+    double e = 0;
+    for (size_t d = 0; d < v.size(); ++d) {
+      const double t = a[d] - b[d];
+      e += t * t * iv[d];
+    }
+    return std::exp(logc - 0.5 * e);
+  }
+  // d g / d v_d = g * h_d
+  double h(double tau, int d) const { return -0.5 * iv[d] + 0.5 * tau * tau * iv[d] * iv[d]; }
+};
+
+std::vector<double> var_fu(const ConvParams& p, int q, int r) {
+  std::vector<double> v(p.D);
+  for (int d = 0; d < p.D; ++d) v[d] = p.len2(q, r, d) + p.lat2(r, d);
+  return v;
+}
+std::vector<double> var_ff(const ConvParams& p, int q, int s, int r) {
+  std::vector<double> v(p.D);
+  for (int d = 0; d < p.D; ++d) v[d] = p.len2(q, r, d) + p.len2(s, r, d) + p.lat2(r, d);
+  return v;
+}
+std::vector<double> var_uu(const ConvParams& p, int r) {
+  std::vector<double> v(p.D);
+  for (int d = 0; d < p.D; ++d) v[d] = p.lat2(r, d);
+  return v;
+}
+
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Accumulates d lml / d params of one Kff term T = S_qr S_sr g(tau; v_qsr)
+// (gval = g) with coefficient c = d lml / d T.
+void add_ff_grad(const ConvParams& p, const Gauss& g, int q, int s, int r, const double* tau,
+                 double gval, double c, std::vector<double>* grad) {
+  std::vector<double>& G = *grad;
+  const double T = p.S[q * p.R + r] * p.S[s * p.R + r] * gval;
+  G[p.off_S() + q * p.R + r] += c * p.S[s * p.R + r] * gval;
+  G[p.off_S() + s * p.R + r] += c * p.S[q * p.R + r] * gval;
+  for (int d = 0; d < p.D; ++d) {
+    const double ch = c * T * g.h(tau ? tau[d] : 0.0, d);
+    G[p.off_len() + (q * p.R + r) * p.D + d] += ch * 2 * p.len2(q, r, d);
+    G[p.off_len() + (s * p.R + r) * p.D + d] += ch * 2 * p.len2(s, r, d);
+    G[p.off_lat() + r * p.D + d] += ch * 2 * p.lat2(r, d);
+  }
+}
+
+}  // namespace
+
+double kff(const ConvParams& p, int q, int s, const double* x, const double* x2) {
+  double k = 0;
+  Gauss g;
+  for (int r = 0; r < p.R; ++r) {
+    g.set(var_ff(p, q, s, r));
+    k += p.S[q * p.R + r] * p.S[s * p.R + r] * g.at(x, x2);
+  }
+  return k;
+}
+
+double kfu(const ConvParams& p, int q, int r, const double* x, const double* z) {
+  Gauss g;
+  g.set(var_fu(p, q, r));
+  return p.S[q * p.R + r] * g.at(x, z);
+}
+
+double kuu(const ConvParams& p, int r, const double* z, const double* z2) {
+  Gauss g;
+  g.set(var_uu(p, r));
+  return g.at(z, z2);
+}
+
+double ConvParams::prior_var(int q) const {
+  std::vector<double> zero(D, 0.0);
+  return kff(*this, q, q, zero.data(), zero.data());
+}
+
+double mogp_exact_lml(const ConvParams& p, const MoData& dat, std::vector<double>* grad,
+                      const Log& log) {
+  const int N = static_cast<int>(dat.X.rows()), Q = p.Q, n = N * Q;
+  const RowMat X = dat.X;
+  std::vector<Gauss> g(static_cast<size_t>(Q) * Q * p.R);
+  for (int q = 0; q < Q; ++q)
+    for (int s = 0; s < Q; ++s)
+      for (int r = 0; r < p.R; ++r) g[(q * Q + s) * p.R + r].set(var_ff(p, q, s, r));
+  Matrix K(n, n);
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < N; ++k) {
+      for (int q = 0; q < Q; ++q) {
+        for (int s = 0; s < Q; ++s) {
+          double v = 0;
+          for (int r = 0; r < p.R; ++r)
+            v += p.S[q * p.R + r] * p.S[s * p.R + r] *
+                 g[(q * Q + s) * p.R + r].at(X.row(i).data(), X.row(k).data());
+          K(i * Q + q, k * Q + s) = v;
+        }
+      }
+    }
+  }
+  Vector y(n);
+  for (int i = 0; i < N; ++i)
+    for (int q = 0; q < Q; ++q) {
+      y[i * Q + q] = dat.Y(i, q);
+      K(i * Q + q, i * Q + q) += std::exp(p.log_noise[q]) / dat.count[i];
+    }
+  Eigen::LLT<Matrix> llt;
+  cholesky_with_jitter(K, &llt, "exact multi-output GP", log);
+  const Vector alpha = llt.solve(y);
+  const double lml = -0.5 * y.dot(alpha) - llt.matrixLLT().diagonal().array().log().sum() -
+                     0.5 * n * std::log(2 * M_PI);
+  if (!grad) return lml;
+  grad->assign(p.size(), 0.0);
+  const Matrix Wm = alpha * alpha.transpose() - llt.solve(Matrix::Identity(n, n));
+  std::vector<double> tau(p.D);
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < N; ++k) {
+      for (int d = 0; d < p.D; ++d) tau[d] = X(i, d) - X(k, d);
+      for (int q = 0; q < Q; ++q) {
+        for (int s = 0; s < Q; ++s) {
+          const double c = 0.5 * Wm(i * Q + q, k * Q + s);
+          for (int r = 0; r < p.R; ++r) {
+            const Gauss& gg = g[(q * Q + s) * p.R + r];
+            add_ff_grad(p, gg, q, s, r, tau.data(), gg.at(X.row(i).data(), X.row(k).data()), c,
+                        grad);
+          }
+        }
+      }
+    }
+  }
+  for (int i = 0; i < N; ++i)
+    for (int q = 0; q < Q; ++q)
+      (*grad)[p.off_noise() + q] +=
+          0.5 * Wm(i * Q + q, i * Q + q) * std::exp(p.log_noise[q]) / dat.count[i];
+  return lml;
+}
+
+void mogp_exact_predict(const ConvParams& p, const MoData& dat, const double* x, int q,
+                        double* mean, double* var, const Log& log) {
+  const int N = static_cast<int>(dat.X.rows()), Q = p.Q, n = N * Q;
+  const RowMat X = dat.X;
+  Matrix K(n, n);
+  Vector ks(n), y(n);
+  for (int i = 0; i < N; ++i) {
+    for (int s = 0; s < Q; ++s) {
+      ks[i * Q + s] = kff(p, q, s, x, X.row(i).data());
+      y[i * Q + s] = dat.Y(i, s);
+      for (int k = 0; k < N; ++k)
+        for (int t = 0; t < Q; ++t)
+          K(i * Q + s, k * Q + t) = kff(p, s, t, X.row(i).data(), X.row(k).data());
+      K(i * Q + s, i * Q + s) += std::exp(p.log_noise[s]) / dat.count[i];
+    }
+  }
+  Eigen::LLT<Matrix> llt;
+  cholesky_with_jitter(K, &llt, "exact multi-output GP", log);
+  *mean = ks.dot(llt.solve(y));
+  *var = kff(p, q, q, x, x) - ks.dot(llt.solve(ks));
+}
+
+namespace {
+
+// The PITC quantities shared by the likelihood, its gradient and the posterior.
+struct PitcForward {
+  int N = 0, Q = 0, m = 0, M = 0, n = 0;
+  Matrix Kfu, V, VL, LamInv;  // LamInv: Q x n, block i in columns i*Q..
+  Eigen::LLT<Matrix> luu, lb;
+  Vector y, r, gamma;
+  double logdet_lam = 0, jitter_uu = 0, lml = 0;
+  std::vector<Gauss> gfu, guu;
+  Matrix Kblk;
+};
+
+void pitc_forward(const ConvParams& p, const MoData& dat, const Matrix& Z, PitcForward* f,
+                  const Log& log) {
+  f->N = static_cast<int>(dat.X.rows());
+  f->Q = p.Q;
+  f->m = static_cast<int>(Z.rows());
+  f->M = f->m * p.R;
+  f->n = f->N * f->Q;
+  const int N = f->N, Q = f->Q, m = f->m, M = f->M, n = f->n, R = p.R;
+  const RowMat X = dat.X, Zr = Z;
+  f->gfu.assign(static_cast<size_t>(Q) * R, Gauss{});
+  f->guu.assign(R, Gauss{});
+  for (int q = 0; q < Q; ++q)
+    for (int r = 0; r < R; ++r) f->gfu[q * R + r].set(var_fu(p, q, r));
+  for (int r = 0; r < R; ++r) f->guu[r].set(var_uu(p, r));
+  Matrix Kuu = Matrix::Zero(M, M);
+  for (int r = 0; r < R; ++r)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k)
+        Kuu(r * m + j, r * m + k) = f->guu[r].at(Zr.row(j).data(), Zr.row(k).data());
+  f->jitter_uu = cholesky_with_jitter(Kuu, &f->luu, "PITC Kuu", log);
+  f->Kfu.resize(n, M);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    for (int q = 0; q < Q; ++q) {
+      for (int r = 0; r < R; ++r) {
+        const double S = p.S[q * R + r];
+        for (int j = 0; j < m; ++j)
+          f->Kfu(i * Q + q, r * m + j) =
+              S * f->gfu[q * R + r].at(X.row(i).data(), Zr.row(j).data());
+      }
+    }
+  }
+  f->V = f->luu.matrixL().solve(f->Kfu.transpose());
+  f->Kblk.resize(Q, Q);
+  std::vector<double> zero(p.D, 0.0);
+  for (int q = 0; q < Q; ++q)
+    for (int s = 0; s < Q; ++s) f->Kblk(q, s) = kff(p, q, s, zero.data(), zero.data());
+  f->LamInv.resize(Q, n);
+  f->VL.resize(M, n);
+  f->logdet_lam = 0;
+  double logdet = 0;
+  bool ok = true;
+#pragma omp parallel for schedule(static) reduction(+ : logdet) reduction(&& : ok)
+  for (int i = 0; i < N; ++i) {
+    const auto Vi = f->V.middleCols(i * Q, Q);
+    Matrix L = f->Kblk - Vi.transpose() * Vi;
+    for (int q = 0; q < Q; ++q) L(q, q) += std::exp(p.log_noise[q]) / dat.count[i];
+    Eigen::LLT<Matrix> l(L);
+    if (l.info() != Eigen::Success) {
+      ok = false;
+      continue;
+    }
+    logdet += 2 * l.matrixLLT().diagonal().array().log().sum();
+    f->LamInv.middleCols(i * Q, Q) = l.solve(Matrix::Identity(Q, Q));
+    f->VL.middleCols(i * Q, Q) = Vi * f->LamInv.middleCols(i * Q, Q);
+  }
+  if (!ok) throw std::runtime_error("PITC: a noise block is not positive definite");
+  f->logdet_lam = logdet;
+  Matrix B = f->VL * f->V.transpose();
+  B.diagonal().array() += 1.0;
+  cholesky_with_jitter(B, &f->lb, "PITC B", log);
+  f->y.resize(n);
+  for (int i = 0; i < N; ++i)
+    for (int q = 0; q < Q; ++q) f->y[i * Q + q] = dat.Y(i, q);
+  f->r.resize(n);
+  for (int i = 0; i < N; ++i)
+    f->r.segment(i * Q, Q) = f->LamInv.middleCols(i * Q, Q) * f->y.segment(i * Q, Q);
+  f->gamma = f->lb.matrixL().solve(f->V * f->r);
+  const double quad = f->y.dot(f->r) - f->gamma.squaredNorm();
+  const double ld = 2 * f->lb.matrixLLT().diagonal().array().log().sum() + f->logdet_lam;
+  f->lml = -0.5 * quad - 0.5 * ld - 0.5 * n * std::log(2 * M_PI);
+}
+
+}  // namespace
+
+double mogp_pitc_lml(const ConvParams& p, const MoData& dat, const Matrix& Z,
+                     std::vector<double>* grad, const PitcOptions& o, const Log& log) {
+  (void)o;
+  PitcForward f;
+  pitc_forward(p, dat, Z, &f, log);
+  if (!grad) return f.lml;
+  const int N = f.N, Q = f.Q, m = f.m, M = f.M, n = f.n, R = p.R, D = p.D;
+  const RowMat X = dat.X, Zr = Z;
+  // alpha = Sigma^-1 y
+  const Vector t = f.lb.matrixU().solve(f.gamma);
+  const Vector alpha = f.r - f.VL.transpose() * t;
+  const Matrix Bm = f.luu.matrixU().solve(f.V);  // Kuu^-1 Kuf
+  const Matrix C = f.lb.matrixL().solve(f.VL);   // L_B^-1 V Lambda^-1
+  Matrix BL(M, n);
+  for (int i = 0; i < N; ++i)
+    BL.middleCols(i * Q, Q) = Bm.middleCols(i * Q, Q) * f.LamInv.middleCols(i * Q, Q);
+  const Matrix P1 = f.VL * Bm.transpose();
+  // U Bm^T with U = W - blockdiag(W), W = Sigma^-1 - alpha alpha^T
+  Matrix UBt = BL.transpose() - f.VL.transpose() * f.lb.solve(P1);
+  const Vector Ba = Bm * alpha;
+  UBt.noalias() -= alpha * Ba.transpose();
+  Matrix Wsum = Matrix::Zero(Q, Q);
+  std::vector<double>& G = *grad;
+  G.assign(p.size(), 0.0);
+  for (int i = 0; i < N; ++i) {
+    const auto Ci = C.middleCols(i * Q, Q);
+    const auto ai = alpha.segment(i * Q, Q);
+    const Matrix Wi = f.LamInv.middleCols(i * Q, Q) - Ci.transpose() * Ci - ai * ai.transpose();
+    UBt.middleRows(i * Q, Q) -= Wi * Bm.middleCols(i * Q, Q).transpose();
+    Wsum += Wi;
+    for (int q = 0; q < Q; ++q)
+      G[p.off_noise() + q] += -0.5 * Wi(q, q) * std::exp(p.log_noise[q]) / dat.count[i];
+  }
+  const Matrix Guu = Bm * UBt;
+  // Kfu entries: d lml = -sum UBt o dKfu.
+  for (int q = 0; q < Q; ++q) {
+    for (int r = 0; r < R; ++r) {
+      const Gauss& g = f.gfu[q * R + r];
+      const double S = p.S[q * R + r];
+      double gS = 0;
+      std::vector<double> acc(D, 0.0);
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < m; ++j) {
+          const double gv = g.at(X.row(i).data(), Zr.row(j).data());
+          const double K = S * gv;
+          const double c = -UBt(i * Q + q, r * m + j);
+          gS += c * gv;
+          for (int d = 0; d < D; ++d) acc[d] += c * K * g.h(X(i, d) - Zr(j, d), d);
+        }
+      }
+      // dKfu/dS = Kfu / S; accumulated from the gaussian itself so S = 0 is fine.
+      (void)S;
+      G[p.off_S() + q * R + r] += gS;
+      for (int d = 0; d < D; ++d) {
+        G[p.off_len() + (q * R + r) * D + d] += acc[d] * 2 * p.len2(q, r, d);
+        G[p.off_lat() + r * D + d] += acc[d] * 2 * p.lat2(r, d);
+      }
+    }
+  }
+  // Kuu entries: d lml = +1/2 sum Guu o dKuu.
+  for (int r = 0; r < R; ++r) {
+    const Gauss& g = f.guu[r];
+    for (int j = 0; j < m; ++j) {
+      for (int k = 0; k < m; ++k) {
+        const double K = g.at(Zr.row(j).data(), Zr.row(k).data());
+        const double c = 0.5 * Guu(r * m + j, r * m + k);
+        for (int d = 0; d < D; ++d)
+          G[p.off_lat() + r * D + d] += c * K * g.h(Zr(j, d) - Zr(k, d), d) * 2 * p.lat2(r, d);
+      }
+    }
+  }
+  // The constant Kff block: d lml = -1/2 tr(Wsum dKblk).
+  for (int q = 0; q < Q; ++q) {
+    for (int s = 0; s < Q; ++s) {
+      for (int r = 0; r < R; ++r) {
+        Gauss g;
+        g.set(var_ff(p, q, s, r));
+        std::vector<double> zero(D, 0.0);
+        add_ff_grad(p, g, q, s, r, nullptr, g.at(zero.data(), zero.data()), -0.5 * Wsum(q, s),
+                    grad);
+      }
+    }
+  }
+  return f.lml;
+}
+
+PitcPosterior mogp_pitc_posterior(const ConvParams& p, const MoData& dat, const Matrix& Z,
+                                  const PitcOptions& o, const Log& log) {
+  (void)o;
+  PitcForward f;
+  pitc_forward(p, dat, Z, &f, log);
+  PitcPosterior post;
+  post.params = p;
+  post.Z = Z;
+  post.jitter_uu = f.jitter_uu;
+  post.Luu = f.luu.matrixL();
+  const Matrix LB = f.lb.matrixL();
+  post.LA = post.Luu * LB;
+  // w = A^-1 Kuf Lambda^-1 y = Luu^-T LB^-T gamma
+  post.w = f.luu.matrixU().solve(f.lb.matrixU().solve(f.gamma));
+  return post;
+}
+
+}  // namespace r2d::gp
