@@ -9,6 +9,10 @@ add_library(r2d_core
   core/kinematics/kin_gp_ve.cpp
   core/kinematics/rigid_predictor.cpp
   core/model/kin_gp_ve_file.cpp
+  core/gp/conv_kernel.cpp
+  core/gp/pitc_evaluator.cpp
+  core/model/r2d_model.cpp
+  core/r2d_tte.cpp
   core/mapping/depth_image.cpp
   core/mapping/elevation_grid.cpp
   core/mapping/elevation_mapper.cpp
@@ -41,4 +45,4 @@ find_package(OpenMP REQUIRED)
 add_library(r2d_gp core/gp/linalg.cpp core/gp/exact_gp.cpp core/gp/conv_mogp.cpp)
 target_include_directories(r2d_gp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_gp PRIVATE ${R2D_WARNINGS})
-target_link_libraries(r2d_gp PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_link_libraries(r2d_gp PUBLIC r2d_core OpenMP::OpenMP_CXX)

@@ -12,6 +12,8 @@
 
 #include "core/gp/conv_mogp.hpp"
 #include "core/gp/exact_gp.hpp"
+#include "core/gp/pitc_evaluator.hpp"
+#include "support/alloc_counter.hpp"
 
 using r2d::gp::Matrix;
 using r2d::gp::Vector;
@@ -235,4 +237,36 @@ TEST(Linalg, JitterLadderIsLoggedAndRescuesASingularMatrix) {
   EXPECT_NE(logs[0].find("test: Cholesky needed jitter"), std::string::npos);
   Matrix bad = -Matrix::Identity(2, 2);
   EXPECT_THROW(r2d::gp::cholesky_with_jitter(bad, &llt, "neg", {}), std::runtime_error);
+}
+
+// The onboard evaluator gives the posterior's own predictions (computed
+// here with Eigen), on both paths, and allocates nothing per query.
+TEST(PitcEvaluator, MatchesThePosteriorAndAllocatesNothing) {
+  const r2d::gp::ConvParams p = conv_params(3, 2, 3, 21);
+  const r2d::gp::MoData d = mo_data(p, 60, 22);
+  const RowMat Z = random_inputs(10, 3, 23);
+  const r2d::gp::PitcPosterior post = r2d::gp::mogp_pitc_posterior(p, d, Z);
+  r2d::gp::PitcEvaluator ev(post);
+  EXPECT_EQ(ev.inducing(), 20);
+  const RowMat xs = random_inputs(20, 3, 24);
+  for (int s = 0; s < xs.rows(); ++s) {
+    double mean[3], var[3], mean_only[3];
+    r2d::test::arm_alloc_counter();
+    ev.predict(xs.row(s).data(), mean, var);
+    ev.predict(xs.row(s).data(), mean_only, nullptr);
+    EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+    for (int q = 0; q < 3; ++q) {
+      Vector k(20);
+      for (int r = 0; r < 2; ++r)
+        for (int j = 0; j < 10; ++j)
+          k[r * 10 + j] = r2d::gp::kfu(p, q, r, xs.row(s).data(), Z.row(j).data());
+      const double m = k.dot(post.w);
+      const double v = r2d::gp::kff(p, q, q, xs.row(s).data(), xs.row(s).data()) -
+                       post.Luu.triangularView<Eigen::Lower>().solve(k).squaredNorm() +
+                       post.LA.triangularView<Eigen::Lower>().solve(k).squaredNorm();
+      EXPECT_NEAR(mean[q], m, 1e-10 * (1 + std::fabs(m)));
+      EXPECT_EQ(mean_only[q], mean[q]);
+      EXPECT_NEAR(var[q], std::max(0.0, v), 1e-10 * (1 + std::fabs(v)));
+    }
+  }
 }

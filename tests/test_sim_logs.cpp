@@ -21,11 +21,13 @@
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
 #include "core/model/kin_gp_ve_file.hpp"
+#include "core/r2d_tte.hpp"
 #include "core/rocker_bogie.hpp"
 #include "experience.hpp"
 #include "kernel_learning.hpp"
 #include "map_accuracy.hpp"
 #include "map_export.hpp"
+#include "r2d_eval.hpp"
 #include "rigid_eval.hpp"
 #include "sim/scenario.hpp"
 #include "sim/terrain_io.hpp"
@@ -483,4 +485,53 @@ TEST(SimLogs, TrainerCliLearnsAKernelAndPrintsTheRigidTable) {
             1);
   EXPECT_NE(r2d::test::read_file(dir + "/foreign.txt").find("config_hash"), std::string::npos)
       << r2d::test::read_file(dir + "/foreign.txt");
+}
+
+// CI trains a small R2D-TTE model on tiny end to end, loads it, and scores
+// it on the same log (in-sample: the GP must at least beat the rigid
+// predictors on the data it was fitted to).
+TEST(SimLogs, TrainerFitsAModelAndEvaluatesIt) {
+  ASSERT_EQ(tiny().rc, 0);
+  const std::string dir = r2d::test::make_temp_dir("fit");
+  const std::string model = dir + "/model";
+  ASSERT_EQ(run_command({R2D_TRAIN_BIN, "fit", "--log", tiny().log, "--config", tiny_config(),
+                         "--out", model, "--inducing", "24", "--opt-points", "200", "--restarts",
+                         "2", "--max-evals", "40", "--threads", "2"},
+                        600, dir + "/fit.txt"),
+            0)
+      << r2d::test::read_file(dir + "/fit.txt");
+  const std::string fit_out = r2d::test::read_file(dir + "/fit.txt");
+  EXPECT_NE(fit_out.find("[stage 4/4]"), std::string::npos);  // progress shown
+  EXPECT_NE(fit_out.find("-lml/point"), std::string::npos);
+  const r2d::Config cfg = r2d::load_config(tiny_config());
+  const r2d::R2dModel m = r2d::load_r2d_model(model, cfg);
+  EXPECT_EQ(m.posterior.Z.rows(), 24);
+  EXPECT_GT(m.training.states, 150);
+  // Refit into the same directory: refused, and the model is untouched.
+  EXPECT_NE(run_command({R2D_TRAIN_BIN, "fit", "--log", tiny().log, "--config", tiny_config(),
+                         "--out", model, "--quiet"},
+                        600, dir + "/again.txt"),
+            0);
+  EXPECT_EQ(r2d::load_r2d_model(model, cfg).id, m.id);
+  // The evaluation, in-process, through the onboard predictor.
+  r2d::R2dTte tte(m);
+  const auto recs = r2d::collect_experience(cfg, m.rigid.params, tiny().log, 0,
+                                            r2d::ExperienceOptions{}, nullptr, {});
+  const r2d::R2dEval e = r2d::evaluate_r2d(recs, tte, 0.1);
+  EXPECT_GT(e.states[r2d::kRigidGround], 150);
+  for (int a = 0; a < 4; ++a) {
+    SCOPED_TRACE(r2d::kAngleNames[a]);
+    EXPECT_LT(e.rmse[r2d::kEvR2dTte][r2d::kRigidGround][a],
+              e.rmse[r2d::kEvKinGpVe][r2d::kRigidGround][a]);
+    EXPECT_GT(e.cover2[r2d::kRigidGround][a], 0.5);
+  }
+  EXPECT_GT(e.auc, 0.6);
+  // And the CLI's table.
+  ASSERT_EQ(run_command({R2D_TRAIN_BIN, "eval", "--model", model, "--log", tiny().log, "--config",
+                         tiny_config(), "--quiet"},
+                        300, dir + "/eval.txt"),
+            0);
+  const std::string table = r2d::test::read_file(dir + "/eval.txt");
+  EXPECT_NE(table.find("R2D-TTE"), std::string::npos) << table;
+  EXPECT_NE(table.find("AUC"), std::string::npos) << table;
 }

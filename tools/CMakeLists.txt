@@ -53,4 +53,8 @@ if(R2D_BUILD_TESTS)
   target_compile_options(bench_rigid PRIVATE ${R2D_WARNINGS})
   target_compile_definitions(bench_rigid PRIVATE R2D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(bench_rigid PRIVATE r2d_sim benchmark::benchmark)
+
+  add_executable(bench_gp bench/bench_gp.cpp)
+  target_compile_options(bench_gp PRIVATE ${R2D_WARNINGS})
+  target_link_libraries(bench_gp PRIVATE r2d_core benchmark::benchmark)
 endif()

@@ -146,6 +146,8 @@ std::vector<ExperienceRecord> collect_experience(const Config& cfg,
     r.y = pose.position[1];
     r.yaw = att.yaw;
     r.log_index = log_index;
+    r.attitude_var = 0.5 * (pose.attitude_std[0] * pose.attitude_std[0] +
+                            pose.attitude_std[1] * pose.attitude_std[1]);
     double bl, br;
     if (!encoders_at(side.enc, pose.utime, opt.max_encoder_gap, &bl, &br)) {
       ++st.no_encoders;

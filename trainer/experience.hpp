@@ -25,6 +25,7 @@ struct ExperienceRecord {
   int64_t utime = 0;
   double x = 0, y = 0, yaw = 0;  // the rover's own (noisy) pose
   Angles experienced{};          // pose roll, pitch + bogie encoders
+  double attitude_var = 0;  // rad^2, the localisation's own roll/pitch variance (mean of the two)
   RigidFeatures rigid;
   // Simulator truth at the same step, when the log has it: the
   // configuration on the deformed and on the undeformed terrain.

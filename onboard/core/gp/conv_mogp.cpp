@@ -5,101 +5,13 @@
 
 namespace r2d::gp {
 
-ConvParams::ConvParams(int q, int r, int d)
-    : Q(q),
-      R(r),
-      D(d),
-      S(static_cast<size_t>(q) * r, 1.0),
-      log_len(static_cast<size_t>(q) * r * d, 0.0),
-      log_lat(static_cast<size_t>(r) * d, 0.0),
-      log_noise(q, std::log(0.1)) {}
-
-std::vector<double> ConvParams::to_vector() const {
-  std::vector<double> v;
-  v.reserve(size());
-  v.insert(v.end(), S.begin(), S.end());
-  v.insert(v.end(), log_len.begin(), log_len.end());
-  v.insert(v.end(), log_lat.begin(), log_lat.end());
-  v.insert(v.end(), log_noise.begin(), log_noise.end());
-  return v;
-}
-
-void ConvParams::from_vector(const std::vector<double>& v) {
-  if (static_cast<int>(v.size()) != size()) throw std::invalid_argument("ConvParams: wrong size");
-  auto it = v.begin();
-  S.assign(it, it + Q * R);
-  it += Q * R;
-  log_len.assign(it, it + Q * R * D);
-  it += Q * R * D;
-  log_lat.assign(it, it + R * D);
-  it += R * D;
-  log_noise.assign(it, it + Q);
-}
-
-double ConvParams::len2(int q, int r, int d) const {
-  return std::exp(2 * log_len[(static_cast<size_t>(q) * R + r) * D + d]);
-}
-double ConvParams::lat2(int r, int d) const {
-  return std::exp(2 * log_lat[static_cast<size_t>(r) * D + d]);
-}
-
-double gauss_diag(const double* tau, const double* v, int D) {
-  double e = 0, lc = 0;
-  for (int d = 0; d < D; ++d) {
-    e += tau[d] * tau[d] / v[d];
-    lc += std::log(2 * M_PI * v[d]);
-  }
-  return std::exp(-0.5 * (e + lc));
-}
-
 namespace {
-
-// A Gaussian N(. | 0, diag v) with its constant precomputed.
-struct Gauss {
-  std::vector<double> v, iv;
-  double logc = 0;
-  void set(const std::vector<double>& var) {
-    v = var;
-    iv.resize(v.size());
-    logc = 0;
-    for (size_t d = 0; d < v.size(); ++d) {
-      iv[d] = 1.0 / v[d];
-      logc -= 0.5 * std::log(2 * M_PI * v[d]);
-    }
-  }
-  double at(const double* a, const double* b) const {
-    double e = 0;
-    for (size_t d = 0; d < v.size(); ++d) {
-      const double t = a[d] - b[d];
-      e += t * t * iv[d];
-    }
-    return std::exp(logc - 0.5 * e);
-  }
-  // d g / d v_d = g * h_d
-  double h(double tau, int d) const { return -0.5 * iv[d] + 0.5 * tau * tau * iv[d] * iv[d]; }
-};
-
-std::vector<double> var_fu(const ConvParams& p, int q, int r) {
-  std::vector<double> v(p.D);
-  for (int d = 0; d < p.D; ++d) v[d] = p.len2(q, r, d) + p.lat2(r, d);
-  return v;
-}
-std::vector<double> var_ff(const ConvParams& p, int q, int s, int r) {
-  std::vector<double> v(p.D);
-  for (int d = 0; d < p.D; ++d) v[d] = p.len2(q, r, d) + p.len2(s, r, d) + p.lat2(r, d);
-  return v;
-}
-std::vector<double> var_uu(const ConvParams& p, int r) {
-  std::vector<double> v(p.D);
-  for (int d = 0; d < p.D; ++d) v[d] = p.lat2(r, d);
-  return v;
-}
 
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Accumulates d lml / d params of one Kff term T = S_qr S_sr g(tau; v_qsr)
 // (gval = g) with coefficient c = d lml / d T.
-void add_ff_grad(const ConvParams& p, const Gauss& g, int q, int s, int r, const double* tau,
+void add_ff_grad(const ConvParams& p, const GaussDiag& g, int q, int s, int r, const double* tau,
                  double gval, double c, std::vector<double>* grad) {
   std::vector<double>& G = *grad;
   const double T = p.S[q * p.R + r] * p.S[s * p.R + r] * gval;
@@ -115,38 +27,11 @@ void add_ff_grad(const ConvParams& p, const Gauss& g, int q, int s, int r, const
 
 }  // namespace
 
-double kff(const ConvParams& p, int q, int s, const double* x, const double* x2) {
-  double k = 0;
-  Gauss g;
-  for (int r = 0; r < p.R; ++r) {
-    g.set(var_ff(p, q, s, r));
-    k += p.S[q * p.R + r] * p.S[s * p.R + r] * g.at(x, x2);
-  }
-  return k;
-}
-
-double kfu(const ConvParams& p, int q, int r, const double* x, const double* z) {
-  Gauss g;
-  g.set(var_fu(p, q, r));
-  return p.S[q * p.R + r] * g.at(x, z);
-}
-
-double kuu(const ConvParams& p, int r, const double* z, const double* z2) {
-  Gauss g;
-  g.set(var_uu(p, r));
-  return g.at(z, z2);
-}
-
-double ConvParams::prior_var(int q) const {
-  std::vector<double> zero(D, 0.0);
-  return kff(*this, q, q, zero.data(), zero.data());
-}
-
 double mogp_exact_lml(const ConvParams& p, const MoData& dat, std::vector<double>* grad,
                       const Log& log) {
   const int N = static_cast<int>(dat.X.rows()), Q = p.Q, n = N * Q;
   const RowMat X = dat.X;
-  std::vector<Gauss> g(static_cast<size_t>(Q) * Q * p.R);
+  std::vector<GaussDiag> g(static_cast<size_t>(Q) * Q * p.R);
   for (int q = 0; q < Q; ++q)
     for (int s = 0; s < Q; ++s)
       for (int r = 0; r < p.R; ++r) g[(q * Q + s) * p.R + r].set(var_ff(p, q, s, r));
@@ -186,7 +71,7 @@ double mogp_exact_lml(const ConvParams& p, const MoData& dat, std::vector<double
         for (int s = 0; s < Q; ++s) {
           const double c = 0.5 * Wm(i * Q + q, k * Q + s);
           for (int r = 0; r < p.R; ++r) {
-            const Gauss& gg = g[(q * Q + s) * p.R + r];
+            const GaussDiag& gg = g[(q * Q + s) * p.R + r];
             add_ff_grad(p, gg, q, s, r, tau.data(), gg.at(X.row(i).data(), X.row(k).data()), c,
                         grad);
           }
@@ -232,7 +117,7 @@ struct PitcForward {
   Eigen::LLT<Matrix> luu, lb;
   Vector y, r, gamma;
   double logdet_lam = 0, jitter_uu = 0, lml = 0;
-  std::vector<Gauss> gfu, guu;
+  std::vector<GaussDiag> gfu, guu;
   Matrix Kblk;
 };
 
@@ -245,8 +130,8 @@ void pitc_forward(const ConvParams& p, const MoData& dat, const Matrix& Z, PitcF
   f->n = f->N * f->Q;
   const int N = f->N, Q = f->Q, m = f->m, M = f->M, n = f->n, R = p.R;
   const RowMat X = dat.X, Zr = Z;
-  f->gfu.assign(static_cast<size_t>(Q) * R, Gauss{});
-  f->guu.assign(R, Gauss{});
+  f->gfu.assign(static_cast<size_t>(Q) * R, GaussDiag{});
+  f->guu.assign(R, GaussDiag{});
   for (int q = 0; q < Q; ++q)
     for (int r = 0; r < R; ++r) f->gfu[q * R + r].set(var_fu(p, q, r));
   for (int r = 0; r < R; ++r) f->guu[r].set(var_uu(p, r));
@@ -348,7 +233,7 @@ double mogp_pitc_lml(const ConvParams& p, const MoData& dat, const Matrix& Z,
   // Kfu entries: d lml = -sum UBt o dKfu.
   for (int q = 0; q < Q; ++q) {
     for (int r = 0; r < R; ++r) {
-      const Gauss& g = f.gfu[q * R + r];
+      const GaussDiag& g = f.gfu[q * R + r];
       const double S = p.S[q * R + r];
       double gS = 0;
       std::vector<double> acc(D, 0.0);
@@ -372,7 +257,7 @@ double mogp_pitc_lml(const ConvParams& p, const MoData& dat, const Matrix& Z,
   }
   // Kuu entries: d lml = +1/2 sum Guu o dKuu.
   for (int r = 0; r < R; ++r) {
-    const Gauss& g = f.guu[r];
+    const GaussDiag& g = f.guu[r];
     for (int j = 0; j < m; ++j) {
       for (int k = 0; k < m; ++k) {
         const double K = g.at(Zr.row(j).data(), Zr.row(k).data());
@@ -386,7 +271,7 @@ double mogp_pitc_lml(const ConvParams& p, const MoData& dat, const Matrix& Z,
   for (int q = 0; q < Q; ++q) {
     for (int s = 0; s < Q; ++s) {
       for (int r = 0; r < R; ++r) {
-        Gauss g;
+        GaussDiag g;
         g.set(var_ff(p, q, s, r));
         std::vector<double> zero(D, 0.0);
         add_ff_grad(p, g, q, s, r, nullptr, g.at(zero.data(), zero.data()), -0.5 * Wsum(q, s),

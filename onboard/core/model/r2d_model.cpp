@@ -1,0 +1,315 @@
+#include "r2d_model.hpp"
+
+#include <unistd.h>
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core/persistence.hpp>
+#include <sstream>
+
+#include "core/file_output.hpp"
+
+namespace r2d {
+
+const std::array<const char*, kR2dInputs> kR2dInputNames = {
+    "roll",       "roll_curv",       "pitch",       "pitch_curv",
+    "bogie_left", "bogie_left_curv", "bogie_right", "bogie_right_curv"};
+const std::array<const char*, kR2dOutputs> kR2dOutputNames = {"roll", "pitch", "bogie_left",
+                                                              "bogie_right", "deformation"};
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'R', '2', 'D', 'P', 'O', 'S', 'T', '1'};
+
+std::string hex(uint64_t v) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%016" PRIx64, v);
+  return b;
+}
+
+std::string num(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+template <typename It>
+std::string seq(It a, It b) {
+  std::string s = "[";
+  for (It i = a; i != b; ++i) s += (i == a ? " " : ", ") + num(*i);
+  return s + " ]";
+}
+
+std::string quoted(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelError(path + ": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void put_u32(std::string* s, uint32_t v) { s->append(reinterpret_cast<const char*>(&v), 4); }
+void put_f64s(std::string* s, const double* v, size_t n) {
+  s->append(reinterpret_cast<const char*>(v), n * sizeof(double));
+}
+
+}  // namespace
+
+std::string encode_posterior(const gp::PitcPosterior& p) {
+  const uint32_t m = static_cast<uint32_t>(p.Z.rows()), D = static_cast<uint32_t>(p.Z.cols());
+  const uint32_t M = m * static_cast<uint32_t>(p.params.R);
+  std::string s(kMagic, sizeof kMagic);
+  put_u32(&s, kR2dModelFormatVersion);
+  put_u32(&s, static_cast<uint32_t>(p.params.Q));
+  put_u32(&s, static_cast<uint32_t>(p.params.R));
+  put_u32(&s, D);
+  put_u32(&s, m);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Z = p.Z, Luu = p.Luu,
+                                                                               LA = p.LA;
+  put_f64s(&s, Z.data(), static_cast<size_t>(m) * D);
+  put_f64s(&s, p.w.data(), M);
+  put_f64s(&s, Luu.data(), static_cast<size_t>(M) * M);
+  put_f64s(&s, LA.data(), static_cast<size_t>(M) * M);
+  Fnv1a64 h;
+  h.add(s.data(), s.size());
+  s.append(reinterpret_cast<const char*>(&h.h), sizeof h.h);
+  return s;
+}
+
+namespace {
+
+std::string format_model_yaml(const R2dModel& m, const Config& cfg, const std::string& post_sum,
+                              size_t post_bytes) {
+  const gp::ConvParams& p = m.posterior.params;
+  std::ostringstream o;
+  o << "%YAML:1.0\n---\n"
+    << "# R2D-TTE model written by r2d-train fit. Radians; inputs and outputs are\n"
+    << "# normalised by the means and stds below before the GP sees them.\n"
+    << "format: r2d-tte-model\n"
+    << "format_version: " << kR2dModelFormatVersion << "\n"
+    << "config_hash: \"" << hex(model_relevant_hash(cfg)) << "\"\n"
+    << "inputs: [";
+  for (int i = 0; i < kR2dInputs; ++i) o << (i ? ", " : " ") << kR2dInputNames[i];
+  o << " ]\noutputs: [";
+  for (int i = 0; i < kR2dOutputs; ++i) o << (i ? ", " : " ") << kR2dOutputNames[i];
+  o << " ]\n"
+    << "# outputs 0-3 are the experienced angle minus Kin-GP-VE's; output 4 is the\n"
+    << "# deformation label; P(deform) = 1 / (1 + exp(-(a mu + b))), mu its mean.\n"
+    << "deform_threshold: " << num(m.deform_threshold) << "\n"
+    << "deform_link: { a: " << num(m.link_a) << ", b: " << num(m.link_b) << " }\n"
+    << "input_mean: " << seq(m.in_mean.begin(), m.in_mean.end()) << "\n"
+    << "input_std: " << seq(m.in_std.begin(), m.in_std.end()) << "\n"
+    << "output_mean: " << seq(m.out_mean.begin(), m.out_mean.end()) << "\n"
+    << "output_std: " << seq(m.out_std.begin(), m.out_std.end()) << "\n"
+    << "gp:\n"
+    << "  latent_functions: " << p.R << "\n"
+    << "  inducing_inputs: " << m.posterior.Z.rows() << "\n"
+    << "  S: " << seq(p.S.begin(), p.S.end()) << "\n"
+    << "  log_len: " << seq(p.log_len.begin(), p.log_len.end()) << "\n"
+    << "  log_lat: " << seq(p.log_lat.begin(), p.log_lat.end()) << "\n"
+    << "  log_noise: " << seq(p.log_noise.begin(), p.log_noise.end()) << "\n"
+    << "  jitter_uu: " << num(m.posterior.jitter_uu) << "\n"
+    << "posterior:\n"
+    << "  file: posterior.bin\n"
+    << "  bytes: " << post_bytes << "\n"
+    << "  fnv1a64: \"" << post_sum << "\"\n"
+    << "training:\n  logs: [";
+  for (size_t i = 0; i < m.training.logs.size(); ++i)
+    o << (i ? ", " : " ") << quoted(m.training.logs[i]);
+  o << " ]\n"
+    << "  states: " << m.training.states << "\n"
+    << "  unique_inputs: " << m.training.unique_inputs << "\n"
+    << "  deformed: " << m.training.deformed << "\n"
+    << "  optimised_on: " << m.training.optimised_on << "\n"
+    << "  lml_per_point: " << num(m.training.lml_per_point) << "\n"
+    << "  fit_seconds: " << num(m.training.fit_seconds) << "\n"
+    << "  restarts: " << m.training.restarts << "\n"
+    << "  seed: " << m.training.seed << "\n";
+  const std::string body = o.str();
+  return body + checksum_line(body);
+}
+
+}  // namespace
+
+void write_r2d_model(const std::string& dir, R2dModel* m, const Config& cfg, bool force) {
+  if (fs::exists(dir) && !force)
+    throw std::runtime_error(dir + " exists; pass --force to replace it");
+  const std::string post = encode_posterior(m->posterior);
+  uint64_t sum;
+  std::memcpy(&sum, post.data() + post.size() - 8, 8);
+  m->id = hex(sum);
+  m->config_hash = model_relevant_hash(cfg);
+  const std::string tmp = dir + ".partial." + std::to_string(::getpid());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    write_file_atomically(tmp + "/posterior.bin", post, false);
+    write_kin_gp_ve(tmp + "/kin_gp_ve.yaml", m->rigid, cfg, false);
+    write_file_atomically(tmp + "/model.yaml", format_model_yaml(*m, cfg, m->id, post.size()),
+                          false);
+    if (fs::exists(dir)) {
+      const std::string old = dir + ".replaced." + std::to_string(::getpid());
+      fs::rename(dir, old);
+      fs::rename(tmp, dir);
+      fs::remove_all(old);
+    } else {
+      fs::rename(tmp, dir);
+    }
+  } catch (...) {
+    fs::remove_all(tmp);
+    throw;
+  }
+}
+
+namespace {
+
+template <size_t N>
+void read_array(const cv::FileNode& n, const std::string& path, const char* name,
+                std::array<double, N>* out) {
+  if (!n.isSeq() || n.size() != N)
+    throw ModelError(path + ": " + name + ": expected " + std::to_string(N) + " numbers");
+  for (size_t i = 0; i < N; ++i) (*out)[i] = static_cast<double>(n[static_cast<int>(i)]);
+}
+
+std::vector<double> read_vector(const cv::FileNode& n, const std::string& path, const char* name,
+                                size_t expect) {
+  if (!n.isSeq() || n.size() != expect)
+    throw ModelError(path + ": " + name + ": expected " + std::to_string(expect) + " numbers");
+  std::vector<double> v(expect);
+  for (size_t i = 0; i < expect; ++i) {
+    v[i] = static_cast<double>(n[static_cast<int>(i)]);
+    if (!std::isfinite(v[i])) throw ModelError(path + ": " + name + ": not finite");
+  }
+  return v;
+}
+
+}  // namespace
+
+R2dModel load_r2d_model(const std::string& dir, const Config& cfg) {
+  R2dModel m;
+  m.rigid = load_kin_gp_ve(dir + "/kin_gp_ve.yaml", cfg);
+  const std::string ypath = dir + "/model.yaml";
+  const std::string body = verify_checksum(ypath, read_all(ypath));
+  cv::FileStorage fsx;
+  try {
+    fsx.open(body, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  } catch (const std::exception&) {
+    throw ModelError(ypath + ": not valid YAML");
+  }
+  const cv::FileNode root = fsx.root();
+  auto need = [&](const cv::FileNode& parent, const char* name) {
+    const cv::FileNode n = parent[name];
+    if (n.empty()) throw ModelError(ypath + ": " + name + ": missing");
+    return n;
+  };
+  if (static_cast<std::string>(need(root, "format")) != "r2d-tte-model")
+    throw ModelError(ypath + ": format: not an r2d-tte-model file");
+  const int version = static_cast<int>(need(root, "format_version"));
+  if (version != kR2dModelFormatVersion)
+    throw ModelError(ypath + ": format_version " + std::to_string(version) + " (this build reads " +
+                     std::to_string(kR2dModelFormatVersion) + ")");
+  const std::string h = static_cast<std::string>(need(root, "config_hash"));
+  m.config_hash = std::strtoull(h.c_str(), nullptr, 16);
+  if (m.config_hash != model_relevant_hash(cfg))
+    throw ModelError(ypath + ": config_hash " + h + " is not this configuration's (" +
+                     hex(model_relevant_hash(cfg)) + " from " + cfg.source + ")");
+  m.deform_threshold = static_cast<double>(need(root, "deform_threshold"));
+  const cv::FileNode link = need(root, "deform_link");
+  m.link_a = static_cast<double>(need(link, "a"));
+  m.link_b = static_cast<double>(need(link, "b"));
+  if (!std::isfinite(m.link_a) || !std::isfinite(m.link_b))
+    throw ModelError(ypath + ": deform_link: not finite");
+  read_array(need(root, "input_mean"), ypath, "input_mean", &m.in_mean);
+  read_array(need(root, "input_std"), ypath, "input_std", &m.in_std);
+  read_array(need(root, "output_mean"), ypath, "output_mean", &m.out_mean);
+  read_array(need(root, "output_std"), ypath, "output_std", &m.out_std);
+  for (double s : m.in_std)
+    if (!(s > 0)) throw ModelError(ypath + ": input_std: must be > 0");
+  for (double s : m.out_std)
+    if (!(s > 0)) throw ModelError(ypath + ": output_std: must be > 0");
+  const cv::FileNode g = need(root, "gp");
+  const int R = static_cast<int>(need(g, "latent_functions"));
+  const int mi = static_cast<int>(need(g, "inducing_inputs"));
+  if (R < 1 || R > 16 || mi < 1 || mi > 4096)
+    throw ModelError(ypath + ": gp: latent_functions or inducing_inputs out of range");
+  gp::ConvParams p(kR2dOutputs, R, kR2dInputs);
+  p.S = read_vector(need(g, "S"), ypath, "gp.S", p.S.size());
+  p.log_len = read_vector(need(g, "log_len"), ypath, "gp.log_len", p.log_len.size());
+  p.log_lat = read_vector(need(g, "log_lat"), ypath, "gp.log_lat", p.log_lat.size());
+  p.log_noise = read_vector(need(g, "log_noise"), ypath, "gp.log_noise", p.log_noise.size());
+  m.posterior.jitter_uu = static_cast<double>(need(g, "jitter_uu"));
+  const cv::FileNode t = need(root, "training");
+  for (const auto& l : t["logs"]) m.training.logs.push_back(static_cast<std::string>(l));
+  m.training.states = static_cast<long long>(static_cast<double>(t["states"]));
+  m.training.unique_inputs = static_cast<long long>(static_cast<double>(t["unique_inputs"]));
+  m.training.deformed = static_cast<long long>(static_cast<double>(t["deformed"]));
+  m.training.optimised_on = static_cast<long long>(static_cast<double>(t["optimised_on"]));
+  m.training.lml_per_point = static_cast<double>(t["lml_per_point"]);
+  m.training.fit_seconds = static_cast<double>(t["fit_seconds"]);
+  m.training.restarts = static_cast<int>(t["restarts"]);
+  m.training.seed = static_cast<unsigned>(static_cast<int>(t["seed"]));
+  // The binary block.
+  const std::string bpath = dir + "/posterior.bin";
+  const std::string b = read_all(bpath);
+  const std::string want = static_cast<std::string>(need(need(root, "posterior"), "fnv1a64"));
+  const size_t M = static_cast<size_t>(mi) * R;
+  const size_t expect = 8 + 5 * 4 + (static_cast<size_t>(mi) * kR2dInputs + M + 2 * M * M) * 8 + 8;
+  if (b.size() != expect)
+    throw ModelError(bpath + ": " + std::to_string(b.size()) + " bytes, expected " +
+                     std::to_string(expect) +
+                     " (truncated, or not the posterior model.yaml describes)");
+  if (std::memcmp(b.data(), kMagic, 8) != 0)
+    throw ModelError(bpath + ": not an r2d posterior block");
+  Fnv1a64 hh;
+  hh.add(b.data(), b.size() - 8);
+  uint64_t stored;
+  std::memcpy(&stored, b.data() + b.size() - 8, 8);
+  if (stored != hh.h) throw ModelError(bpath + ": checksum mismatch (the file is corrupt)");
+  if (hex(stored) != want)
+    throw ModelError(bpath + ": is not the posterior model.yaml was written with (checksum " +
+                     hex(stored) + ", model.yaml says " + want + ")");
+  uint32_t hdr[5];
+  std::memcpy(hdr, b.data() + 8, sizeof hdr);
+  if (hdr[0] != static_cast<uint32_t>(kR2dModelFormatVersion) || hdr[1] != kR2dOutputs ||
+      hdr[2] != static_cast<uint32_t>(R) || hdr[3] != kR2dInputs ||
+      hdr[4] != static_cast<uint32_t>(mi))
+    throw ModelError(bpath + ": header dimensions disagree with model.yaml");
+  const double* f = reinterpret_cast<const double*>(b.data() + 28);
+  std::vector<double> vals(f, f + (b.size() - 36) / 8);
+  for (double v : vals)
+    if (!std::isfinite(v)) throw ModelError(bpath + ": holds a non-finite value");
+  size_t o = 0;
+  m.posterior.params = p;
+  m.posterior.Z.resize(mi, kR2dInputs);
+  for (int j = 0; j < mi; ++j)
+    for (int d = 0; d < kR2dInputs; ++d) m.posterior.Z(j, d) = vals[o++];
+  m.posterior.w.resize(static_cast<int>(M));
+  for (size_t i = 0; i < M; ++i) m.posterior.w[static_cast<int>(i)] = vals[o++];
+  for (gp::Matrix* L : {&m.posterior.Luu, &m.posterior.LA}) {
+    L->resize(static_cast<int>(M), static_cast<int>(M));
+    for (size_t i = 0; i < M; ++i)
+      for (size_t j = 0; j < M; ++j) (*L)(static_cast<int>(i), static_cast<int>(j)) = vals[o++];
+    for (size_t i = 0; i < M; ++i)
+      if (!((*L)(static_cast<int>(i), static_cast<int>(i)) > 0))
+        throw ModelError(bpath + ": a triangular factor has a non-positive diagonal");
+  }
+  m.id = want;
+  return m;
+}
+
+}  // namespace r2d

@@ -1,0 +1,214 @@
+// The R2D-TTE model directory: what is saved is what is loaded (identical
+// predictions), an existing model is never silently replaced, and a
+// truncated, corrupt, mixed-up or foreign model is refused naming the file.
+// Also the R2D-TTE predictor's fallbacks and the AUC used to score it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "core/gp/conv_mogp.hpp"
+#include "core/gp/pitc_evaluator.hpp"
+#include "core/model/r2d_model.hpp"
+#include "core/r2d_tte.hpp"
+#include "fit.hpp"
+#include "r2d_eval.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/default_config.hpp"
+#include "support/subprocess.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr auto& cfg = r2d::test::default_config;
+
+r2d::R2dModel small_model(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  r2d::gp::ConvParams p(r2d::kR2dOutputs, 2, r2d::kR2dInputs);
+  for (auto& s : p.S) s = 40 + 10 * g(rng);
+  for (auto& l : p.log_len) l = std::log(0.8) + 0.1 * g(rng);
+  for (auto& l : p.log_lat) l = std::log(1.2) + 0.1 * g(rng);
+  r2d::gp::MoData d;
+  const int N = 80;
+  d.X.resize(N, r2d::kR2dInputs);
+  d.Y.resize(N, r2d::kR2dOutputs);
+  d.count = r2d::gp::Vector::Ones(N);
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < r2d::kR2dInputs; ++k) d.X(i, k) = g(rng);
+    for (int q = 0; q < r2d::kR2dOutputs; ++q)
+      d.Y(i, q) = std::sin(d.X(i, q) + d.X(i, 7)) + 0.1 * g(rng);
+  }
+  r2d::gp::Matrix Z(12, r2d::kR2dInputs);
+  for (int j = 0; j < 12; ++j) Z.row(j) = d.X.row(j * 6);
+  r2d::R2dModel m;
+  m.posterior = r2d::gp::mogp_pitc_posterior(p, d, Z);
+  for (int k = 0; k < r2d::kR2dInputs; ++k) {
+    m.in_mean[k] = 0.01 * k;
+    m.in_std[k] = 0.02 + 0.001 * k;
+  }
+  for (int q = 0; q < r2d::kR2dOutputs; ++q) {
+    m.out_mean[q] = 0.001 * q;
+    m.out_std[q] = 0.03;
+  }
+  m.rigid.params.kernel = {r2d::StateKernel{0, 0.001, 0.3, 0.5, 0.0003},
+                           {0, 0.001, 0.2, 0.7, 0.0004},
+                           {0, 0.004, 0.08, 0.3, 0.001},
+                           {0, 0.004, 0.08, 0.3, 0.001}};
+  m.rigid.config_hash = r2d::model_relevant_hash(cfg());
+  m.training.logs = {"train.log"};
+  m.training.states = 123;
+  return m;
+}
+
+std::string temp_dir(const std::string& tag) { return r2d::test::make_temp_dir(tag); }
+
+void expect_refused(const std::string& dir, const std::string& why, const r2d::Config& c) {
+  try {
+    r2d::load_r2d_model(dir, c);
+    ADD_FAILURE() << "loaded a model that should fail with: " << why;
+  } catch (const r2d::ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(dir), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+TEST(R2dModel, SavedAndLoadedPredictIdentically) {
+  const std::string dir = temp_dir("model") + "/m";
+  r2d::R2dModel m = small_model(1);
+  r2d::write_r2d_model(dir, &m, cfg(), false);
+  EXPECT_EQ(m.id.size(), 16u);
+  const r2d::R2dModel l = r2d::load_r2d_model(dir, cfg());
+  EXPECT_EQ(l.id, m.id);
+  EXPECT_EQ(l.posterior.params.to_vector(), m.posterior.params.to_vector());
+  EXPECT_EQ(l.in_std, m.in_std);
+  EXPECT_EQ(l.training.logs, m.training.logs);
+  r2d::gp::PitcEvaluator a(m.posterior), b(l.posterior);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  for (int s = 0; s < 50; ++s) {
+    double x[r2d::kR2dInputs], ma[5], va[5], mb[5], vb[5];
+    for (double& v : x) v = g(rng);
+    a.predict(x, ma, va);
+    b.predict(x, mb, vb);
+    for (int q = 0; q < 5; ++q) {
+      EXPECT_EQ(ma[q], mb[q]);
+      EXPECT_EQ(va[q], vb[q]);
+    }
+  }
+  // Never silently replaced; replaced when forced.
+  r2d::R2dModel other = small_model(2);
+  EXPECT_THROW(r2d::write_r2d_model(dir, &other, cfg(), false), std::runtime_error);
+  EXPECT_EQ(r2d::load_r2d_model(dir, cfg()).id, m.id);
+  r2d::write_r2d_model(dir, &other, cfg(), true);
+  EXPECT_EQ(r2d::load_r2d_model(dir, cfg()).id, other.id);
+  EXPECT_NE(other.id, m.id);
+}
+
+TEST(R2dModel, RefusesTruncatedCorruptMixedAndForeignModels) {
+  const std::string base = temp_dir("bad");
+  r2d::R2dModel m = small_model(4), n = small_model(5);
+  const std::string good = base + "/good", alt = base + "/alt";
+  r2d::write_r2d_model(good, &m, cfg(), false);
+  r2d::write_r2d_model(alt, &n, cfg(), false);
+  auto fresh = [&](const std::string& name) {
+    const std::string d = base + "/" + name;
+    fs::copy(good, d, fs::copy_options::recursive);
+    return d;
+  };
+  auto bytes = [](const std::string& p) { return r2d::test::read_file(p); };
+  auto put = [](const std::string& p, const std::string& s) {
+    std::ofstream(p, std::ios::binary | std::ios::trunc) << s;
+  };
+  std::string d = fresh("truncated");
+  std::string b = bytes(d + "/posterior.bin");
+  put(d + "/posterior.bin", b.substr(0, b.size() - 100));
+  expect_refused(d, "truncated", cfg());
+  d = fresh("flipped");
+  b[b.size() / 2] ^= 0x10;
+  put(d + "/posterior.bin", b);
+  expect_refused(d, "checksum mismatch", cfg());
+  d = fresh("mixed");
+  fs::copy_file(alt + "/posterior.bin", d + "/posterior.bin", fs::copy_options::overwrite_existing);
+  expect_refused(d, "is not the posterior model.yaml was written with", cfg());
+  d = fresh("edited");
+  std::string y = bytes(d + "/model.yaml");
+  y.replace(y.find("deform_threshold: "), 18, "deform_threshold: 9");
+  put(d + "/model.yaml", y);
+  expect_refused(d, "checksum mismatch", cfg());
+  d = fresh("missing");
+  fs::remove(d + "/posterior.bin");
+  expect_refused(d, "cannot be read", cfg());
+  r2d::Config other = cfg();
+  other.rover.wheel_radius += 0.01;
+  expect_refused(good, "config_hash", other);
+  EXPECT_NO_THROW(r2d::load_r2d_model(good, cfg()));
+}
+
+TEST(R2dTte, FallsBackToRigidWithoutFeaturesAndAllocatesNothing) {
+  r2d::R2dModel m = small_model(6);
+  r2d::R2dTte tte(m);
+  r2d::RigidFeatures rf;
+  rf.gp.samples = 40;
+  rf.curv_valid = true;
+  for (int a = 0; a < 4; ++a) {
+    rf.gp.mean[a] = 0.01 * a;
+    rf.gp.var[a] = 1e-4;
+    rf.curv[a] = 0.002;
+  }
+  r2d::R2dPrediction p;
+  r2d::test::arm_alloc_counter();
+  tte.predict(rf, true, &p);
+  tte.predict(rf, false, &p);
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  tte.predict(rf, true, &p);
+  EXPECT_TRUE(p.valid);
+  EXPECT_GE(p.p_deform, 0.0);
+  EXPECT_LE(p.p_deform, 1.0);
+  for (int a = 0; a < 4; ++a) EXPECT_GT(p.deform_sd[a], 0.0);
+  rf.curv_valid = false;  // no curvature: rigid only, flagged
+  tte.predict(rf, true, &p);
+  EXPECT_FALSE(p.valid);
+  for (int a = 0; a < 4; ++a) {
+    EXPECT_EQ(p.deform[a], rf.gp.mean[a]);
+    EXPECT_EQ(p.deform_sd[a], p.rigid_sd[a]);
+  }
+}
+
+TEST(R2dEval, AucEqualsPairCounting) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<double> s(300);
+  std::vector<int> l(300);
+  for (size_t i = 0; i < s.size(); ++i) {
+    l[i] = u(rng) < 0.3;
+    s[i] = std::round((u(rng) + 0.4 * l[i]) * 10) / 10;  // ties
+  }
+  double wins = 0, pairs = 0;
+  for (size_t i = 0; i < s.size(); ++i)
+    for (size_t j = 0; j < s.size(); ++j)
+      if (l[i] && !l[j]) {
+        pairs += 1;
+        wins += s[i] > s[j] ? 1 : s[i] == s[j] ? 0.5 : 0;
+      }
+  EXPECT_NEAR(r2d::roc_auc(s, l), wins / pairs, 1e-12);
+  EXPECT_TRUE(std::isnan(r2d::roc_auc({0.1, 0.2}, {1, 1})));
+}
+
+TEST(R2dFit, PlattLinkRecoversAKnownLogistic) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(0, 1), s(-1, 2);
+  std::vector<double> x(20000), y(20000), w(20000, 1.0);
+  for (size_t i = 0; i < x.size(); ++i) {
+    x[i] = s(rng);
+    y[i] = u(rng) < 1 / (1 + std::exp(-(3 * x[i] - 2))) ? 1 : 0;
+  }
+  const auto ab = r2d::fit_platt(x, y, w);
+  EXPECT_NEAR(ab.first, 3, 0.25);
+  EXPECT_NEAR(ab.second, -2, 0.15);
+}
