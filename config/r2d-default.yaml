@@ -66,5 +66,12 @@ onboard:
   max_depth_width: 1280       # px, larger frames are rejected
   max_depth_height: 1024      # px
   max_query_poses: 1000       # poses per pose query
+traversability:
+  region_cells: 120           # cells, side of the region kept ahead of the rover (120 x 0.05 = 6 m)
+  ahead: 2.5                  # m, region centre ahead of the rover along its heading
+  refresh_rate: 1.0           # Hz, region recomputed and published; 0 = never
+  publish_stride: 2           # publish every 2nd cell in x and y (10 cm)
+  publish_heading_stride: 2   # and every 2nd heading bin (16 of 32)
+  max_pose_age: 0.5           # s, predictions resting on an older pose are flagged stale
 model:
   path: ""                    # model directory; "" runs rigid predictions only

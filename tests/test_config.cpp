@@ -148,6 +148,8 @@ TEST(Config, JsonIsAcceptedToo) {
       "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
       "\"pose_rate\": 50.0, \"chassis_rate\": 50.0, \"max_time_jump\": 5.0, "
       "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000},\n"
+      "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
+      "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5},\n"
       "\"model\": {\"path\": \"\"}\n}\n";
   const std::string dir = r2d::test::make_temp_dir("json");
   r2d::test::write_file(dir + "/c.json", json);
@@ -180,4 +182,16 @@ TEST(CameraModel, OpticalAxisPointsForwardAndDownByTheTilt) {
   const Eigen::Vector3d down = t.linear() * Eigen::Vector3d::UnitY();
   EXPECT_LT(down.z(), -0.8);
   EXPECT_NEAR((t.translation() - Eigen::Vector3d(0.2, 0.0, 0.7)).norm(), 0.0, 1e-12);
+}
+
+TEST(Config, TraversabilityRegionMustFitAndDivide) {
+  const std::string t = default_text();
+  EXPECT_NE(load_error(replace(t, "publish_heading_stride: 2", "publish_heading_stride: 3"))
+                .find("traversability.publish_heading_stride"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(t, "publish_stride: 2 ", "publish_stride: 7 "))
+                .find("traversability.publish_stride"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(t, "ahead: 2.5 ", "ahead: 5.0 ")).find("does not fit in the map"),
+            std::string::npos);
 }

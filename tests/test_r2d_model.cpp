@@ -17,6 +17,7 @@
 #include "r2d_eval.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
+#include "support/small_model.hpp"
 #include "support/subprocess.hpp"
 
 namespace fs = std::filesystem;
@@ -25,44 +26,7 @@ namespace {
 
 constexpr auto& cfg = r2d::test::default_config;
 
-r2d::R2dModel small_model(unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0, 1);
-  r2d::gp::ConvParams p(r2d::kR2dOutputs, 2, r2d::kR2dInputs);
-  for (auto& s : p.S) s = 40 + 10 * g(rng);
-  for (auto& l : p.log_len) l = std::log(0.8) + 0.1 * g(rng);
-  for (auto& l : p.log_lat) l = std::log(1.2) + 0.1 * g(rng);
-  r2d::gp::MoData d;
-  const int N = 80;
-  d.X.resize(N, r2d::kR2dInputs);
-  d.Y.resize(N, r2d::kR2dOutputs);
-  d.count = r2d::gp::Vector::Ones(N);
-  for (int i = 0; i < N; ++i) {
-    for (int k = 0; k < r2d::kR2dInputs; ++k) d.X(i, k) = g(rng);
-    for (int q = 0; q < r2d::kR2dOutputs; ++q)
-      d.Y(i, q) = std::sin(d.X(i, q) + d.X(i, 7)) + 0.1 * g(rng);
-  }
-  r2d::gp::Matrix Z(12, r2d::kR2dInputs);
-  for (int j = 0; j < 12; ++j) Z.row(j) = d.X.row(j * 6);
-  r2d::R2dModel m;
-  m.posterior = r2d::gp::mogp_pitc_posterior(p, d, Z);
-  for (int k = 0; k < r2d::kR2dInputs; ++k) {
-    m.in_mean[k] = 0.01 * k;
-    m.in_std[k] = 0.02 + 0.001 * k;
-  }
-  for (int q = 0; q < r2d::kR2dOutputs; ++q) {
-    m.out_mean[q] = 0.001 * q;
-    m.out_std[q] = 0.03;
-  }
-  m.rigid.params.kernel = {r2d::StateKernel{0, 0.001, 0.3, 0.5, 0.0003},
-                           {0, 0.001, 0.2, 0.7, 0.0004},
-                           {0, 0.004, 0.08, 0.3, 0.001},
-                           {0, 0.004, 0.08, 0.3, 0.001}};
-  m.rigid.config_hash = r2d::model_relevant_hash(cfg());
-  m.training.logs = {"train.log"};
-  m.training.states = 123;
-  return m;
-}
+r2d::R2dModel small_model(unsigned seed) { return r2d::test::small_model(seed, cfg()); }
 
 std::string temp_dir(const std::string& tag) { return r2d::test::make_temp_dir(tag); }
 

@@ -189,6 +189,23 @@ Config load_config(const std::string& path) {
     r.fail("onboard.max_depth_width", "smaller than the configured camera image");
   }
 
+  TraversabilityConfig& tv = c.traversability;
+  tv.region_cells = r.integer("traversability.region_cells", 8, c.map.size_cells);
+  tv.ahead = r.number("traversability.ahead", -100.0, 100.0);
+  tv.refresh_rate = r.number("traversability.refresh_rate", 0.0, 100.0);
+  tv.publish_stride = r.integer("traversability.publish_stride", 1, tv.region_cells);
+  tv.publish_heading_stride = r.integer("traversability.publish_heading_stride", 1, c.heading_bins);
+  tv.max_pose_age = r.number("traversability.max_pose_age", 0.001, 3600.0);
+  if (c.heading_bins % tv.publish_heading_stride != 0)
+    r.fail("traversability.publish_heading_stride", "must divide headings.bins");
+  if (tv.region_cells % tv.publish_stride != 0)
+    r.fail("traversability.publish_stride", "must divide traversability.region_cells");
+  // The region must fit inside the map with its footprint margin.
+  if (std::fabs(tv.ahead) + 0.5 * tv.region_cells * c.map.resolution + 0.5 >
+      0.5 * c.map.size_cells * c.map.resolution)
+    r.fail("traversability",
+           "region (ahead + half its side + 0.5 m margin) does not fit in the map");
+
   c.model_path = r.text("model.path", true);
   return c;
 }

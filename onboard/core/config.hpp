@@ -65,6 +65,17 @@ struct OnboardConfig {
   int max_query_poses;
 };
 
+// The region ahead of the rover whose traversability the onboard process
+// keeps, and what it publishes of it.
+struct TraversabilityConfig {
+  int region_cells;            // side of the square region, in grid cells
+  double ahead;                // m, region centre ahead of the rover along its heading
+  double refresh_rate;         // Hz
+  int publish_stride;          // every n-th cell in x and y is published
+  int publish_heading_stride;  // every n-th heading bin is published
+  double max_pose_age;         // s, older than this the predictions are flagged stale
+};
+
 struct Config {
   std::string source;  // file it was read from
   RoverGeometry rover;
@@ -73,6 +84,7 @@ struct Config {
   int heading_bins;
   Channels channels;
   OnboardConfig onboard;
+  TraversabilityConfig traversability;
   std::string model_path;
 
   // Largest raw depth payload the onboard process accepts, in bytes.

@@ -223,13 +223,14 @@ void KinGpVe::predict(const double* y, const uint8_t* known, double qx, double q
   }
 }
 
-void KinGpVe::refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats) {
+void KinGpVe::refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats,
+                      int bin_stride) {
   const int R = in.rows, C = in.cols, B = in.bins;
   const size_t layer = static_cast<size_t>(R) * C;
   const int hc = p_.half_cells;
   const bool with_var = out.var[0] != nullptr;
   GpPrediction pred;
-  for (int b = 0; b < B; ++b) {
+  for (int b = 0; b < B; b += std::max(1, bin_stride)) {
     // Each sample's layer, with the heading wrapped once per layer.
     for (int k = 0; k < n_; ++k) {
       const Offset& o = off_[k];

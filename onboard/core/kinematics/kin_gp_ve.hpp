@@ -89,8 +89,9 @@ class KinGpVe {
   void predict(const double* y, const uint8_t* known, double qx, double qy, double qyaw,
                bool with_var, GpPrediction* out);
 
-  // Every node of a region. Samples outside the region count as unknown.
-  void refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats);
+  // Every node of a region (or of every bin_stride-th heading layer; the
+  // others are left untouched). Samples outside the region count as unknown.
+  void refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats, int bin_stride = 1);
 
   // Bytes held (factors, stencils, scratch), all allocated at construction.
   size_t bytes() const;

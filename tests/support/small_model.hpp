@@ -1,0 +1,55 @@
+// A small but real R2D-TTE model (a PITC posterior fitted to synthetic
+// data) for tests that need one without training on a log.
+#pragma once
+
+#include <cmath>
+#include <random>
+
+#include "core/config.hpp"
+#include "core/gp/conv_mogp.hpp"
+#include "core/model/r2d_model.hpp"
+
+namespace r2d::test {
+
+inline R2dModel small_model(unsigned seed, const Config& cfg) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  gp::ConvParams p(kR2dOutputs, 2, kR2dInputs);
+  for (auto& s : p.S) s = 40 + 10 * g(rng);
+  for (auto& l : p.log_len) l = std::log(0.8) + 0.1 * g(rng);
+  for (auto& l : p.log_lat) l = std::log(1.2) + 0.1 * g(rng);
+  gp::MoData d;
+  const int N = 80;
+  d.X.resize(N, kR2dInputs);
+  d.Y.resize(N, kR2dOutputs);
+  d.count = gp::Vector::Ones(N);
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < kR2dInputs; ++k) d.X(i, k) = g(rng);
+    for (int q = 0; q < kR2dOutputs; ++q)
+      d.Y(i, q) = std::sin(d.X(i, q) + d.X(i, 7)) + 0.1 * g(rng);
+  }
+  gp::Matrix Z(12, kR2dInputs);
+  for (int j = 0; j < 12; ++j) Z.row(j) = d.X.row(j * 6);
+  R2dModel m;
+  m.posterior = gp::mogp_pitc_posterior(p, d, Z);
+  for (int k = 0; k < kR2dInputs; ++k) {
+    m.in_mean[k] = 0.01 * k;
+    m.in_std[k] = 0.02 + 0.001 * k;
+  }
+  for (int q = 0; q < kR2dOutputs; ++q) {
+    m.out_mean[q] = 0.001 * q;
+    m.out_std[q] = 0.03;
+  }
+  m.link_a = 4;
+  m.link_b = -1;
+  m.rigid.params.kernel = {StateKernel{0, 0.001, 0.3, 0.5, 0.0003},
+                           {0, 0.001, 0.2, 0.7, 0.0004},
+                           {0, 0.004, 0.08, 0.3, 0.001},
+                           {0, 0.004, 0.08, 0.3, 0.001}};
+  m.rigid.config_hash = model_relevant_hash(cfg);
+  m.training.logs = {"train.log"};
+  m.training.states = 123;
+  return m;
+}
+
+}  // namespace r2d::test

@@ -1,0 +1,124 @@
+// The onboard region against the trainer's per-state path: at published
+// nodes, the region's rigid and R2D-TTE estimates equal RigidPredictor +
+// R2dTte at the node's state; nodes that stay in view as the region moves
+// are reused, not recomputed, and still equal a fresh computation; no model
+// means rigid-only estimates, flagged; nothing allocates after start-up.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/kinematics/rigid_predictor.hpp"
+#include "core/traversability_region.hpp"
+#include "sim/noise.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/default_config.hpp"
+#include "support/small_model.hpp"
+
+namespace {
+
+constexpr auto& cfg = r2d::test::default_config;
+
+r2d::ElevationGrid terrain() {
+  r2d::ElevationGrid g(cfg().map.resolution, cfg().map.size_cells);
+  g.recenter(0, 0);
+  for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy) {
+    for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
+      const double x = (static_cast<double>(gx) + 0.5) * 0.05,
+                   y = (static_cast<double>(gy) + 0.5) * 0.05;
+      if (std::hypot(x - 2.0, y - 0.5) < 0.3) continue;  // a shadow
+      if (x < -1.0) continue;                            // never seen
+      g.fuse(g.index(gx, gy), static_cast<float>(0.06 * r2d::sim::fractal_noise(5, x, y, 0.8, 3)),
+             1e-6f, 1, 3, 3, 1e-8f);
+    }
+  }
+  return g;
+}
+
+void expect_node_matches(const r2d::TraversabilityRegion& reg, int h, int r, int c,
+                         r2d::RigidPredictor& pred, r2d::R2dTte* tte, const r2d::ElevationGrid& g) {
+  const double res = cfg().map.resolution * cfg().traversability.publish_stride;
+  const double x = reg.pub_origin_x() + c * res + 0.5 * cfg().map.resolution;
+  const double y = reg.pub_origin_y() + r * res + 0.5 * cfg().map.resolution;
+  const double yaw = h * 2 * M_PI / reg.pub_headings();
+  r2d::RigidFeatures rf;
+  pred.at(g, x, y, yaw, &rf);
+  const r2d::NodeEstimate& e = reg.at(h, r, c);
+  if (!rf.dem.valid || rf.gp.samples == 0) {
+    EXPECT_EQ(e.status, r2d::kNodeUnknown);
+    return;
+  }
+  ASSERT_NE(e.status, r2d::kNodeUnknown) << h << "," << r << "," << c;
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(e.rigid[a], rf.gp.mean[a], 2e-6);
+  if (!tte) {
+    EXPECT_EQ(e.status, r2d::kNodeRigidOnly);
+    for (int a = 0; a < 4; ++a) EXPECT_EQ(e.deform[a], e.rigid[a]);
+    return;
+  }
+  r2d::R2dPrediction p;
+  tte->predict(rf, true, &p);
+  if (!p.valid) {
+    EXPECT_EQ(e.status, r2d::kNodeRigidOnly);
+    return;
+  }
+  EXPECT_EQ(e.status, r2d::kNodeOk);
+  for (int a = 0; a < 4; ++a) {
+    // The region's curvature runs on float fields.
+    EXPECT_NEAR(e.deform[a], p.deform[a], 1e-3 * (1 + std::fabs(p.deform[a])));
+    EXPECT_NEAR(e.deform_sd[a], p.deform_sd[a], 1e-3 * p.deform_sd[a] + 1e-6);
+  }
+  EXPECT_NEAR(e.p_deform, p.p_deform, 1e-3);
+}
+
+}  // namespace
+
+TEST(TraversabilityRegion, EqualsThePerStatePathAndReusesWhatStaysInView) {
+  const r2d::ElevationGrid g = terrain();
+  const r2d::R2dModel m = r2d::test::small_model(1, cfg());
+  r2d::TraversabilityRegion reg(cfg(), m.rigid.params, &m);
+  r2d::RigidPredictor pred(cfg(), m.rigid.params);
+  r2d::R2dTte tte(m);
+  reg.refresh(g, 0.0, 0.0, 0.0, 1000, false);
+  ASSERT_TRUE(reg.valid());
+  EXPECT_EQ(reg.last_stats().r2d_reused, 0);
+  EXPECT_GT(reg.last_stats().r2d_evaluated, 1000);
+  EXPECT_GT(reg.last_stats().gp_partial, 0);
+  for (int h : {0, 3, 9}) {
+    for (int r = 1; r < reg.pub_rows() - 1; r += 7) {
+      for (int c = 1; c < reg.pub_cols() - 1; c += 5)
+        expect_node_matches(reg, h, r, c, pred, &tte, g);
+    }
+  }
+  // Moving 0.5 m along x: most published nodes stay in view and are reused.
+  r2d::test::arm_alloc_counter();
+  reg.refresh(g, 0.5, 0.0, 0.0, 2000, false);
+  r2d::NodeEstimate e;
+  const bool inside = reg.lookup(3.0, -0.8, 0.1, &e);
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  EXPECT_TRUE(inside);
+  EXPECT_GT(reg.last_stats().r2d_reused, reg.last_stats().r2d_evaluated);
+  for (int h : {0, 5}) {
+    for (int r = 1; r < reg.pub_rows() - 1; r += 6) {
+      for (int c = 1; c < reg.pub_cols() - 1; c += 4)
+        expect_node_matches(reg, h, r, c, pred, &tte, g);
+    }
+  }
+  EXPECT_FALSE(reg.lookup(40.0, 0.0, 0.0, &e));
+  EXPECT_EQ(e.status, r2d::kNodeUnknown);
+  // Stale input: flagged, not hidden.
+  reg.refresh(g, 0.5, 0.0, 0.0, 3000, true);
+  ASSERT_TRUE(reg.lookup(3.0, -0.8, 0.1, &e));
+  EXPECT_EQ(e.status, r2d::kNodeStale);
+}
+
+TEST(TraversabilityRegion, WithoutAModelEstimatesAreRigidOnly) {
+  const r2d::ElevationGrid g = terrain();
+  const r2d::R2dModel m = r2d::test::small_model(2, cfg());
+  r2d::TraversabilityRegion reg(cfg(), m.rigid.params, nullptr);
+  r2d::RigidPredictor pred(cfg(), m.rigid.params);
+  reg.refresh(g, 0.0, 0.0, 0.0, 1000, false);
+  EXPECT_FALSE(reg.has_model());
+  EXPECT_EQ(reg.last_stats().r2d_evaluated, 0);
+  for (int r = 2; r < reg.pub_rows() - 2; r += 9)
+    for (int c = 2; c < reg.pub_cols() - 2; c += 9)
+      expect_node_matches(reg, 2, r, c, pred, nullptr, g);
+}
