@@ -66,6 +66,7 @@ onboard:
   max_depth_width: 1280       # px, larger frames are rejected
   max_depth_height: 1024      # px
   max_query_poses: 1000       # poses per pose query
+  memory_budget_mb: 256       # MB; r2d-onboard refuses to start if its buffers need more
 traversability:
   region_cells: 120           # cells, side of the region kept ahead of the rover (120 x 0.05 = 6 m)
   ahead: 2.5                  # m, region centre ahead of the rover along its heading

@@ -31,7 +31,8 @@ add_library(r2d_io
   io/log_writer.cpp
   io/message_decoder.cpp
   io/onboard_process.cpp
-  io/status_report.cpp)
+  io/status_report.cpp
+  io/traversability_service.cpp)
 target_include_directories(r2d_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_io PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d_io PUBLIC r2d_core r2d_lcmtypes r2d::opencv_imgcodecs)

@@ -147,7 +147,8 @@ TEST(Config, JsonIsAcceptedToo) {
       "\"status\": \"R2D_STATUS\", \"truth\": \"R2D_SIM_TRUTH\"},\n"
       "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
       "\"pose_rate\": 50.0, \"chassis_rate\": 50.0, \"max_time_jump\": 5.0, "
-      "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000},\n"
+      "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000, "
+      "\"memory_budget_mb\": 256},\n"
       "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
       "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5},\n"
       "\"model\": {\"path\": \"\"}\n}\n";

@@ -80,7 +80,7 @@ TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
   EXPECT_EQ(last.shutting_down, 1);
   EXPECT_EQ(last.mode, r2d::status_t::MODE_LIVE);
   const auto e = r2d::test::expected_counts(cfg, msgs);
-  ASSERT_EQ(last.nchannels, 3);
+  ASSERT_EQ(last.nchannels, 4);  // depth, pose, chassis, query
   for (int c = 0; c < 3; ++c) {
     SCOPED_TRACE(last.channels[c].channel);
     EXPECT_EQ(last.channels[c].received, e[c].received);

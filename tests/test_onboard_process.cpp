@@ -84,7 +84,7 @@ TEST(OnboardProcess, StatusReportCarriesTheCounters) {
   EXPECT_EQ(s.shutting_down, 1);
   EXPECT_EQ(s.utime, 2000);
   EXPECT_EQ(s.start_utime, 1000);
-  ASSERT_EQ(s.nchannels, 3);
+  ASSERT_EQ(s.nchannels, 4);  // depth, pose, chassis, query
   const auto e3 = r2d::test::expected_counts(cfg(), msgs);
   for (int c = 0; c < 3; ++c) {
     EXPECT_EQ(s.channels[c].received, e3[c].received);

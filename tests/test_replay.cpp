@@ -105,3 +105,20 @@ TEST_F(ReplayFixture, MissingInputAndBadArgumentsFailCleanly) {
   EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--config", dir + "/none.yaml"}, 10), 2);
   EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--help"}, 10), 0);
 }
+
+TEST_F(ReplayFixture, ConfigurationOverTheMemoryBudgetIsRefusedWithTheNumbers) {
+  std::string text = r2d::test::read_file(config);
+  const size_t at = text.find("size_cells: 256");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 15, "size_cells: 4096");  // 16.8 M cells: over 256 MB of grid alone
+  const std::string big = dir + "/big.yaml";
+  r2d::test::write_file(big, text);
+  EXPECT_EQ(
+      run_command({R2D_ONBOARD_BIN, "--config", big, "--replay", input, "--out", dir + "/big.log"},
+                  60, dir + "/big.txt"),
+      2);
+  const std::string why = r2d::test::read_file(dir + "/big.txt");
+  EXPECT_NE(why.find("memory_budget_mb = 256"), std::string::npos) << why;
+  EXPECT_NE(why.find(" MB of buffers"), std::string::npos) << why;
+  EXPECT_TRUE(r2d::test::read_file(dir + "/big.log").empty());  // nothing written
+}

@@ -3,6 +3,7 @@
 // in-process and live through the real lcm-logplayer.
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
+#include <lcm/lcm.h>
 #include <octomap/octomap.h>
 #include <unistd.h>
 
@@ -14,8 +15,11 @@
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/elevation_map_t.hpp>
+#include <r2d/pose_query_t.hpp>
+#include <r2d/pose_reply_t.hpp>
 #include <r2d/pose_t.hpp>
 #include <r2d/sim_truth_t.hpp>
+#include <r2d/traversability_map_t.hpp>
 #include <thread>
 
 #include "core/camera_model.hpp"
@@ -24,6 +28,7 @@
 #include "core/r2d_tte.hpp"
 #include "core/rocker_bogie.hpp"
 #include "experience.hpp"
+#include "io/onboard_process.hpp"
 #include "kernel_learning.hpp"
 #include "map_accuracy.hpp"
 #include "map_export.hpp"
@@ -67,7 +72,7 @@ void expect_every_input_accepted(const r2d::status_t& last, const std::string& l
       r2d::test::read_messages<r2d::depth_frame_t>(log, cfg.channels.depth).size(),
       r2d::test::read_messages<r2d::pose_t>(log, cfg.channels.pose).size(),
       r2d::test::read_messages<r2d::chassis_t>(log, cfg.channels.chassis).size()};
-  ASSERT_EQ(last.nchannels, 3);
+  ASSERT_EQ(last.nchannels, 4);  // depth, pose, chassis, query
   for (int c = 0; c < 3; ++c) {
     SCOPED_TRACE(last.channels[c].channel);
     EXPECT_GT(expect[c], 0u);
@@ -75,6 +80,52 @@ void expect_every_input_accepted(const r2d::status_t& last, const std::string& l
     EXPECT_EQ(last.channels[c].accepted, static_cast<int64_t>(expect[c]));
     EXPECT_EQ(last.channels[c].missed, 0);
   }
+}
+
+// Predictions published before the rover got there, scored against the
+// configuration it then had: for each truth sample, the latest
+// traversability map resting on an earlier pose, at the node nearest the
+// true pose. RMSE per angle (rad) in rmse[0..1] (roll, pitch); returns the
+// number of samples scored.
+int score_traversability(const std::vector<r2d::traversability_map_t>& maps,
+                         const std::vector<r2d::sim_truth_t>& truth, double rmse[2]) {
+  double s2[2] = {0, 0};
+  int n = 0;
+  for (const auto& t : truth) {
+    const r2d::traversability_map_t* m = nullptr;
+    for (const auto& c : maps) {
+      if (c.utime < t.utime) m = &c;
+    }
+    if (m == nullptr) continue;
+    const long c = std::lround((t.position[0] - m->origin_x) / m->resolution);
+    const long r = std::lround((t.position[1] - m->origin_y) / m->resolution);
+    if (r < 0 || c < 0 || r >= m->rows || c >= m->cols) continue;
+    const double bin = 2 * M_PI / m->nheadings;
+    const long h = ((std::lround(t.heading / bin) % m->nheadings) + m->nheadings) % m->nheadings;
+    const size_t k = (static_cast<size_t>(h) * m->rows + r) * m->cols + c;
+    if (m->roll[k] == -32768) continue;
+    s2[0] += std::pow(m->roll[k] * m->angle_scale - t.roll, 2);
+    s2[1] += std::pow(m->pitch[k] * m->angle_scale - t.pitch, 2);
+    ++n;
+  }
+  for (int a = 0; a < 2; ++a) rmse[a] = n > 0 ? std::sqrt(s2[a] / n) : 0;
+  return n;
+}
+
+// Publishes one pose query on url, from this process, as a planner would.
+void send_query(const std::string& url, const std::string& channel, int64_t id,
+                const std::vector<r2d::query_pose_t>& poses) {
+  r2d::pose_query_t q;
+  q.utime = 1;
+  q.request_id = id;
+  q.nposes = static_cast<int32_t>(poses.size());
+  q.poses = poses;
+  std::vector<uint8_t> b(static_cast<size_t>(q.getEncodedSize()));
+  q.encode(b.data(), 0, static_cast<int>(b.size()));
+  lcm_t* lcm = lcm_create(url.c_str());
+  ASSERT_NE(lcm, nullptr);
+  EXPECT_EQ(lcm_publish(lcm, channel.c_str(), b.data(), static_cast<unsigned>(b.size())), 0);
+  lcm_destroy(lcm);
 }
 
 const TinyRun& tiny() {
@@ -243,16 +294,23 @@ TEST(SimLogs, OnboardReplayAcceptsEveryMessage) {
   EXPECT_LT(std::sqrt(s2 / known), 0.08);
 }
 
-TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
+// The live regression: the real lcm-logplayer into the live process, its
+// outputs recorded by the real lcm-logger. Nothing lost or rejected; the
+// recorded predictions score against the truth channel like the
+// deterministic in-process replay's; a planner's queries are answered (and
+// a bad one refused) over LCM.
+TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   ASSERT_EQ(tiny().rc, 0);
   const std::string dir = tiny().dir;
   const std::string cfg_path = tiny().log + ".config.yaml";
   const r2d::Config cfg = r2d::load_config(cfg_path);
   const std::string url = "udpm://239.255.76.67:" + std::to_string(40000 + ::getpid() % 20000) +
                           "?ttl=0&recv_buf_size=4194304";
-  const std::string rec = dir + "/live-status.log";
+  const std::string rec = dir + "/live-outputs.log";
   r2d::test::Subprocess logger(
-      {"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status, "-q", "-f", rec},
+      {"lcm-logger", "--lcm-url=" + url, "-c",
+       cfg.channels.status + "|" + cfg.channels.traversability + "|" + cfg.channels.reply, "-q",
+       "-f", rec},
       dir + "/logger.txt");
   r2d::test::Subprocess onboard(
       {R2D_ONBOARD_BIN, "--config", cfg_path, "--lcm-url", url, "--quiet"}, dir + "/onboard.txt");
@@ -264,6 +322,19 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
   ASSERT_FALSE(r2d::test::read_status_log(rec, cfg.channels.status).empty());
   // Twice real time: ~5 s of replay.
   ASSERT_EQ(run_command({"lcm-logplayer", "--lcm-url=" + url, "-s", "2", tiny().log}, 120), 0);
+  // Let the last refresh land, then ask ahead of where the rover stopped.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth);
+  ASSERT_FALSE(truth.empty());
+  const auto& end = truth.back();
+  std::vector<r2d::query_pose_t> ahead;
+  for (int i = 0; i < 20; ++i) {
+    const double d = 1.5 + 0.05 * i;
+    ahead.push_back({end.position[0] + d * std::cos(end.heading),
+                     end.position[1] + d * std::sin(end.heading), end.heading});
+  }
+  send_query(url, cfg.channels.query, 41, ahead);
+  send_query(url, cfg.channels.query, 42, {{0.0, std::nan(""), 0.0}});
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   onboard.signal(SIGTERM);
   ASSERT_EQ(onboard.wait(10), 0);
@@ -275,6 +346,53 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesAndRejectsNothing) {
   const auto& last = reports.back();
   ASSERT_EQ(last.shutting_down, 1);
   expect_every_input_accepted(last, tiny().log, cfg);
+  EXPECT_EQ(last.channels[r2d::kQueryChannel].received, 2);
+  EXPECT_EQ(last.channels[r2d::kQueryChannel].rejected[static_cast<int>(r2d::Reason::kNonFinite)],
+            1);
+  EXPECT_GT(last.stage_runs[2], 0);  // the rigid stage ran live
+
+  // The replies.
+  const auto replies = r2d::test::read_messages<r2d::pose_reply_t>(rec, cfg.channels.reply);
+  ASSERT_EQ(replies.size(), 2u);
+  EXPECT_EQ(replies[0].request_id, 41);
+  EXPECT_EQ(replies[0].status, r2d::pose_reply_t::STATUS_OK);
+  ASSERT_EQ(replies[0].nposes, 20);
+  // The log ended over max_pose_age before the last refresh: the answers
+  // say stale (and the earlier maps, made while poses flowed, do not).
+  int stale = 0;
+  for (int i = 0; i < 20; ++i) stale += replies[0].pose_status[i] == r2d::pose_reply_t::POSE_STALE;
+  EXPECT_GT(stale, 10);
+  EXPECT_EQ(replies[1].request_id, 42);
+  EXPECT_EQ(replies[1].status, r2d::pose_reply_t::STATUS_BAD_POSE);
+
+  // Recorded predictions against the truth channel, and against the replay.
+  const auto live =
+      r2d::test::read_messages<r2d::traversability_map_t>(rec, cfg.channels.traversability);
+  ASSERT_GE(live.size(), 3u);
+  EXPECT_EQ(live.back().source, r2d::traversability_map_t::SOURCE_RIGID);  // no model loaded
+  EXPECT_EQ(live.back().stale, 1);
+  EXPECT_EQ(live[1].stale, 0);
+  const std::string out = dir + "/replay-for-live.log";
+  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out",
+                         out, "--quiet", "--force"},
+                        120),
+            0);
+  const auto replayed =
+      r2d::test::read_messages<r2d::traversability_map_t>(out, cfg.channels.traversability);
+  double live_rmse[2], replay_rmse[2];
+  const int n_live = score_traversability(live, truth, live_rmse);
+  const int n_replay = score_traversability(replayed, truth, replay_rmse);
+  std::printf(
+      "live: %zu maps, %d states, roll %.2f pitch %.2f deg; replay: %zu maps, %d states, roll %.2f "
+      "pitch %.2f deg\n",
+      live.size(), n_live, live_rmse[0] * 180 / M_PI, live_rmse[1] * 180 / M_PI, replayed.size(),
+      n_replay, replay_rmse[0] * 180 / M_PI, replay_rmse[1] * 180 / M_PI);
+  EXPECT_GT(n_live, 100);
+  EXPECT_GT(n_replay, 100);
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_LT(live_rmse[a], 3.0 * M_PI / 180);
+    EXPECT_NEAR(live_rmse[a], replay_rmse[a], 0.75 * M_PI / 180);
+  }
 }
 
 TEST(SimLogs, CameraSeesTheGroundBeforeTheFrontWheelsReachIt) {
@@ -534,4 +652,32 @@ TEST(SimLogs, TrainerFitsAModelAndEvaluatesIt) {
   const std::string table = r2d::test::read_file(dir + "/eval.txt");
   EXPECT_NE(table.find("R2D-TTE"), std::string::npos) << table;
   EXPECT_NE(table.find("AUC"), std::string::npos) << table;
+
+  // The onboard process loads it and publishes R2D-TTE predictions...
+  const std::string out = dir + "/replay.log";
+  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", tiny_config(), "--model", model, "--replay",
+                         tiny().log, "--out", out},
+                        300, dir + "/onboard.txt"),
+            0)
+      << r2d::test::read_file(dir + "/onboard.txt");
+  const auto maps =
+      r2d::test::read_messages<r2d::traversability_map_t>(out, cfg.channels.traversability);
+  ASSERT_FALSE(maps.empty());
+  EXPECT_EQ(maps.back().source, r2d::traversability_map_t::SOURCE_R2D);
+  EXPECT_EQ(maps.back().model_id, m.id);
+  EXPECT_NE(r2d::test::read_file(dir + "/onboard.txt").find(m.id), std::string::npos);
+  // ...and refuses it for a rover with other wheels, naming the problem.
+  std::string other = r2d::test::read_file(tiny_config());
+  const size_t at = other.find("wheel_radius: 0.06");
+  ASSERT_NE(at, std::string::npos);
+  other.replace(at, 18, "wheel_radius: 0.07");
+  const std::string other_path = dir + "/other-rover.yaml";
+  r2d::test::write_file(other_path, other);
+  EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--config", other_path, "--model", model, "--replay",
+                         tiny().log, "--out", dir + "/refused.log"},
+                        60, dir + "/refused.txt"),
+            2);
+  const std::string why = r2d::test::read_file(dir + "/refused.txt");
+  EXPECT_NE(why.find("model refused"), std::string::npos) << why;
+  EXPECT_NE(why.find("config"), std::string::npos) << why;
 }

@@ -9,30 +9,16 @@
 
 #include "core/kinematics/rigid_predictor.hpp"
 #include "core/traversability_region.hpp"
-#include "sim/noise.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
+#include "support/fractal_terrain.hpp"
 #include "support/small_model.hpp"
 
 namespace {
 
 constexpr auto& cfg = r2d::test::default_config;
 
-r2d::ElevationGrid terrain() {
-  r2d::ElevationGrid g(cfg().map.resolution, cfg().map.size_cells);
-  g.recenter(0, 0);
-  for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy) {
-    for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
-      const double x = (static_cast<double>(gx) + 0.5) * 0.05,
-                   y = (static_cast<double>(gy) + 0.5) * 0.05;
-      if (std::hypot(x - 2.0, y - 0.5) < 0.3) continue;  // a shadow
-      if (x < -1.0) continue;                            // never seen
-      g.fuse(g.index(gx, gy), static_cast<float>(0.06 * r2d::sim::fractal_noise(5, x, y, 0.8, 3)),
-             1e-6f, 1, 3, 3, 1e-8f);
-    }
-  }
-  return g;
-}
+r2d::ElevationGrid terrain() { return r2d::test::fractal_terrain(cfg()); }
 
 void expect_node_matches(const r2d::TraversabilityRegion& reg, int h, int r, int c,
                          r2d::RigidPredictor& pred, r2d::R2dTte* tte, const r2d::ElevationGrid& g) {

@@ -20,8 +20,19 @@ int64_t wall_utime() {
   return duration_cast<microseconds>(system_clock::now().time_since_epoch()).count();
 }
 
+struct Ctx {
+  lcm_t* lcm;
+  OnboardProcess* proc;
+  const Config* cfg;
+};
+
 void on_message(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
-  static_cast<OnboardProcess*>(user)->handle(channel, rbuf->data, rbuf->data_size);
+  auto* c = static_cast<Ctx*>(user);
+  c->proc->handle(channel, rbuf->data, rbuf->data_size, wall_utime());
+  if (c->proc->reply_pending()) {
+    const EncodedMessage m = c->proc->take_reply();
+    lcm_publish(c->lcm, c->cfg->channels.reply.c_str(), m.data, static_cast<unsigned>(m.size));
+  }
 }
 
 void publish_status(lcm_t* lcm, OnboardProcess& proc, const std::string& channel, bool final) {
@@ -44,15 +55,24 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     std::fprintf(stderr, "r2d-onboard: cannot open LCM URL '%s'\n", opt.lcm_url.c_str());
     return 2;
   }
-  OnboardProcess proc(cfg, status_t::MODE_LIVE, stderr);
-  for (const std::string* ch : {&cfg.channels.depth, &cfg.channels.pose, &cfg.channels.chassis}) {
-    lcm_subscribe(lcm, ch->c_str(), on_message, &proc);
+  OnboardProcess proc(cfg, status_t::MODE_LIVE, stderr, opt.model);
+  if (!within_memory_budget(proc, cfg)) {
+    lcm_destroy(lcm);
+    return 2;
+  }
+  Ctx ctx{lcm, &proc, &cfg};
+  for (const std::string* ch :
+       {&cfg.channels.depth, &cfg.channels.pose, &cfg.channels.chassis, &cfg.channels.query}) {
+    lcm_subscribe(lcm, ch->c_str(), on_message, &ctx);
   }
   if (!opt.quiet) {
-    std::fprintf(
-        stderr, "r2d-onboard: live on %s, inputs %s %s %s, status on %s, %zu bytes preallocated\n",
-        opt.lcm_url.c_str(), cfg.channels.depth.c_str(), cfg.channels.pose.c_str(),
-        cfg.channels.chassis.c_str(), cfg.channels.status.c_str(), proc.preallocated_bytes());
+    std::fprintf(stderr,
+                 "r2d-onboard: live on %s, inputs %s %s %s %s, status on %s, %zu bytes "
+                 "preallocated (budget %d MB)\n",
+                 opt.lcm_url.c_str(), cfg.channels.depth.c_str(), cfg.channels.pose.c_str(),
+                 cfg.channels.chassis.c_str(), cfg.channels.query.c_str(),
+                 cfg.channels.status.c_str(), proc.preallocated_bytes(),
+                 cfg.onboard.memory_budget_mb);
   }
 
   proc.start(wall_utime());
@@ -62,6 +82,13 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     if (proc.map_due(now)) {
       const EncodedMessage m = proc.encode_map(now);
       lcm_publish(lcm, cfg.channels.elevation.c_str(), m.data, static_cast<unsigned>(m.size));
+    }
+    // The region is refreshed on a worker thread; inputs keep flowing.
+    if (proc.traversability_due(now)) proc.start_traversability(now);
+    EncodedMessage tm;
+    if (proc.traversability_ready(&tm) && tm.size > 0) {
+      lcm_publish(lcm, cfg.channels.traversability.c_str(), tm.data,
+                  static_cast<unsigned>(tm.size));
     }
     // Short timeout: status stays on time and a signal is noticed promptly.
     lcm_handle_timeout(lcm, 50);

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/config.hpp"
+#include "core/model/r2d_model.hpp"
 #include "runners.hpp"
 
 namespace {
@@ -24,6 +25,8 @@ const char* kUsage =
     "options:\n"
     "  --config FILE        configuration (YAML or JSON), e.g. config/r2d-default.yaml\n"
     "  --lcm-url URL        live mode: LCM URL (default: onboard.lcm_url from config)\n"
+    "  --model DIR          R2D-TTE model directory (default: model.path from config;\n"
+    "                       none: rigid predictions only, flagged as such)\n"
     "  --out OUT.log        replay mode: output log (written atomically)\n"
     "  --force              replay mode: replace an existing --out\n"
     "  --quiet              no start-up, rejection or summary messages\n"
@@ -40,7 +43,8 @@ int usage_error(const char* msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, lcm_url, replay_in, replay_out;
+  std::string config_path, lcm_url, replay_in, replay_out, model_dir;
+  bool have_model = false;
   bool force = false, quiet = false, have_url = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -57,6 +61,9 @@ int main(int argc, char** argv) {
     } else if (a == "--lcm-url") {
       if (!value(&lcm_url)) return usage_error("--lcm-url needs a URL");
       have_url = true;
+    } else if (a == "--model") {
+      if (!value(&model_dir)) return usage_error("--model needs a directory");
+      have_model = true;
     } else if (a == "--replay") {
       if (!value(&replay_in)) return usage_error("--replay needs a log file");
     } else if (a == "--out") {
@@ -82,8 +89,24 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  if (!replay_in.empty()) {
-    return r2d::run_replay(cfg, r2d::ReplayOptions{replay_in, replay_out, force, quiet});
+  if (!have_model) model_dir = cfg.model_path;
+  r2d::R2dModel model;
+  const r2d::R2dModel* mp = nullptr;
+  if (!model_dir.empty()) {
+    try {
+      model = r2d::load_r2d_model(model_dir, cfg);
+      mp = &model;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "r2d-onboard: model refused: %s\n", e.what());
+      return 2;
+    }
+    if (!quiet)
+      std::fprintf(stderr, "r2d-onboard: model %s from %s\n", model.id.c_str(), model_dir.c_str());
+  } else if (!quiet) {
+    std::fprintf(stderr, "r2d-onboard: no model: rigid predictions only (flagged rigid-only)\n");
   }
-  return r2d::run_live(cfg, r2d::LiveOptions{have_url ? lcm_url : cfg.onboard.lcm_url, quiet});
+  if (!replay_in.empty()) {
+    return r2d::run_replay(cfg, r2d::ReplayOptions{replay_in, replay_out, force, quiet, mp});
+  }
+  return r2d::run_live(cfg, r2d::LiveOptions{have_url ? lcm_url : cfg.onboard.lcm_url, quiet, mp});
 }

@@ -47,7 +47,15 @@ ReplayResult replay_events(lcm_eventlog_t* in, OnboardProcess& proc, LogWriter& 
       const EncodedMessage m = proc.encode_map(now);
       out.write_raw(channels.elevation, now, m.data, m.size);
     }
-    if (!proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen))) ++res.ignored;
+    if (proc.traversability_due(now)) {
+      const EncodedMessage m = proc.encode_traversability(now);
+      out.write_raw(channels.traversability, now, m.data, m.size);
+    }
+    if (!proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen), now)) ++res.ignored;
+    if (proc.reply_pending()) {
+      const EncodedMessage m = proc.take_reply();
+      out.write_raw(channels.reply, now, m.data, m.size);
+    }
     ++res.events;
     lcm_eventlog_free_event(ev);
   }
@@ -67,7 +75,11 @@ int run_replay(const Config& cfg, const ReplayOptions& opt) {
                  std::strerror(errno));
     return 2;
   }
-  OnboardProcess proc(cfg, status_t::MODE_REPLAY, opt.quiet ? nullptr : stderr);
+  OnboardProcess proc(cfg, status_t::MODE_REPLAY, opt.quiet ? nullptr : stderr, opt.model);
+  if (!within_memory_budget(proc, cfg)) {
+    lcm_eventlog_destroy(in);
+    return 2;
+  }
   status_t final_status;
   ReplayResult res;
   try {

@@ -185,6 +185,7 @@ Config load_config(const std::string& path) {
   ob.max_depth_width = r.integer("onboard.max_depth_width", 8, 8192);
   ob.max_depth_height = r.integer("onboard.max_depth_height", 8, 8192);
   ob.max_query_poses = r.integer("onboard.max_query_poses", 1, 1000000);
+  ob.memory_budget_mb = r.integer("onboard.memory_budget_mb", 1, 1 << 20);
   if (ob.max_depth_width < cam.width || ob.max_depth_height < cam.height) {
     r.fail("onboard.max_depth_width", "smaller than the configured camera image");
   }

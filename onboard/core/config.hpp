@@ -63,6 +63,7 @@ struct OnboardConfig {
   int max_depth_width;
   int max_depth_height;
   int max_query_poses;
+  int memory_budget_mb;  // start-up refuses buffers beyond it
 };
 
 // The region ahead of the rover whose traversability the onboard process

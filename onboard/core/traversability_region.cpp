@@ -64,8 +64,15 @@ const NodeEstimate& TraversabilityRegion::at(int h, int r, int c) const {
                    gy0_ + static_cast<int64_t>(r) * stride_)];
 }
 
-void TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
-                                   int64_t utime, bool stale) {
+bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
+                                   int64_t utime, bool stale, const std::atomic<bool>* abort) {
+  auto stop = [&] {
+    if (abort && abort->load(std::memory_order_relaxed)) {
+      refreshed_ = false;
+      return true;
+    }
+    return false;
+  };
   stats_ = RegionStats{};
   {
     ScopedTimer t(rigid_perf_);
@@ -82,6 +89,7 @@ void TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
     gy0_ = snap(cy);
     const size_t layer = static_cast<size_t>(n_) * n_;
     for (int b = 0; b < bins_; ++b) {
+      if (stop()) return false;
       kin_.layer(grid, gx0_, gy0_, n_, n_, b * 2.0 * M_PI / bins_, layer_.data());
       for (size_t i = 0; i < layer; ++i) {
         const DemKinResult& d = layer_[i];
@@ -110,6 +118,7 @@ void TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
   {
     ScopedTimer t(r2d_perf_);
     for (int hb = 0; hb < pub_b_; ++hb) {
+      if (stop()) return false;
       for (int r = 0; r < pub_n_; ++r) {
         for (int c = 0; c < pub_n_; ++c) {
           const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
@@ -127,6 +136,7 @@ void TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
   }
   utime_ = utime;
   refreshed_ = true;
+  return true;
 }
 
 void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool stale) {

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -42,8 +43,10 @@ class TraversabilityRegion {
 
   // Places the region ahead of the pose (x, y, yaw) and recomputes it from
   // the grid. stale: the pose it rests on is older than allowed.
-  void refresh(const ElevationGrid& grid, double x, double y, double yaw, int64_t utime,
-               bool stale);
+  // abort (optional): checked between layers; returns false if it stopped
+  // early (the region is then not valid until the next full refresh).
+  bool refresh(const ElevationGrid& grid, double x, double y, double yaw, int64_t utime, bool stale,
+               const std::atomic<bool>* abort = nullptr);
 
   bool valid() const { return refreshed_; }
   int64_t utime() const { return utime_; }
@@ -66,6 +69,10 @@ class TraversabilityRegion {
   const RegionStats& last_stats() const { return stats_; }
   const PerfCounter& rigid_perf() const { return rigid_perf_; }
   const PerfCounter& r2d_perf() const { return r2d_perf_; }
+  void reset_intervals() {
+    rigid_perf_.reset_interval();
+    r2d_perf_.reset_interval();
+  }
   size_t bytes() const;
 
  private:

@@ -1,5 +1,9 @@
 #include "onboard_process.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -8,7 +12,8 @@
 
 namespace r2d {
 
-OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
+OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
+                               const R2dModel* model)
     : cfg_(cfg),
       mode_(mode),
       decoder_(cfg.max_depth_bytes()),
@@ -16,18 +21,22 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
                                   cfg.max_depth_bytes(), cfg.max_time_jump_us()}),
       rejects_(log),
       mapper_(cfg),
+      front_(std::make_unique<TraversabilityService>(cfg, model)),
+      snapshot_(cfg.map.resolution, mode == status_t::MODE_LIVE ? cfg.map.size_cells : 1),
       status_period_us_(static_cast<int64_t>(std::llround(cfg.onboard.status_period * 1e6))) {
   const std::string* names[kNumInputChannels] = {&cfg.channels.depth, &cfg.channels.pose,
-                                                 &cfg.channels.chassis};
+                                                 &cfg.channels.chassis, &cfg.channels.query};
   ingest_perf_.name = "ingest";
   const double rates[kNumInputChannels] = {cfg.camera.rate, cfg.onboard.pose_rate,
-                                           cfg.onboard.chassis_rate};
+                                           cfg.onboard.chassis_rate, 0.0};
   for (int c = 0; c < kNumInputChannels; ++c) {
-    counters_[c].nominal_period_us = static_cast<int64_t>(std::llround(1e6 / rates[c]));
+    // Queries come when a planner asks: no nominal rate, no loss estimate.
+    counters_[c].nominal_period_us =
+        rates[c] > 0 ? static_cast<int64_t>(std::llround(1e6 / rates[c])) : 0;
   }
   // Everything status_t will ever hold is sized here, once.
   status_.mode = mode;
-  status_.model_id = "";
+  status_.model_id = front_->model_id();
   status_.nchannels = kNumInputChannels;
   status_.channels.resize(kNumInputChannels);
   for (int c = 0; c < kNumInputChannels; ++c) {
@@ -35,11 +44,12 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
     rejects_.set_channel_name(c, names[c]->c_str());
   }
   map_perf_.name = "map";
-  status_.nstages = 2;
-  status_.stage_name = {ingest_perf_.name, map_perf_.name};
-  status_.stage_last_ms.assign(2, 0.f);
-  status_.stage_max_ms.assign(2, 0.f);
-  status_.stage_runs.assign(2, 0);
+  status_.nstages = kStages;
+  status_.stage_name = {ingest_perf_.name, map_perf_.name, front_->region().rigid_perf().name,
+                        front_->region().r2d_perf().name, front_->query_perf().name};
+  status_.stage_last_ms.assign(kStages, 0.f);
+  status_.stage_max_ms.assign(kStages, 0.f);
+  status_.stage_runs.assign(kStages, 0);
   pending_bytes_.resize(static_cast<size_t>(cfg.max_depth_bytes()));
   // The published map window: every array sized once.
   const int w = cfg.map.publish_cells;
@@ -54,11 +64,18 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log)
     map_period_us_ = static_cast<int64_t>(std::llround(1e6 / cfg.map.publish_rate));
   }
   status_buf_.resize(static_cast<size_t>(status_.getEncodedSize()));
+  if (mode == status_t::MODE_LIVE) {
+    back_ = std::make_unique<TraversabilityService>(cfg, model);
+    sem_init(&wake_, 0, 0);
+    worker_ = std::thread([this] { worker_loop(); });  // at start-up, not on the first refresh
+  }
   status_.heap_bytes = static_cast<int64_t>(preallocated_bytes());
 }
 
 size_t OnboardProcess::preallocated_bytes() const {
   return decoder_.reserved_bytes() + status_buf_.capacity() + sizeof(*this) + mapper_.bytes() +
+         front_->bytes() +
+         (back_ ? back_->bytes() + ElevationGrid::bytes_for(snapshot_.size()) : 0) +
          pending_bytes_.capacity() + map_buf_.capacity() +
          map_msg_.height.capacity() * (2 * sizeof(float) + sizeof(int16_t));
 }
@@ -130,12 +147,84 @@ int OnboardProcess::channel_index(const char* channel) const {
   if (std::strcmp(channel, cfg_.channels.depth.c_str()) == 0) return kDepthChannel;
   if (std::strcmp(channel, cfg_.channels.pose.c_str()) == 0) return kPoseChannel;
   if (std::strcmp(channel, cfg_.channels.chassis.c_str()) == 0) return kChassisChannel;
+  if (std::strcmp(channel, cfg_.channels.query.c_str()) == 0) return kQueryChannel;
   return -1;
 }
 
-bool OnboardProcess::handle(const char* channel, const void* data, size_t len) {
+OnboardProcess::~OnboardProcess() {
+  if (worker_.joinable()) {
+    abort_.store(true);  // a refresh in progress stops at its next layer
+    quit_.store(true);
+    sem_post(&wake_);
+    worker_.join();
+    sem_destroy(&wake_);
+  }
+}
+
+void OnboardProcess::worker_loop() {
+  // Below the inputs: a busy machine delays the map rather than drops
+  // messages (nice 19 still gets a share, unlike SCHED_IDLE).
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
+  while (true) {
+    while (sem_wait(&wake_) != 0) {  // EINTR: a signal, wait again
+    }
+    if (quit_.load()) return;
+    if (job_state_.load(std::memory_order_acquire) != kQueued) continue;
+    job_out_ = back_->refresh(snapshot_, job_pose_, job_now_, job_stale_, &abort_);
+    job_state_.store(kDone, std::memory_order_release);
+  }
+}
+
+bool OnboardProcess::pose_stale(int64_t now_utime) const {
+  return static_cast<double>(now_utime - last_pose_rx_utime_) * 1e-6 >
+         cfg_.traversability.max_pose_age;
+}
+
+bool OnboardProcess::traversability_due(int64_t now_utime) const {
+  if (frames_fused_ == 0 || !front_->due(now_utime)) return false;
+  return mode_ != status_t::MODE_LIVE || job_state_.load(std::memory_order_acquire) == kIdle;
+}
+
+EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
+  const EncodedBytes b =
+      front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime));
+  return EncodedMessage{b.data, b.size};
+}
+
+void OnboardProcess::start_traversability(int64_t now_utime) {
+  if (job_state_.load(std::memory_order_acquire) != kIdle) return;
+  // Idle: the worker touches neither snapshot_ nor back_ until it is woken.
+  snapshot_ = mapper_.grid();  // same size: the vectors reuse their storage
+  job_pose_ = last_pose_;
+  job_now_ = now_utime;
+  job_stale_ = pose_stale(now_utime);
+  job_state_.store(kQueued, std::memory_order_release);
+  front_->schedule_next(now_utime);  // the front keeps the clock
+  sem_post(&wake_);
+}
+
+bool OnboardProcess::traversability_ready(EncodedMessage* out) {
+  if (job_state_.load(std::memory_order_acquire) != kDone) return false;
+  back_->schedule_from(*front_);
+  std::swap(front_, back_);
+  *out = EncodedMessage{job_out_.data, job_out_.size};
+  // The published bytes live in front_ now; back_ is free for the next job.
+  job_state_.store(kIdle, std::memory_order_release);
+  return true;
+}
+
+bool OnboardProcess::handle(const char* channel, const void* data, size_t len, int64_t now_utime) {
   const int ch = channel_index(channel);
   if (ch < 0) return false;
+  if (ch == kQueryChannel) {
+    bool reply = false;
+    const Reason r =
+        front_->handle_query(data, len, now_utime > 0 ? now_utime : last_pose_utime_, &reply);
+    counters_[ch].count(r);
+    if (r != Reason::kAccepted) rejects_.note(ch, r, front_->detail());
+    reply_pending_ = reply;
+    return true;
+  }
   Reason r;
   {
     ScopedTimer timer(ingest_perf_);  // decode + validate; mapping is its own stage
@@ -147,7 +236,10 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len) {
     return true;
   }
   if (ch == kDepthChannel) on_depth(last_depth_);
-  if (ch == kPoseChannel) on_pose(last_pose_);
+  if (ch == kPoseChannel) {
+    last_pose_rx_utime_ = now_utime > 0 ? now_utime : last_pose_.utime;
+    on_pose(last_pose_);
+  }
   return true;
 }
 
@@ -193,6 +285,13 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.stage_last_ms[1] = timings ? static_cast<float>(map_perf_.last_ms) : 0.f;
   status_.stage_max_ms[1] = timings ? static_cast<float>(map_perf_.max_ms) : 0.f;
   status_.stage_runs[1] = map_perf_.runs;
+  const PerfCounter* later[3] = {&front_->region().rigid_perf(), &front_->region().r2d_perf(),
+                                 &front_->query_perf()};
+  for (int k = 0; k < 3; ++k) {
+    status_.stage_last_ms[2 + k] = timings ? static_cast<float>(later[k]->last_ms) : 0.f;
+    status_.stage_max_ms[2 + k] = timings ? static_cast<float>(later[k]->max_ms) : 0.f;
+    status_.stage_runs[2 + k] = later[k]->runs;
+  }
   status_.frames_fused = frames_fused_;
   status_.frames_no_pose = frames_no_pose_;
   status_.frames_superseded = frames_superseded_;
@@ -200,6 +299,7 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
   ingest_perf_.reset_interval();
   map_perf_.reset_interval();
+  front_->reset_intervals();
   rejects_.close_interval();
 
   const int n = status_.encode(status_buf_.data(), 0, static_cast<int>(status_buf_.size()));

@@ -4,10 +4,15 @@
 // what is tested in-process is what runs on the rover.
 #pragma once
 
+#include <semaphore.h>
+
 #include <array>
+#include <atomic>
 #include <cstdio>
+#include <memory>
 #include <r2d/elevation_map_t.hpp>
 #include <r2d/status_t.hpp>
+#include <thread>
 #include <vector>
 
 #include "core/config.hpp"
@@ -15,12 +20,18 @@
 #include "core/mapping/elevation_mapper.hpp"
 #include "core/perf_counter.hpp"
 #include "core/reject_log.hpp"
+#include "io/traversability_service.hpp"
 #include "message_decoder.hpp"
 
 namespace r2d {
 
-enum InputChannel : int { kDepthChannel = 0, kPoseChannel = 1, kChassisChannel = 2 };
-constexpr int kNumInputChannels = 3;
+enum InputChannel : int {
+  kDepthChannel = 0,
+  kPoseChannel = 1,
+  kChassisChannel = 2,
+  kQueryChannel = 3
+};
+constexpr int kNumInputChannels = 4;
 static_assert(kNumInputChannels <= kMaxInputChannels);
 
 struct EncodedMessage {
@@ -32,13 +43,34 @@ class OnboardProcess {
  public:
   // mode: status_t::MODE_LIVE or MODE_REPLAY. In replay, stage timings are
   // left out of status so that the same log gives byte-identical output.
-  OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log);
+  // model may be null: rigid predictions only (flagged as such).
+  OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log, const R2dModel* model = nullptr);
 
   // Starts the clock: the first status report is due at once.
   void start(int64_t now_utime);
 
   // Returns false when the channel is not an input of r2d (ignored, uncounted).
-  bool handle(const char* channel, const void* data, size_t len);
+  // now: the time a reply is stamped with (0: the latest pose's).
+  bool handle(const char* channel, const void* data, size_t len, int64_t now_utime = 0);
+
+  // A pose query was answered (or refused with a reason): the reply to send.
+  bool reply_pending() const { return reply_pending_; }
+  EncodedMessage take_reply() {
+    reply_pending_ = false;
+    const EncodedBytes b = front_->reply();
+    return EncodedMessage{b.data, b.size};
+  }
+
+  // The traversability region, at traversability.refresh_rate. In replay
+  // mode it is computed in line (deterministic); in live mode on a worker
+  // thread from a snapshot of the grid into a second service, swapped in
+  // when done, so that inputs keep being handled meanwhile.
+  bool traversability_due(int64_t now_utime) const;
+  EncodedMessage encode_traversability(int64_t now_utime);  // replay mode
+  void start_traversability(int64_t now_utime);             // live mode
+  bool traversability_ready(EncodedMessage* out);           // live mode
+  const TraversabilityService& traversability() const { return *front_; }
+  ~OnboardProcess();
 
   bool status_due(int64_t now_utime) const { return now_utime >= next_status_utime_; }
   // Encodes a report for time now and schedules the next one.
@@ -70,6 +102,7 @@ class OnboardProcess {
   void on_pose(const PoseSample& p);
   void fuse(const DepthFrameView& f);
 
+  static constexpr int kStages = 5;  // ingest, map, rigid, r2d, query
   const Config& cfg_;
   const int8_t mode_;
   MessageDecoder decoder_;
@@ -80,12 +113,34 @@ class OnboardProcess {
   DepthFrameView last_depth_{};  // the message being handled, once decoded
   PoseSample last_pose_{};
   ElevationMapper mapper_;
+  // front_ answers queries and reports; back_ (live mode) is refreshed by
+  // the worker from snapshot_.
+  std::unique_ptr<TraversabilityService> front_, back_;
+  ElevationGrid snapshot_;
+  // The hand-off to the worker uses no lock the input path could wait on:
+  // a nice-19 worker preempted while holding a mutex would stall the
+  // inputs (priority inversion). The state says who owns back_/snapshot_.
+  enum JobState : int { kIdle, kQueued, kDone };
+  void worker_loop();
+  std::thread worker_;
+  sem_t wake_;
+  std::atomic<int> job_state_{kIdle};
+  std::atomic<bool> quit_{false}, abort_{false};
+  bool pose_stale(int64_t now_utime) const;
+  PoseSample job_pose_{};
+  bool job_stale_ = false;
+  int64_t job_now_ = 0;
+  EncodedBytes job_out_{nullptr, 0};
+  bool reply_pending_ = false;
   // A frame that arrived before the pose that follows it in time waits in
   // this one slot; a newer frame replaces it (counted as superseded).
   std::vector<uint8_t> pending_bytes_;
   DepthFrameView pending_{};
   bool has_pending_ = false;
   int64_t last_pose_utime_ = 0;
+  // When the latest pose arrived, on the caller's clock (wall time live, log
+  // time in replay): staleness must not depend on the sender's clock.
+  int64_t last_pose_rx_utime_ = 0;
   int64_t frames_fused_ = 0, frames_no_pose_ = 0, frames_superseded_ = 0, frames_bad_image_ = 0;
   elevation_map_t map_msg_;
   std::vector<uint8_t> map_buf_;

@@ -10,6 +10,15 @@ namespace r2d {
 const std::array<const char*, kNumAngles> kAngleNames = {"roll", "pitch", "bogie_left",
                                                          "bogie_right"};
 
+KinGpVeParams default_kin_gp_ve_params() {
+  KinGpVeParams p;
+  p.kernel[0] = {-0.0066, 0.00116, 0.53, 0.53, 0.00052};
+  p.kernel[1] = {-0.0027, 0.00119, 0.19, 0.75, 0.00113};
+  p.kernel[2] = {-0.0026, 0.00376, 0.085, 0.27, 0.0012};
+  p.kernel[3] = {-0.0009, 0.00423, 0.072, 0.25, 0.00098};
+  return p;
+}
+
 std::string check_params(const KinGpVeParams& p, int heading_bins) {
   if (p.half_cells < 0 || p.half_cells > 4) return "half_cells must be in [0, 4]";
   if (p.half_headings < 0 || 2 * p.half_headings + 1 > heading_bins)

@@ -42,6 +42,11 @@ struct KinGpVeParams {
   int half_headings = 1;  // and 2h+1 heading bins
 };
 
+// The kernel the onboard process uses when no model is loaded: learnt by
+// `r2d-train kernel` on the built-in `train` yard (rounded), documented in
+// the README. Rigid predictions with it are flagged rigid-only.
+KinGpVeParams default_kin_gp_ve_params();
+
 // Empty when usable, else what is wrong (for loaders' error messages).
 std::string check_params(const KinGpVeParams& p, int heading_bins);
 

@@ -1,0 +1,205 @@
+#include "traversability_service.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "core/rocker_bogie.hpp"
+
+namespace r2d {
+
+namespace {
+
+constexpr float kAngleScale = 1e-4f;  // rad per count: +-3.27 rad
+constexpr float kStdScale = 1e-4f;
+constexpr int16_t kUnknown = -32768;
+constexpr size_t kQueryHeader = 8 + 8 + 8 + 4;  // hash, utime, request_id, nposes
+constexpr size_t kQueryPoseBytes = 3 * 8;
+
+int64_t be64(const uint8_t* p) {
+  uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v = (v << 8) | p[i];
+  return static_cast<int64_t>(v);
+}
+int32_t be32(const uint8_t* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v = (v << 8) | p[i];
+  return static_cast<int32_t>(v);
+}
+
+int16_t quantise(float v, float scale, int16_t lo) {
+  if (!std::isfinite(v)) return kUnknown;
+  const float q = std::round(v / scale);
+  return static_cast<int16_t>(std::clamp(q, static_cast<float>(lo), 32767.f));
+}
+
+void fill(config_estimate_t* e, const std::array<float, kNumAngles>& m,
+          const std::array<float, kNumAngles>& s) {
+  e->roll = m[0];
+  e->pitch = m[1];
+  e->bogie_left = m[2];
+  e->bogie_right = m[3];
+  e->roll_std = s[0];
+  e->pitch_std = s[1];
+  e->bogie_left_std = s[2];
+  e->bogie_right_std = s[3];
+}
+
+}  // namespace
+
+TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* model)
+    : cfg_(cfg), region_(cfg, model ? model->rigid.params : default_kin_gp_ve_params(), model) {
+  model_id_.reserve(32);
+  if (model) model_id_ = model->id;
+  if (cfg.traversability.refresh_rate > 0)
+    period_us_ = static_cast<int64_t>(std::llround(1e6 / cfg.traversability.refresh_rate));
+  const int n = region_.pub_rows() * region_.pub_cols() * region_.pub_headings();
+  map_.resolution = region_.pub_resolution();
+  map_.rows = region_.pub_rows();
+  map_.cols = region_.pub_cols();
+  map_.nheadings = region_.pub_headings();
+  map_.source = model ? traversability_map_t::SOURCE_R2D : traversability_map_t::SOURCE_RIGID;
+  map_.angle_scale = kAngleScale;
+  map_.std_scale = kStdScale;
+  map_.model_id = model_id_;
+  map_.nvalues = n;
+  for (auto* v : {&map_.roll, &map_.pitch, &map_.bogie_left, &map_.bogie_right, &map_.roll_std,
+                  &map_.pitch_std, &map_.bogie_left_std, &map_.bogie_right_std})
+    v->assign(n, kUnknown);
+  map_.p_deform.assign(n, 0);
+  map_buf_.resize(static_cast<size_t>(map_.getEncodedSize()));
+  const int maxq = cfg.onboard.max_query_poses;
+  query_.poses.reserve(maxq);
+  reply_.reason.reserve(160);
+  reply_.model_id.reserve(32);
+  reply_.poses.resize(maxq);
+  reply_.rigid.resize(maxq);
+  reply_.deform.resize(maxq);
+  reply_.p_deform.resize(maxq);
+  reply_.pose_status.resize(maxq);
+  reply_.nposes = maxq;
+  reply_.reason.assign(159, 'x');  // the longest reason, for the buffer size
+  reply_.model_id.assign(31, 'x');
+  reply_buf_.resize(static_cast<size_t>(reply_.getEncodedSize()));
+  reply_.reason.clear();
+  query_perf_.name = "query";
+}
+
+size_t TraversabilityService::bytes() const {
+  return region_.bytes() + map_buf_.capacity() + reply_buf_.capacity() +
+         static_cast<size_t>(map_.nvalues) * (8 * sizeof(int16_t) + 1) +
+         static_cast<size_t>(cfg_.onboard.max_query_poses) *
+             (2 * sizeof(query_pose_t) + 2 * sizeof(config_estimate_t) + sizeof(float) + 1);
+}
+
+EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const PoseSample& pose,
+                                            int64_t now, bool stale,
+                                            const std::atomic<bool>* abort) {
+  const Attitude att = attitude_from_quaternion(pose.orientation[0], pose.orientation[1],
+                                                pose.orientation[2], pose.orientation[3]);
+  if (!region_.refresh(grid, pose.position[0], pose.position[1], att.yaw, pose.utime, stale, abort))
+    return {map_buf_.data(), 0};
+  map_.utime = pose.utime;
+  map_.stale = stale ? 1 : 0;
+  // Node centres, so that a reader needs no cell size.
+  map_.origin_x = region_.pub_origin_x() + 0.5 * cfg_.map.resolution;
+  map_.origin_y = region_.pub_origin_y() + 0.5 * cfg_.map.resolution;
+  size_t k = 0;
+  for (int h = 0; h < region_.pub_headings(); ++h) {
+    for (int r = 0; r < region_.pub_rows(); ++r) {
+      for (int c = 0; c < region_.pub_cols(); ++c, ++k) {
+        const NodeEstimate& e = region_.at(h, r, c);
+        if (e.status == kNodeUnknown) {
+          map_.roll[k] = map_.pitch[k] = map_.bogie_left[k] = map_.bogie_right[k] = kUnknown;
+          map_.roll_std[k] = map_.pitch_std[k] = map_.bogie_left_std[k] = map_.bogie_right_std[k] =
+              kUnknown;
+          map_.p_deform[k] = 0;
+          continue;
+        }
+        map_.roll[k] = quantise(e.deform[0], kAngleScale, -32767);
+        map_.pitch[k] = quantise(e.deform[1], kAngleScale, -32767);
+        map_.bogie_left[k] = quantise(e.deform[2], kAngleScale, -32767);
+        map_.bogie_right[k] = quantise(e.deform[3], kAngleScale, -32767);
+        map_.roll_std[k] = quantise(e.deform_sd[0], kStdScale, 0);
+        map_.pitch_std[k] = quantise(e.deform_sd[1], kStdScale, 0);
+        map_.bogie_left_std[k] = quantise(e.deform_sd[2], kStdScale, 0);
+        map_.bogie_right_std[k] = quantise(e.deform_sd[3], kStdScale, 0);
+        map_.p_deform[k] =
+            static_cast<uint8_t>(std::lround(std::clamp(e.p_deform, 0.f, 1.f) * 255.f));
+      }
+    }
+  }
+  schedule_next(now);
+  const int n = map_.encode(map_buf_.data(), 0, static_cast<int>(map_buf_.size()));
+  return {map_buf_.data(), n < 0 ? 0 : static_cast<size_t>(n)};
+}
+
+void TraversabilityService::encode_reply(int64_t now, int64_t request_id, int8_t status,
+                                         const char* reason, int n) {
+  reply_.utime = now;
+  reply_.request_id = request_id;
+  reply_.status = status;
+  reply_.reason.assign(reason, std::min<size_t>(std::strlen(reason), 159));
+  reply_.model_id.assign(model_id_);
+  // The vectors keep their capacity; nposes says how much of them is sent.
+  reply_.nposes = n;
+  const int sz = reply_.encode(reply_buf_.data(), 0, static_cast<int>(reply_buf_.size()));
+  reply_size_ = sz < 0 ? 0 : static_cast<size_t>(sz);
+}
+
+Reason TraversabilityService::handle_query(const void* data, size_t len, int64_t now, bool* reply) {
+  ScopedTimer t(query_perf_);
+  *reply = false;
+  detail_[0] = '\0';
+  const auto* b = static_cast<const uint8_t*>(data);
+  if (len < kQueryHeader || be64(b) != pose_query_t::getHash()) {
+    std::snprintf(detail_, sizeof detail_, "%zu bytes, not a pose_query_t", len);
+    return Reason::kDecodeFailed;
+  }
+  const int64_t request_id = be64(b + 16);
+  const int32_t n = be32(b + 24);
+  const int maxq = cfg_.onboard.max_query_poses;
+  if (n < 0 || n > maxq) {
+    std::snprintf(detail_, sizeof detail_, "%d poses, at most %d are answered", n, maxq);
+    encode_reply(now, request_id, pose_reply_t::STATUS_TOO_MANY, detail_, 0);
+    *reply = true;
+    return Reason::kTooLarge;
+  }
+  if (len != kQueryHeader + static_cast<size_t>(n) * kQueryPoseBytes ||
+      query_.decode(data, 0, static_cast<int>(len)) < 0) {
+    std::snprintf(detail_, sizeof detail_, "%zu bytes, %d poses need %zu", len, n,
+                  kQueryHeader + static_cast<size_t>(n) * kQueryPoseBytes);
+    return Reason::kSizeMismatch;
+  }
+  for (int i = 0; i < n; ++i) {
+    const query_pose_t& q = query_.poses[i];
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.heading)) {
+      std::snprintf(detail_, sizeof detail_, "pose %d is not finite", i);
+      encode_reply(now, request_id, pose_reply_t::STATUS_BAD_POSE, detail_, 0);
+      *reply = true;
+      return Reason::kNonFinite;
+    }
+  }
+  if (!region_.valid()) {
+    encode_reply(now, request_id, pose_reply_t::STATUS_NO_MAP,
+                 "no traversability region computed yet", 0);
+    *reply = true;
+    return Reason::kAccepted;
+  }
+  NodeEstimate e;
+  for (int i = 0; i < n; ++i) {
+    const query_pose_t& q = query_.poses[i];
+    reply_.poses[i] = q;
+    region_.lookup(q.x, q.y, q.heading, &e);
+    fill(&reply_.rigid[i], e.rigid, e.rigid_sd);
+    fill(&reply_.deform[i], e.deform, e.deform_sd);
+    reply_.p_deform[i] = e.p_deform;
+    reply_.pose_status[i] = static_cast<int8_t>(e.status);
+  }
+  encode_reply(now, request_id, pose_reply_t::STATUS_OK, "", n);
+  *reply = true;
+  return Reason::kAccepted;
+}
+
+}  // namespace r2d

@@ -1,0 +1,81 @@
+// The traversability outputs of the onboard process, transport-free: the
+// region ahead refreshed at its rate and encoded as traversability_map_t,
+// and pose queries decoded, validated and answered as pose_reply_t. Every
+// message buffer is sized at start-up from the configuration; a query larger
+// than the configured maximum is refused from its header, before decoding.
+#pragma once
+
+#include <atomic>
+#include <r2d/pose_query_t.hpp>
+#include <r2d/pose_reply_t.hpp>
+#include <r2d/traversability_map_t.hpp>
+#include <string>
+#include <vector>
+
+#include "core/inputs.hpp"
+#include "core/perf_counter.hpp"
+#include "core/rejection.hpp"
+#include "core/traversability_region.hpp"
+
+namespace r2d {
+
+struct EncodedBytes {
+  const uint8_t* data;
+  size_t size;
+};
+
+class TraversabilityService {
+ public:
+  // model may be null: rigid predictions only, with the default kernel.
+  TraversabilityService(const Config& cfg, const R2dModel* model);
+
+  bool due(int64_t now_utime) const { return period_us_ > 0 && now_utime >= next_utime_; }
+  // The next refresh falls on the period grid after now: arithmetic, not a
+  // loop, because the first call may be ~1e9 periods past the epoch.
+  void schedule_next(int64_t now_utime) {
+    if (period_us_ > 0 && next_utime_ <= now_utime) {
+      next_utime_ += ((now_utime - next_utime_) / period_us_ + 1) * period_us_;
+    }
+  }
+  void schedule_from(const TraversabilityService& o) { next_utime_ = o.next_utime_; }
+  // Refreshes the region ahead of `pose` and encodes it; schedules the next.
+  // stale: the pose is older than traversability.max_pose_age (judged by the
+  // caller on its receive clock). abort (optional): set from another thread
+  // to stop early (nothing encoded).
+  EncodedBytes refresh(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
+                       bool stale, const std::atomic<bool>* abort = nullptr);
+
+  // Decodes and answers a query. Returns the verdict to count (kAccepted
+  // for an answered query); *reply is set whenever there is a reply to send
+  // (also for a refused query whose request id could be read).
+  Reason handle_query(const void* data, size_t len, int64_t now_utime, bool* reply);
+  EncodedBytes reply() const { return {reply_buf_.data(), reply_size_}; }
+  const char* detail() const { return detail_; }
+
+  const std::string& model_id() const { return model_id_; }
+  const TraversabilityRegion& region() const { return region_; }
+  const PerfCounter& query_perf() const { return query_perf_; }
+  void reset_intervals() {
+    query_perf_.reset_interval();
+    region_.reset_intervals();
+  }
+  size_t bytes() const;
+
+ private:
+  void encode_reply(int64_t now, int64_t request_id, int8_t status, const char* reason, int n);
+
+  const Config& cfg_;
+  TraversabilityRegion region_;
+  std::string model_id_;
+  int64_t period_us_ = 0, next_utime_ = 0;
+  traversability_map_t map_;
+  std::vector<uint8_t> map_buf_;
+  pose_query_t query_;
+  pose_reply_t reply_;
+  std::vector<uint8_t> reply_buf_;
+  size_t reply_size_ = 0;
+  PerfCounter query_perf_;
+  char detail_[120] = "";
+};
+
+}  // namespace r2d

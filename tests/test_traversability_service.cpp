@@ -1,0 +1,219 @@
+// The onboard traversability outputs, in-process: the published map carries
+// the region's estimates within its quantisation, a pose query is answered
+// with exactly what the region holds at those poses, bad queries are refused
+// with a reply saying why (or counted when no reply can be addressed), and
+// neither refresh nor query allocates once started.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <r2d/pose_query_t.hpp>
+#include <r2d/pose_reply_t.hpp>
+#include <r2d/status_t.hpp>
+#include <r2d/traversability_map_t.hpp>
+#include <vector>
+
+#include "io/onboard_process.hpp"
+#include "io/traversability_service.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/default_config.hpp"
+#include "support/fractal_terrain.hpp"
+#include "support/small_model.hpp"
+
+namespace {
+
+constexpr auto& cfg = r2d::test::default_config;
+
+r2d::PoseSample pose_at(double x, double y, double yaw, int64_t utime) {
+  r2d::PoseSample p{};
+  p.utime = utime;
+  p.position[0] = x;
+  p.position[1] = y;
+  p.orientation[0] = std::cos(yaw / 2);
+  p.orientation[3] = std::sin(yaw / 2);
+  return p;
+}
+
+std::vector<uint8_t> encode_query(int64_t id, const std::vector<r2d::query_pose_t>& poses) {
+  r2d::pose_query_t q;
+  q.utime = 1;
+  q.request_id = id;
+  q.nposes = static_cast<int32_t>(poses.size());
+  q.poses = poses;
+  std::vector<uint8_t> b(static_cast<size_t>(q.getEncodedSize()));
+  q.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+
+r2d::pose_reply_t decode_reply(const r2d::TraversabilityService& s) {
+  r2d::pose_reply_t r;
+  const r2d::EncodedBytes b = s.reply();
+  EXPECT_GT(r.decode(b.data, 0, static_cast<int>(b.size)), 0);
+  return r;
+}
+
+r2d::query_pose_t qp(double x, double y, double h) { return r2d::query_pose_t{x, y, h}; }
+
+}  // namespace
+
+TEST(TraversabilityService, MapAndRepliesCarryTheRegionsEstimatesAndAllocateNothing) {
+  const r2d::ElevationGrid g = r2d::test::fractal_terrain(cfg());
+  const r2d::R2dModel m = r2d::test::small_model(1, cfg());
+  r2d::TraversabilityService s(cfg(), &m);
+  const int64_t t0 = 1'000'000;
+  const r2d::EncodedBytes b = s.refresh(g, pose_at(0, 0, 0, t0), t0, false);
+  ASSERT_GT(b.size, 0u);
+  r2d::traversability_map_t map;
+  ASSERT_EQ(map.decode(b.data, 0, static_cast<int>(b.size)), static_cast<int>(b.size));
+  const r2d::TraversabilityRegion& reg = s.region();
+  EXPECT_EQ(map.source, r2d::traversability_map_t::SOURCE_R2D);
+  EXPECT_EQ(map.model_id, m.id);
+  EXPECT_EQ(map.utime, t0);
+  EXPECT_EQ(map.rows, reg.pub_rows());
+  EXPECT_EQ(map.nheadings, reg.pub_headings());
+  EXPECT_EQ(map.nvalues, map.nheadings * map.rows * map.cols);
+  int known = 0, unknown = 0;
+  for (int h = 0; h < map.nheadings; h += 3) {
+    for (int r = 0; r < map.rows; r += 5) {
+      for (int c = 0; c < map.cols; c += 5) {
+        const size_t k = (static_cast<size_t>(h) * map.rows + r) * map.cols + c;
+        const r2d::NodeEstimate& e = reg.at(h, r, c);
+        if (e.status == r2d::kNodeUnknown) {
+          EXPECT_EQ(map.roll[k], -32768);
+          ++unknown;
+          continue;
+        }
+        ++known;
+        EXPECT_NEAR(map.roll[k] * map.angle_scale, e.deform[0], 0.51 * map.angle_scale);
+        EXPECT_NEAR(map.bogie_right[k] * map.angle_scale, e.deform[3], 0.51 * map.angle_scale);
+        EXPECT_NEAR(map.pitch_std[k] * map.std_scale, e.deform_sd[1], 0.51 * map.std_scale);
+        EXPECT_NEAR(map.p_deform[k] / 255.0, e.p_deform, 0.51 / 255);
+        // The message's origin is node (0, 0): a lookup there finds node (r, c).
+        r2d::NodeEstimate l;
+        ASSERT_TRUE(reg.lookup(map.origin_x + c * map.resolution, map.origin_y + r * map.resolution,
+                               h * 2 * M_PI / map.nheadings, &l));
+        EXPECT_EQ(l.deform[0], e.deform[0]);
+      }
+    }
+  }
+  EXPECT_GT(known, 100);
+  EXPECT_GT(unknown, 0);  // the shadow
+
+  // A query: poses on and between nodes, in the shadow and far outside.
+  std::vector<r2d::query_pose_t> poses = {qp(2.6, -0.3, 0.2), qp(3.0, 0.7, -1.1), qp(2.0, 0.5, 0.0),
+                                          qp(40.0, 0.0, 0.0), qp(1.73, 1.01, 3.0)};
+  for (int i = 0; i < 995; ++i) poses.push_back(qp(1.5 + 0.002 * i, -1.0 + 0.0017 * i, 0.006 * i));
+  ASSERT_EQ(static_cast<int>(poses.size()), cfg().onboard.max_query_poses);
+  const std::vector<uint8_t> q = encode_query(77, poses);
+  bool reply = false;
+  // Warm: both paths once, then counted.
+  ASSERT_EQ(s.handle_query(q.data(), q.size(), t0 + 10, &reply), r2d::Reason::kAccepted);
+  r2d::test::arm_alloc_counter();
+  s.refresh(g, pose_at(0.2, 0.0, 0.05, t0 + 20), t0 + 20, false);
+  const r2d::Reason verdict = s.handle_query(q.data(), q.size(), t0 + 30, &reply);
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  ASSERT_EQ(verdict, r2d::Reason::kAccepted);
+  ASSERT_TRUE(reply);
+  const r2d::pose_reply_t r = decode_reply(s);
+  EXPECT_EQ(r.request_id, 77);
+  EXPECT_EQ(r.status, r2d::pose_reply_t::STATUS_OK);
+  EXPECT_EQ(r.utime, t0 + 30);
+  EXPECT_EQ(r.model_id, m.id);
+  ASSERT_EQ(r.nposes, static_cast<int>(poses.size()));
+  for (size_t i = 0; i < poses.size(); ++i) {
+    r2d::NodeEstimate e;
+    reg.lookup(poses[i].x, poses[i].y, poses[i].heading, &e);
+    EXPECT_EQ(r.poses[i].x, poses[i].x);
+    EXPECT_EQ(r.pose_status[i], e.status) << i;
+    EXPECT_EQ(r.rigid[i].pitch, e.rigid[1]) << i;
+    EXPECT_EQ(r.deform[i].roll, e.deform[0]) << i;
+    EXPECT_EQ(r.deform[i].bogie_left_std, e.deform_sd[2]) << i;
+    EXPECT_EQ(r.p_deform[i], e.p_deform) << i;
+  }
+  EXPECT_EQ(r.pose_status[2], r2d::pose_reply_t::POSE_UNKNOWN);  // in the shadow
+  EXPECT_EQ(r.pose_status[3], r2d::pose_reply_t::POSE_UNKNOWN);  // outside the region
+  EXPECT_EQ(r.pose_status[0], r2d::pose_reply_t::POSE_OK);
+  // On a stale pose every answer says so.
+  s.refresh(g, pose_at(0.2, 0.0, 0.05, t0 + 40), t0 + 40, true);
+  ASSERT_EQ(s.handle_query(q.data(), q.size(), t0 + 50, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t stale = decode_reply(s);
+  EXPECT_EQ(stale.pose_status[0], r2d::pose_reply_t::POSE_STALE);
+  EXPECT_EQ(stale.pose_status[3], r2d::pose_reply_t::POSE_UNKNOWN);
+}
+
+TEST(TraversabilityService, BadQueriesAreRefusedWithAReason) {
+  r2d::TraversabilityService s(cfg(), nullptr);
+  bool reply = false;
+  // Before any region: answered, with no poses and the reason.
+  std::vector<uint8_t> q = encode_query(5, {qp(1, 0, 0)});
+  EXPECT_EQ(s.handle_query(q.data(), q.size(), 100, &reply), r2d::Reason::kAccepted);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(decode_reply(s).status, r2d::pose_reply_t::STATUS_NO_MAP);
+
+  // One pose over the maximum: refused from the header.
+  std::vector<r2d::query_pose_t> many(static_cast<size_t>(cfg().onboard.max_query_poses) + 1,
+                                      qp(1, 0, 0));
+  q = encode_query(6, many);
+  EXPECT_EQ(s.handle_query(q.data(), q.size(), 100, &reply), r2d::Reason::kTooLarge);
+  ASSERT_TRUE(reply);
+  r2d::pose_reply_t r = decode_reply(s);
+  EXPECT_EQ(r.request_id, 6);
+  EXPECT_EQ(r.status, r2d::pose_reply_t::STATUS_TOO_MANY);
+  EXPECT_EQ(r.nposes, 0);
+  EXPECT_NE(r.reason.find("1001 poses"), std::string::npos) << r.reason;
+
+  // A header that claims 2^31 - 1 poses with none behind it: the same, at once.
+  q = encode_query(7, {});
+  for (int i = 24; i < 28; ++i) q[i] = i == 24 ? 0x7f : 0xff;
+  EXPECT_EQ(s.handle_query(q.data(), q.size(), 100, &reply), r2d::Reason::kTooLarge);
+  EXPECT_EQ(decode_reply(s).request_id, 7);
+
+  // A NaN heading among valid poses.
+  q = encode_query(8, {qp(1, 0, 0), qp(1, 0, std::numeric_limits<double>::quiet_NaN())});
+  EXPECT_EQ(s.handle_query(q.data(), q.size(), 100, &reply), r2d::Reason::kNonFinite);
+  r = decode_reply(s);
+  EXPECT_EQ(r.status, r2d::pose_reply_t::STATUS_BAD_POSE);
+  EXPECT_NE(r.reason.find("pose 1"), std::string::npos) << r.reason;
+
+  // Truncated and foreign payloads: counted, no reply to address.
+  q = encode_query(9, {qp(1, 0, 0), qp(2, 0, 0)});
+  EXPECT_EQ(s.handle_query(q.data(), q.size() - 5, 100, &reply), r2d::Reason::kSizeMismatch);
+  EXPECT_FALSE(reply);
+  const uint8_t junk[40] = {1, 2, 3};
+  EXPECT_EQ(s.handle_query(junk, sizeof junk, 100, &reply), r2d::Reason::kDecodeFailed);
+  EXPECT_FALSE(reply);
+  EXPECT_EQ(s.handle_query(junk, 3, 100, &reply), r2d::Reason::kDecodeFailed);
+}
+
+TEST(TraversabilityService, TheProcessCountsQueriesAndReportsFiveStages) {
+  std::FILE* quiet = std::fopen("/dev/null", "w");
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_REPLAY, quiet);
+  p.start(0);
+  std::vector<r2d::query_pose_t> many(static_cast<size_t>(cfg().onboard.max_query_poses) + 1,
+                                      qp(1, 0, 0));
+  const std::vector<uint8_t> big = encode_query(1, many), ok = encode_query(2, {qp(0, 0, 0)});
+  EXPECT_TRUE(p.handle(cfg().channels.query.c_str(), big.data(), big.size(), 10));
+  EXPECT_TRUE(p.reply_pending());
+  r2d::pose_reply_t r;
+  const r2d::EncodedMessage m = p.take_reply();
+  ASSERT_GT(r.decode(m.data, 0, static_cast<int>(m.size)), 0);
+  EXPECT_EQ(r.status, r2d::pose_reply_t::STATUS_TOO_MANY);
+  EXPECT_FALSE(p.reply_pending());
+  EXPECT_TRUE(p.handle(cfg().channels.query.c_str(), ok.data(), ok.size(), 20));
+  EXPECT_TRUE(p.reply_pending());
+  const r2d::ChannelCounters& k = p.counters(r2d::kQueryChannel);
+  EXPECT_EQ(k.received, 2);
+  EXPECT_EQ(k.accepted, 1);
+  EXPECT_EQ(k.rejected[static_cast<int>(r2d::Reason::kTooLarge)], 1);
+  r2d::status_t s;
+  const r2d::EncodedMessage e = p.encode_status(30, false);
+  ASSERT_GT(s.decode(e.data, 0, static_cast<int>(e.size)), 0);
+  ASSERT_EQ(s.nchannels, 4);
+  EXPECT_EQ(s.channels[r2d::kQueryChannel].channel, cfg().channels.query);
+  EXPECT_EQ(s.channels[r2d::kQueryChannel].rejected[static_cast<int>(r2d::Reason::kTooLarge)], 1);
+  ASSERT_EQ(s.nstages, 5);
+  EXPECT_EQ(s.stage_name[4], "query");
+  EXPECT_EQ(s.stage_runs[4], 2);
+  EXPECT_EQ(s.model_id, "");
+  std::fclose(quiet);
+}
