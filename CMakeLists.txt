@@ -24,6 +24,7 @@ endif()
 if(R2D_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(R2D_SANITIZED=1)  # tests shorten their soaks
 endif()
 
 # ---- dependencies (Debian packages only; tools/setup.sh installs them) ----

@@ -74,5 +74,6 @@ traversability:
   publish_stride: 2           # publish every 2nd cell in x and y (10 cm)
   publish_heading_stride: 2   # and every 2nd heading bin (16 of 32)
   max_pose_age: 0.5           # s, predictions resting on an older pose are flagged stale
+  reuse_tolerance: 0.02       # a node whose R2D-TTE inputs all moved less than this many input std keeps its correction
 model:
   path: ""                    # model directory; "" runs rigid predictions only

@@ -39,13 +39,14 @@ add_test(NAME sim_tiny_log
                  --config ${PROJECT_SOURCE_DIR}/config/r2d-default.yaml --threads 2 --quiet --force)
 set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT 900)
 
-add_executable(test_sim_logs test_sim_logs.cpp)
+add_executable(test_sim_logs test_sim_logs.cpp support/alloc_counter.cpp)
 target_compile_options(test_sim_logs PRIVATE ${R2D_WARNINGS})
 target_link_libraries(test_sim_logs PRIVATE r2d_test_support r2d_eval r2d_trainer GTest::gtest_main)
 target_compile_definitions(test_sim_logs PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:r2d-onboard>"
                                                  R2D_SIM_BIN="$<TARGET_FILE:r2d-sim>"
                                                  R2D_TRAIN_BIN="$<TARGET_FILE:r2d-train>"
-                                                 R2D_TEST_DATA_DIR="${R2D_TEST_DATA_DIR}")
+                                                 R2D_TEST_DATA_DIR="${R2D_TEST_DATA_DIR}"
+                                                 R2D_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_sim_logs r2d-onboard r2d-sim r2d-train)
 gtest_discover_tests(test_sim_logs DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED tiny_log)

@@ -150,7 +150,8 @@ TEST(Config, JsonIsAcceptedToo) {
       "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000, "
       "\"memory_budget_mb\": 256},\n"
       "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
-      "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5},\n"
+      "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5, "
+      "\"reuse_tolerance\": 0.02},\n"
       "\"model\": {\"path\": \"\"}\n}\n";
   const std::string dir = r2d::test::make_temp_dir("json");
   r2d::test::write_file(dir + "/c.json", json);

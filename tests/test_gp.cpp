@@ -43,7 +43,7 @@ r2d::gp::ConvParams conv_params(int Q, int R, int D, unsigned seed) {
   std::uniform_real_distribution<double> u(-0.4, 0.4);
   r2d::gp::ConvParams p(Q, R, D);
   for (auto& s : p.S) s = 1.5 + u(rng) * 2;
-  p.S[1] = -0.7;  // a negative correlation between outputs
+  if (p.S.size() > 1) p.S[1] = -0.7;  // a negative correlation between outputs
   for (auto& l : p.log_len) l = std::log(0.5) + u(rng);
   for (auto& l : p.log_lat) l = std::log(0.7) + u(rng);
   for (int q = 0; q < Q; ++q) p.log_noise[q] = std::log(0.02 + 0.01 * q);

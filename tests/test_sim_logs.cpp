@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <functional>
 #include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
@@ -36,7 +37,9 @@
 #include "rigid_eval.hpp"
 #include "sim/scenario.hpp"
 #include "sim/terrain_io.hpp"
+#include "support/alloc_counter.hpp"
 #include "support/log_reader.hpp"
+#include "support/small_model.hpp"
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
 
@@ -322,8 +325,21 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   ASSERT_FALSE(r2d::test::read_status_log(rec, cfg.channels.status).empty());
   // Twice real time: ~5 s of replay.
   ASSERT_EQ(run_command({"lcm-logplayer", "--lcm-url=" + url, "-s", "2", tiny().log}, 120), 0);
-  // Let the last refresh land, then ask ahead of where the rover stopped.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // Wait for a refresh made after the poses stopped (flagged stale; slow
+  // under the sanitizers), then ask ahead of where the rover stopped.
+  auto wait_for = [](const std::function<bool()>& done, int seconds) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    while (!done() && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return done();
+  };
+  EXPECT_TRUE(wait_for(
+      [&] {
+        const auto m =
+            r2d::test::read_messages<r2d::traversability_map_t>(rec, cfg.channels.traversability);
+        return !m.empty() && m.back().stale == 1;
+      },
+      90));
   const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth);
   ASSERT_FALSE(truth.empty());
   const auto& end = truth.back();
@@ -335,7 +351,11 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   }
   send_query(url, cfg.channels.query, 41, ahead);
   send_query(url, cfg.channels.query, 42, {{0.0, std::nan(""), 0.0}});
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_TRUE(wait_for(
+      [&] {
+        return r2d::test::read_messages<r2d::pose_reply_t>(rec, cfg.channels.reply).size() >= 2;
+      },
+      30));
   onboard.signal(SIGTERM);
   ASSERT_EQ(onboard.wait(10), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
@@ -368,10 +388,10 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   // Recorded predictions against the truth channel, and against the replay.
   const auto live =
       r2d::test::read_messages<r2d::traversability_map_t>(rec, cfg.channels.traversability);
-  ASSERT_GE(live.size(), 3u);
+  ASSERT_GE(live.size(), 2u);
   EXPECT_EQ(live.back().source, r2d::traversability_map_t::SOURCE_RIGID);  // no model loaded
   EXPECT_EQ(live.back().stale, 1);
-  EXPECT_EQ(live[1].stale, 0);
+  EXPECT_EQ(live.front().stale, 0);  // made while poses flowed
   const std::string out = dir + "/replay-for-live.log";
   ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out",
                          out, "--quiet", "--force"},
@@ -680,4 +700,154 @@ TEST(SimLogs, TrainerFitsAModelAndEvaluatesIt) {
   const std::string why = r2d::test::read_file(dir + "/refused.txt");
   EXPECT_NE(why.find("model refused"), std::string::npos) << why;
   EXPECT_NE(why.find("config"), std::string::npos) << why;
+}
+
+// The README's first command, reduced: tools/demo.sh --tiny on the built
+// programs. Every step must succeed, and the report must hold its tables
+// and figures, made by r2d-onboard with the model it was given.
+TEST(SimLogs, ReducedDemoRunsEndToEndAndWritesTheReport) {
+  const std::string out = r2d::test::make_temp_dir("demo");
+  ASSERT_EQ(run_command({"bash", R2D_SOURCE_DIR "/tools/demo.sh", "--tiny", "--bin", R2D_BINARY_DIR,
+                         "--out", out},
+                        900, out + "/demo.txt"),
+            0)
+      << r2d::test::read_file(out + "/demo.txt");
+  const std::string said = r2d::test::read_file(out + "/demo.txt");
+  EXPECT_NE(said.find("demo done"), std::string::npos);
+  const std::string md = r2d::test::read_file(out + "/report/report.md");
+  for (const char* s :
+       {"## validate", "## harsh", "| rigid", "| deformable", "AUC", "From r2d-onboard's replay"})
+    EXPECT_NE(md.find(s), std::string::npos) << s;
+  for (const char* log : {"validate", "harsh"}) {
+    for (const char* f : {"-prediction.png", "-rmse.png", "-pdeform.png", "-map-roll.png",
+                          "-map-pitch.png", "-map-pdeform.png"}) {
+      const std::string png = out + "/report/" + log + f;
+      const cv::Mat img = cv::imread(png);
+      EXPECT_FALSE(img.empty()) << png;
+      EXPECT_GT(img.cols, 200) << png;
+      EXPECT_NE(md.find(std::string(log) + f), std::string::npos) << "report.md links " << log << f;
+    }
+  }
+  // The in-process replays used the model; the live run lost nothing.
+  const r2d::Config cfg = r2d::load_config(out + "/harsh.log.config.yaml");
+  const r2d::R2dModel m = r2d::load_r2d_model(out + "/model", cfg);
+  const auto maps = r2d::test::read_messages<r2d::traversability_map_t>(
+      out + "/onboard-harsh.log", cfg.channels.traversability);
+  ASSERT_FALSE(maps.empty());
+  EXPECT_EQ(maps.back().source, r2d::traversability_map_t::SOURCE_R2D);
+  EXPECT_EQ(maps.back().model_id, m.id);
+  const auto reports = r2d::test::read_status_log(out + "/live-outputs.log", cfg.channels.status);
+  ASSERT_FALSE(reports.empty());
+  EXPECT_EQ(reports.back().model_id, m.id);
+  expect_every_input_accepted(reports.back(), out + "/harsh.log", cfg);
+}
+
+namespace {
+
+int64_t resident_bytes() {
+  long pages = 0, resident = 0;
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return -1;
+  const int n = std::fscanf(f, "%ld %ld", &pages, &resident);
+  std::fclose(f);
+  return n == 2 ? static_cast<int64_t>(resident) * ::sysconf(_SC_PAGESIZE) : -1;
+}
+
+struct LoggedEvent {
+  std::string channel;
+  int64_t timestamp;
+  std::vector<uint8_t> bytes;
+};
+
+}  // namespace
+
+// Fixed memory, proven over a long replay: the tiny log played back to back
+// (utimes shifted, so the streams run on) for 30 minutes of simulated time
+// through the whole onboard pipeline with a model, a 1 000-pose query every
+// second. After the first lap: zero heap allocations, resident memory flat.
+// (Region refresh at 0.2 Hz to keep the run short; under the sanitizers,
+// 3 minutes.)
+TEST(SimLogs, LongReplayAllocatesNothingAndKeepsResidentMemoryFlat) {
+  ASSERT_EQ(tiny().rc, 0);
+#ifdef R2D_SANITIZED
+  const double minutes = 3;
+#else
+  const double minutes = 30;
+#endif
+  r2d::Config cfg = r2d::load_config(tiny_config());
+  cfg.traversability.refresh_rate = 0.2;
+  const r2d::R2dModel model = r2d::test::small_model(4, cfg);
+  std::vector<LoggedEvent> events;
+  {
+    lcm_eventlog_t* log = lcm_eventlog_create(tiny().log.c_str(), "r");
+    ASSERT_NE(log, nullptr);
+    while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
+      const auto* d = static_cast<const uint8_t*>(ev->data);
+      events.push_back({ev->channel, ev->timestamp, std::vector<uint8_t>(d, d + ev->datalen)});
+      lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+  }
+  ASSERT_GT(events.size(), 1000u);
+  const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth);
+  std::vector<r2d::query_pose_t> ahead;
+  for (int i = 0; i < cfg.onboard.max_query_poses; ++i)
+    ahead.push_back(
+        {truth.back().position[0] + 0.002 * i, truth.back().position[1] - 0.5 + 0.001 * i, 0.0});
+  r2d::pose_query_t q;
+  q.utime = 1;
+  q.request_id = 1;
+  q.nposes = static_cast<int32_t>(ahead.size());
+  q.poses = ahead;
+  std::vector<uint8_t> query(static_cast<size_t>(q.getEncodedSize()));
+  q.encode(query.data(), 0, static_cast<int>(query.size()));
+
+  std::FILE* quiet = std::fopen("/dev/null", "w");
+  r2d::OnboardProcess p(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);
+  const int64_t lap = events.back().timestamp - events.front().timestamp + 20'000;
+  const int laps = static_cast<int>(std::ceil(minutes * 60e6 / static_cast<double>(lap)));
+  int64_t now = 0, next_query = 0, replies = 0, refreshes = 0, warm_rss = 0, max_rss = 0;
+  p.start(events.front().timestamp);
+  for (int k = 0; k < laps; ++k) {
+    if (k == 1) {
+      warm_rss = resident_bytes();
+      r2d::test::arm_alloc_counter();
+    }
+    for (LoggedEvent& e : events) {
+      if (k > 0 && e.channel != cfg.channels.truth) r2d::test::shift_message_utime(&e.bytes, lap);
+      now = e.timestamp + k * lap;
+      if (p.status_due(now)) p.encode_status(now, false);
+      if (p.map_due(now)) p.encode_map(now);
+      if (p.traversability_due(now)) refreshes += p.encode_traversability(now).size > 0;
+      p.handle(e.channel.c_str(), e.bytes.data(), e.bytes.size(), now);
+      if (now >= next_query) {
+        p.handle(cfg.channels.query.c_str(), query.data(), query.size(), now);
+        next_query = now + 1'000'000;
+      }
+      if (p.reply_pending()) replies += p.take_reply().size > 0;
+    }
+    if (k > 0) max_rss = std::max(max_rss, resident_bytes());
+  }
+  const int64_t allocations = r2d::test::disarm_alloc_counter();
+  const r2d::EncodedMessage s = p.encode_status(now, true);
+  r2d::status_t st;
+  ASSERT_GT(st.decode(s.data, 0, static_cast<int>(s.size)), 0);
+  std::fclose(quiet);
+  std::printf(
+      "%d laps, %.1f min simulated: %lld refreshes, %lld replies, %lld allocations after lap 1; "
+      "resident %.1f MB after lap 1, max %.1f MB later\n",
+      laps, static_cast<double>(laps * lap) / 60e6, static_cast<long long>(refreshes),
+      static_cast<long long>(replies), static_cast<long long>(allocations),
+      static_cast<double>(warm_rss) / 1048576.0, static_cast<double>(max_rss) / 1048576.0);
+  EXPECT_GE(static_cast<double>(laps * lap), minutes * 60e6);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_LE(max_rss - warm_rss, 1 << 20);  // flat: within 1 MB
+  EXPECT_GT(refreshes, static_cast<int64_t>(minutes * 60 * 0.2 * 0.9));
+  EXPECT_GT(replies, static_cast<int64_t>(minutes * 60 * 0.9));
+  // Every input of every lap accepted: the stream never broke.
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(st.channels[c].rejected[static_cast<int>(r2d::Reason::kTimeBackwards)], 0);
+    EXPECT_EQ(st.channels[c].accepted, st.channels[c].received) << st.channels[c].channel;
+  }
+  EXPECT_EQ(st.frames_fused, st.channels[0].accepted);
 }

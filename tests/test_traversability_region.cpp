@@ -108,3 +108,45 @@ TEST(TraversabilityRegion, WithoutAModelEstimatesAreRigidOnly) {
     for (int c = 2; c < reg.pub_cols() - 2; c += 9)
       expect_node_matches(reg, 2, r, c, pred, nullptr, g);
 }
+
+// New depth mostly refines heights a little: nodes whose R2D-TTE inputs moved
+// less than traversability.reuse_tolerance keep their correction on top of
+// the fresh rigid mean, and stay far within their sigma of a fresh
+// evaluation.
+TEST(TraversabilityRegion, SmallMapChangesReuseTheCorrectionWithinTolerance) {
+  const r2d::ElevationGrid g = r2d::test::fractal_terrain(cfg(), 0.06);
+  const r2d::ElevationGrid g2 = r2d::test::fractal_terrain(cfg(), 0.0603);  // 0.5 % taller relief
+  const r2d::R2dModel m = r2d::test::small_model(1, cfg());
+  r2d::TraversabilityRegion reg(cfg(), m.rigid.params, &m), fresh(cfg(), m.rigid.params, &m);
+  reg.refresh(g, 0.0, 0.0, 0.0, 1000, false);
+  const long long first = reg.last_stats().r2d_evaluated;
+  reg.refresh(g2, 0.0, 0.0, 0.0, 2000, false);
+  fresh.refresh(g2, 0.0, 0.0, 0.0, 2000, false);
+  EXPECT_LT(reg.last_stats().r2d_evaluated, first / 5);
+  EXPECT_GT(reg.last_stats().r2d_reused, first / 2);
+  double worst = 0, rigid_diff = 0;
+  long long nodes = 0;
+  for (int h = 0; h < reg.pub_headings(); h += 2) {
+    for (int r = 0; r < reg.pub_rows(); ++r) {
+      for (int c = 0; c < reg.pub_cols(); ++c) {
+        const r2d::NodeEstimate &a = reg.at(h, r, c), &b = fresh.at(h, r, c);
+        ASSERT_EQ(a.status, b.status);
+        if (a.status != r2d::kNodeOk) continue;
+        ++nodes;
+        for (int k = 0; k < 4; ++k) {
+          rigid_diff =
+              std::max(rigid_diff, static_cast<double>(std::fabs(a.rigid[k] - b.rigid[k])));
+          worst = std::max(
+              worst, static_cast<double>(std::fabs(a.deform[k] - b.deform[k]) / b.deform_sd[k]));
+        }
+      }
+    }
+  }
+  std::printf(
+      "first %lld evaluated; after the change %lld evaluated, %lld reused; worst %.4f sigma over "
+      "%lld nodes\n",
+      first, reg.last_stats().r2d_evaluated, reg.last_stats().r2d_reused, worst, nodes);
+  EXPECT_GT(nodes, 1000);
+  EXPECT_EQ(rigid_diff, 0.0);  // the rigid part is always fresh
+  EXPECT_LT(worst, 0.05) << "reused estimates moved by " << worst << " sigma";
+}

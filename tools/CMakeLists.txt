@@ -57,4 +57,11 @@ if(R2D_BUILD_TESTS)
   add_executable(bench_gp bench/bench_gp.cpp)
   target_compile_options(bench_gp PRIVATE ${R2D_WARNINGS})
   target_link_libraries(bench_gp PRIVATE r2d_core benchmark::benchmark)
+
+  # Uses the tests' terrain and small model (tests/support), not their code under test.
+  add_executable(bench_onboard bench/bench_onboard.cpp)
+  target_compile_options(bench_onboard PRIVATE ${R2D_WARNINGS})
+  target_compile_definitions(bench_onboard PRIVATE R2D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(bench_onboard PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(bench_onboard PRIVATE r2d_synth r2d_gp r2d_sim benchmark::benchmark)
 endif()

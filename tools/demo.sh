@@ -1,68 +1,108 @@
 #!/usr/bin/env bash
 # The README's main command: installs what is missing, builds, then runs r2d
 # end to end on the built-in synthetic Mars yard:
-#  1. r2d-sim drives the rover over the 'harsh' area (soft sand, loose rock
-#     piles) and logs depth, pose, encoders and ground truth;
-#  2. r2d-onboard replays that log in-process (deterministic);
-#  3. the same log goes live over LCM: lcm-logplayer -> r2d-onboard ->
-#     lcm-logger (UDP multicast, ttl=0: this host only);
-#  4. a log with deliberately malformed messages shows each one rejected
-#     under its reason;
-#  5. the rigid-terrain stage: r2d-train learns the Kin-GP-VE kernel from a
-#     second, held-out drive ('validate') and scores DEM-Kin and Kin-GP-VE
-#     against what the rover experienced on the harsh area.
-# Everything lands in out/demo/.
+#  1. r2d-sim drives three traverses: 'train' (three areas), 'validate' (a
+#     held-out area) and 'harsh' (soft sand, loose rock piles), logging depth,
+#     pose, encoders and ground truth;
+#  2. r2d-train fit learns the Kin-GP-VE kernel and the R2D-TTE model from
+#     'train' only (NLopt), into a versioned model directory;
+#  3. r2d-onboard loads the model and replays 'validate' and 'harsh'
+#     in-process (deterministic): elevation map, DEM-Kin, Kin-GP-VE,
+#     curvature and R2D-TTE over the region ahead, published as
+#     traversability maps;
+#  4. live: lcm-logplayer -> r2d-onboard (with the model) -> lcm-logger over
+#     UDP multicast with ttl=0 (this host only); every message accepted;
+#  5. a log with deliberately malformed messages: each rejected under its
+#     reason, the process keeps going;
+#  6. r2d-train report: the RMSE tables (DEM-Kin, Kin-GP-VE, R2D-TTE; rigid
+#     vs deformable), figures as PNG and out/demo/report/report.md.
+#
+# Options: --tiny   the reduced demo CI runs (three short 'tiny' traverses,
+#                   a small fit);
+#          --bin D  use the programs already built in D (no setup, no build);
+#          --out D  outputs (default out/demo, or out/demo-tiny with --tiny).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/setup.sh
-bash tools/build.sh
-bin=build
-out=out/demo
+tiny=0 bin="" out=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --tiny) tiny=1 ;;
+    --bin) bin="$2"; shift ;;
+    --out) out="$2"; shift ;;
+    *) echo "demo.sh: unknown option $1 (use --tiny, --bin DIR, --out DIR)" >&2; exit 1 ;;
+  esac
+  shift
+done
+if [ -z "$bin" ]; then
+  bash tools/setup.sh
+  bash tools/build.sh
+  bin=build
+fi
+if [ -z "$out" ]; then out=out/demo; [ $tiny = 1 ] && out=out/demo-tiny; fi
 mkdir -p "$out"
+start=$(date +%s)
+step() { echo; echo "== [$(( $(date +%s) - start )) s] $*"; }
 
-echo
-echo "== 1. simulate the Mars yard (scenario 'harsh', seed 1)"
-"$bin/tools/r2d-sim" --scenario harsh --seed 1 --out "$out/marsyard.log" --force
-cfg="$out/marsyard.log.config.yaml"   # the default config at the simulated camera rate
+if [ $tiny = 1 ]; then
+  scen=(tiny tiny tiny) seeds=(1 2 3) live_speed=2
+  fit_opts=(--inducing 24 --opt-points 200 --restarts 2 --max-evals 40)
+  quiet=--quiet
+else
+  scen=(train validate harsh) seeds=(1 1 1) live_speed=4
+  fit_opts=(--inducing 64 --opt-points 2000 --restarts 2 --max-evals 80)
+  quiet=""
+fi
+names=(train validate harsh)
 
-echo
-echo "== 2. deterministic in-process replay through r2d-onboard"
-"$bin/onboard/r2d-onboard" --config "$cfg" --replay "$out/marsyard.log" \
-  --out "$out/replay-status.log" --force --quiet
-"$bin/tools/r2d-logtool" summary --config "$cfg" "$out/replay-status.log"
+step "1. simulate the Mars yard: ${scen[*]} (progress on stderr)"
+for i in 0 1 2; do
+  echo "-- ${names[$i]}: scenario ${scen[$i]}, seed ${seeds[$i]}"
+  "$bin/tools/r2d-sim" --scenario "${scen[$i]}" --seed "${seeds[$i]}" --out "$out/${names[$i]}.log" \
+    --threads 2 --force $quiet
+done
+# Each log's config is the default at that log's simulated camera rate.
+cfg_of() { echo "$out/$1.log.config.yaml"; }
 
-echo
-echo "== 3. live: lcm-logplayer (4x speed) -> r2d-onboard -> lcm-logger"
+step "2. fit the model on 'train' only: r2d-train fit ${fit_opts[*]}"
+"$bin/trainer/r2d-train" fit --log "$out/train.log" --config "$(cfg_of train)" --out "$out/model" \
+  "${fit_opts[@]}" --threads 2 --force
+
+step "3. r2d-onboard with the model: in-process replays of 'validate' and 'harsh'"
+for n in validate harsh; do
+  "$bin/onboard/r2d-onboard" --config "$(cfg_of $n)" --model "$out/model" --replay "$out/$n.log" \
+    --out "$out/onboard-$n.log" --force --quiet
+  echo "-- $n: $("$bin/tools/r2d-logtool" summary --config "$(cfg_of $n)" "$out/onboard-$n.log" |
+    grep -E '^R2D_(TRAVERSABILITY|ELEVATION|STATUS) ' | awk '{printf "%s %s messages; ", $1, $2}')"
+done
+
+step "4. live: lcm-logplayer (${live_speed}x) -> r2d-onboard --model -> lcm-logger, on 'harsh'"
 url="udpm://239.255.76.67:7671?ttl=0&recv_buf_size=4194304"  # own port: no clash with a rover
-rm -f "$out/live-status.log"
-lcm-logger --lcm-url="$url" -c R2D_STATUS -q -f "$out/live-status.log" &
+rm -f "$out/live-outputs.log"
+lcm-logger --lcm-url="$url" -c 'R2D_STATUS|R2D_TRAVERSABILITY' -q -f "$out/live-outputs.log" &
 logger=$!
-"$bin/onboard/r2d-onboard" --config "$cfg" --lcm-url "$url" --quiet &
+"$bin/onboard/r2d-onboard" --config "$(cfg_of harsh)" --model "$out/model" --lcm-url "$url" --quiet &
 onboard=$!
 trap 'kill $logger $onboard 2>/dev/null || true' EXIT
 sleep 1
-lcm-logplayer --lcm-url="$url" -s 4 "$out/marsyard.log"
-sleep 0.5
+lcm-logplayer --lcm-url="$url" -s "$live_speed" "$out/harsh.log"
+sleep 1
 kill -TERM $onboard && wait $onboard
 sleep 0.3
 kill -INT $logger && wait $logger || true
 trap - EXIT
-"$bin/tools/r2d-logtool" summary --config "$cfg" "$out/live-status.log"
+"$bin/tools/r2d-logtool" summary --config "$(cfg_of harsh)" "$out/live-outputs.log"
 
-echo
-echo "== 4. malformed input: 3 s of flat-ground traffic plus 5 damaged messages"
+step "5. malformed input: 3 s of flat-ground traffic plus 5 damaged messages"
 "$bin/tools/r2d-logtool" synth --config config/r2d-default.yaml --out "$out/faults.log" \
   --duration 3 --png --faults --force
 "$bin/onboard/r2d-onboard" --config config/r2d-default.yaml --replay "$out/faults.log" \
   --out "$out/faults-status.log" --force
 
-echo
-echo "== 5. rigid-terrain prediction: kernel learnt on 'validate', scored on 'harsh'"
-"$bin/tools/r2d-sim" --scenario validate --seed 1 --out "$out/validate.log" --force --quiet
-"$bin/trainer/r2d-train" kernel --log "$out/validate.log" --config "$out/validate.log.config.yaml" \
-  --out "$out/kin_gp_ve.yaml" --force --quiet
-"$bin/trainer/r2d-train" rigid-eval --kernel "$out/kin_gp_ve.yaml" --log "$out/marsyard.log" \
-  --config "$cfg" --quiet | tee "$out/rigid-eval.txt"
+step "6. report: RMSE tables and figures for 'validate' and 'harsh'"
+"$bin/trainer/r2d-train" report --model "$out/model" --config "$(cfg_of validate)" \
+  --log "$out/validate.log" --onboard "$out/onboard-validate.log" \
+  --log "$out/harsh.log" --onboard "$out/onboard-harsh.log" \
+  --out "$out/report" --force | tee "$out/report.txt"
 
 echo
-echo "demo done: outputs in $out/ (true terrain before/after: $out/marsyard.log.*.r2dterrain)"
+echo "demo done in $(( $(date +%s) - start )) s: open $out/report/report.md (figures beside it)"

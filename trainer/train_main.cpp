@@ -16,6 +16,7 @@
 #include "fit.hpp"
 #include "kernel_learning.hpp"
 #include "r2d_eval.hpp"
+#include "report.hpp"
 #include "rigid_eval.hpp"
 
 namespace {
@@ -38,6 +39,11 @@ const char* kUsage =
     "              --model MODEL_DIR --log LOG --config C\n"
     "  sweep       fit on --log for each N in --latent LIST and evaluate on --eval-log\n"
     "              --log LOG --eval-log LOG --config C --latent 1,2,3 [fit options]\n"
+    "  report      eval tables, PNG figures and a Markdown summary for held-out logs;\n"
+    "              with --onboard (r2d-onboard's replay output for the log of the same\n"
+    "              position) also maps of predicted roll, pitch and P(deform)\n"
+    "              --model MODEL_DIR --log LOG (repeatable) [--onboard OUT.log ...]\n"
+    "              --config C --out REPORT_DIR [--force]\n"
     "\n"
     "common options:\n"
     "  --stride N     use every N-th pose (default 1)\n"
@@ -53,7 +59,7 @@ const char* kUsage =
 
 struct Args {
   std::string command, config, out, kernel, model, eval_log;
-  std::vector<std::string> logs;
+  std::vector<std::string> logs, onboard_logs;
   std::vector<int> latent_list;
   r2d::R2dFitOptions fit;
   int stride = 1;
@@ -82,6 +88,8 @@ Args parse(int argc, char** argv) {
     };
     if (o == "--log") {
       a.logs.push_back(value());
+    } else if (o == "--onboard") {
+      a.onboard_logs.push_back(value());
     } else if (o == "--config") {
       a.config = value();
     } else if (o == "--out") {
@@ -331,6 +339,27 @@ int cmd_eval(const Args& a) {
   return 0;
 }
 
+int cmd_report(const Args& a) {
+  if (a.model.empty()) usage_error("report: --model is required");
+  if (a.out.empty()) usage_error("report: --out is required");
+  if (a.onboard_logs.size() > a.logs.size()) usage_error("report: more --onboard than --log");
+  const r2d::Config cfg = r2d::load_config(a.config);
+  const r2d::R2dModel m = r2d::load_r2d_model(a.model, cfg);
+  std::vector<r2d::ReportLog> logs;
+  for (size_t i = 0; i < a.logs.size(); ++i)
+    logs.push_back({a.logs[i], i < a.onboard_logs.size() ? a.onboard_logs[i] : ""});
+  const r2d::ReportResult r =
+      r2d::write_report(cfg, m, a.model, logs, a.out, a.force, [&](const std::string& line) {
+        if (!a.quiet) std::fprintf(stderr, "[report] %s\n", line.c_str());
+      });
+  for (size_t i = 0; i < a.logs.size(); ++i) {
+    std::printf("== %s\n", a.logs[i].c_str());
+    std::fputs(r2d::format_r2d_eval(r.evals[i]).c_str(), stdout);
+  }
+  std::printf("report: %s/report.md (%zu files)\n", a.out.c_str(), r.files.size());
+  return 0;
+}
+
 int cmd_sweep(const Args& a) {
   if (a.eval_log.empty()) usage_error("sweep: --eval-log is required");
   if (a.latent_list.empty()) usage_error("sweep: --latent LIST is required");
@@ -364,6 +393,7 @@ int main(int argc, char** argv) {
     if (a.command == "fit") return cmd_fit(a);
     if (a.command == "eval") return cmd_eval(a);
     if (a.command == "sweep") return cmd_sweep(a);
+    if (a.command == "report") return cmd_report(a);
     usage_error("unknown command " + a.command);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "r2d-train: %s\n", e.what());

@@ -197,6 +197,7 @@ Config load_config(const std::string& path) {
   tv.publish_stride = r.integer("traversability.publish_stride", 1, tv.region_cells);
   tv.publish_heading_stride = r.integer("traversability.publish_heading_stride", 1, c.heading_bins);
   tv.max_pose_age = r.number("traversability.max_pose_age", 0.001, 3600.0);
+  tv.reuse_tolerance = r.number("traversability.reuse_tolerance", 0.0, 1.0);
   if (c.heading_bins % tv.publish_heading_stride != 0)
     r.fail("traversability.publish_heading_stride", "must divide headings.bins");
   if (tv.region_cells % tv.publish_stride != 0)

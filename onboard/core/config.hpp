@@ -75,6 +75,8 @@ struct TraversabilityConfig {
   int publish_stride;          // every n-th cell in x and y is published
   int publish_heading_stride;  // every n-th heading bin is published
   double max_pose_age;         // s, older than this the predictions are flagged stale
+  double
+      reuse_tolerance;  // R2D-TTE inputs moved less than this (in input std) keep their correction
 };
 
 struct Config {

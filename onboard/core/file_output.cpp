@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -48,6 +49,30 @@ void write_file_atomically(const std::string& path, const std::string& bytes, bo
     }
   }
   commit_temporary(tmp, path);
+}
+
+void write_directory_atomically(const std::string& dir, bool force,
+                                const std::function<void(const std::string& tmp)>& fill) {
+  namespace fs = std::filesystem;
+  if (fs::exists(dir) && !force)
+    throw std::runtime_error(dir + " exists; pass --force to replace it");
+  const std::string tmp = dir + ".partial." + std::to_string(::getpid());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    fill(tmp);
+    if (fs::exists(dir)) {
+      const std::string old = dir + ".replaced." + std::to_string(::getpid());
+      fs::rename(dir, old);
+      fs::rename(tmp, dir);
+      fs::remove_all(old);
+    } else {
+      fs::rename(tmp, dir);
+    }
+  } catch (...) {
+    fs::remove_all(tmp);
+    throw;
+  }
 }
 
 }  // namespace r2d

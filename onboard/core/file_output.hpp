@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace r2d {
@@ -31,5 +32,11 @@ std::string temporary_path_for(const std::string& path);
 void commit_temporary(const std::string& tmp, const std::string& path);
 // The whole sequence for bytes in memory.
 void write_file_atomically(const std::string& path, const std::string& bytes, bool force);
+// The same for a directory: fill(tmp) writes its files into a fresh
+// temporary directory beside `dir`, which then replaces `dir` (refused if it
+// exists, unless forced). If fill throws, the temporary is removed and any
+// old `dir` is left as it was.
+void write_directory_atomically(const std::string& dir, bool force,
+                                const std::function<void(const std::string& tmp)>& fill);
 
 }  // namespace r2d

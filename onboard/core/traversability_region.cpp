@@ -1,5 +1,6 @@
 #include "traversability_region.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/kinematics/curvature.hpp"
@@ -19,7 +20,11 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       kin_(cfg.rover, cfg.map.resolution),
       gp_(gp, cfg.map.resolution, cfg.heading_bins),
       gp_params_(gp) {
-  if (model) tte_ = std::make_unique<R2dTte>(*model);
+  if (model) {
+    tte_ = std::make_unique<R2dTte>(*model);
+    for (int d = 0; d < kR2dInputs; ++d)
+      reuse_tol_[d] = static_cast<float>(cfg.traversability.reuse_tolerance * model->in_std[d]);
+  }
   const size_t layer = static_cast<size_t>(n_) * n_, all = layer * bins_;
   layer_.resize(layer);
   for (int a = 0; a < kNumAngles; ++a) {
@@ -34,6 +39,7 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   key_gx_.assign(pub, INT64_MIN);
   key_gy_.assign(pub, INT64_MIN);
   feat_.assign(pub, {});
+  corr_.assign(pub, {});
   feat_ok_.assign(pub, 0);
   rigid_perf_.name = "rigid";
   r2d_perf_.name = "r2d";
@@ -43,7 +49,8 @@ size_t TraversabilityRegion::bytes() const {
   size_t b = layer_.size() * sizeof(DemKinResult) + dem_ok_.size() + support_.size();
   for (int a = 0; a < kNumAngles; ++a)
     b += (dem_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
-  b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) + 1);
+  b += est_.size() *
+       (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) + sizeof(corr_[0]) + 1);
   return b + gp_.bytes() + (tte_ ? tte_->bytes() : 0);
 }
 
@@ -181,14 +188,17 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
     feat_ok_[s] = 2;
     return;
   }
-  // Re-evaluate only when the inputs moved (float precision of the lattice).
+  // Re-evaluate only where the inputs moved by more than the tolerance since
+  // the last evaluation (new depth mostly refines heights a little); a reused
+  // node keeps its correction, σ and P(deform) on top of the fresh rigid mean.
   std::array<float, kR2dInputs> xf;
   bool same = feat_ok_[s] == 1;
   for (int d = 0; d < kR2dInputs; ++d) {
     xf[d] = static_cast<float>(x[d]);
-    same &= std::fabs(xf[d] - feat_[s][d]) <= 1e-5f;
+    same &= std::fabs(xf[d] - feat_[s][d]) <= std::max(reuse_tol_[d], 1e-5f);
   }
   if (same) {
+    for (int a = 0; a < kNumAngles; ++a) e.deform[a] = e.rigid[a] + corr_[s][a];
     ++stats_.r2d_reused;
   } else {
     R2dPrediction p;
@@ -196,6 +206,7 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
     for (int a = 0; a < kNumAngles; ++a) {
       e.deform[a] = static_cast<float>(p.deform[a]);
       e.deform_sd[a] = static_cast<float>(p.deform_sd[a]);
+      corr_[s][a] = static_cast<float>(p.deform[a] - p.rigid[a]);
     }
     e.p_deform = static_cast<float>(p.p_deform);
     feat_[s] = xf;

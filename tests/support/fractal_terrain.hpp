@@ -1,5 +1,5 @@
-// A known elevation grid for tests of the traversability stages: 6 cm
-// fractal relief around the origin, with a shadow (unobserved disc at
+// A known elevation grid for tests of the traversability stages: fractal
+// relief (6 cm by default) around the origin, with a shadow (unobserved disc at
 // (2.0, 0.5), r = 0.3 m) and nothing seen behind x = -1 m.
 #pragma once
 
@@ -11,7 +11,7 @@
 
 namespace r2d::test {
 
-inline ElevationGrid fractal_terrain(const Config& cfg) {
+inline ElevationGrid fractal_terrain(const Config& cfg, double amplitude = 0.06) {
   ElevationGrid g(cfg.map.resolution, cfg.map.size_cells);
   g.recenter(0, 0);
   const double res = cfg.map.resolution;
@@ -21,8 +21,8 @@ inline ElevationGrid fractal_terrain(const Config& cfg) {
                    y = (static_cast<double>(gy) + 0.5) * res;
       if (std::hypot(x - 2.0, y - 0.5) < 0.3) continue;  // a shadow
       if (x < -1.0) continue;                            // never seen
-      g.fuse(g.index(gx, gy), static_cast<float>(0.06 * sim::fractal_noise(5, x, y, 0.8, 3)), 1e-6f,
-             1, 3, 3, 1e-8f);
+      g.fuse(g.index(gx, gy), static_cast<float>(amplitude * sim::fractal_noise(5, x, y, 0.8, 3)),
+             1e-6f, 1, 3, 3, 1e-8f);
     }
   }
   return g;

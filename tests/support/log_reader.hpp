@@ -3,6 +3,7 @@
 
 #include <lcm/eventlog.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,16 @@ std::vector<T> read_messages(const std::string& path, const std::string& channel
   lcm_eventlog_destroy(log);
   if (bad) *bad = undecodable;
   return out;
+}
+
+// Every top-level r2d type starts with its 8-byte hash, then int64 utime:
+// shifts that utime in an encoded message, in place (for replaying a log
+// back to back with its streams running on).
+inline void shift_message_utime(std::vector<uint8_t>* b, int64_t by) {
+  uint64_t v = 0;
+  for (int i = 8; i < 16; ++i) v = (v << 8) | (*b)[i];
+  v += static_cast<uint64_t>(by);
+  for (int i = 15; i >= 8; --i, v >>= 8) (*b)[i] = static_cast<uint8_t>(v & 0xff);
 }
 
 }  // namespace r2d::test

@@ -2,6 +2,7 @@
 // data) for tests that need one without training on a log.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -11,7 +12,8 @@
 
 namespace r2d::test {
 
-inline R2dModel small_model(unsigned seed, const Config& cfg) {
+// inducing: m (the benchmark asks for the trained models' 64).
+inline R2dModel small_model(unsigned seed, const Config& cfg, int inducing = 12) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0, 1);
   gp::ConvParams p(kR2dOutputs, 2, kR2dInputs);
@@ -19,7 +21,7 @@ inline R2dModel small_model(unsigned seed, const Config& cfg) {
   for (auto& l : p.log_len) l = std::log(0.8) + 0.1 * g(rng);
   for (auto& l : p.log_lat) l = std::log(1.2) + 0.1 * g(rng);
   gp::MoData d;
-  const int N = 80;
+  const int N = std::max(80, 2 * inducing), step = N / inducing;
   d.X.resize(N, kR2dInputs);
   d.Y.resize(N, kR2dOutputs);
   d.count = gp::Vector::Ones(N);
@@ -28,8 +30,8 @@ inline R2dModel small_model(unsigned seed, const Config& cfg) {
     for (int q = 0; q < kR2dOutputs; ++q)
       d.Y(i, q) = std::sin(d.X(i, q) + d.X(i, 7)) + 0.1 * g(rng);
   }
-  gp::Matrix Z(12, kR2dInputs);
-  for (int j = 0; j < 12; ++j) Z.row(j) = d.X.row(j * 6);
+  gp::Matrix Z(inducing, kR2dInputs);
+  for (int j = 0; j < inducing; ++j) Z.row(j) = d.X.row(j * step);
   R2dModel m;
   m.posterior = gp::mogp_pitc_posterior(p, d, Z);
   for (int k = 0; k < kR2dInputs; ++k) {

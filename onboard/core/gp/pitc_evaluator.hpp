@@ -2,8 +2,10 @@
 // fixed memory. Construction copies the posterior into flat row-major
 // arrays and sizes every buffer; predict() allocates nothing. The mean path
 // costs one pass of Q * R * m kernel values (each D multiply-adds and an
-// exp) and a dot product per output; the variance path adds two triangular
-// solves of size m * R per output.
+// exp) and a dot product per output; the variance path adds one quadratic
+// form k^T C k per output with C = Kuu^-1 - A^-1 precomputed (M x M): a
+// matrix-vector product the compiler vectorises, where the two triangular
+// solves it replaced are chains of dependent adds (1.6x slower at m = 64).
 #pragma once
 
 #include <vector>
@@ -30,9 +32,9 @@ class PitcEvaluator {
   std::vector<double> z_;              // m x D
   std::vector<double> iv_, logc_, S_;  // per (q, r): D inverse variances, log constant, S
   std::vector<double> w_;              // M
-  std::vector<double> Luu_, LA_;       // M x M lower, row-major
+  std::vector<double> C_;              // M x M, symmetric: Kuu^-1 - A^-1
   std::vector<double> kff0_;           // prior variance per output
-  std::vector<double> k_, t_;          // scratch: M
+  std::vector<double> k_, u_;          // scratch: M per output
 };
 
 }  // namespace r2d::gp

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <opencv2/core/persistence.hpp>
 #include <sstream>
@@ -20,8 +19,6 @@ const std::array<const char*, kR2dInputs> kR2dInputNames = {
     "bogie_left", "bogie_left_curv", "bogie_right", "bogie_right_curv"};
 const std::array<const char*, kR2dOutputs> kR2dOutputNames = {"roll", "pitch", "bogie_left",
                                                               "bogie_right", "deformation"};
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -147,33 +144,17 @@ std::string format_model_yaml(const R2dModel& m, const Config& cfg, const std::s
 }  // namespace
 
 void write_r2d_model(const std::string& dir, R2dModel* m, const Config& cfg, bool force) {
-  if (fs::exists(dir) && !force)
-    throw std::runtime_error(dir + " exists; pass --force to replace it");
   const std::string post = encode_posterior(m->posterior);
   uint64_t sum;
   std::memcpy(&sum, post.data() + post.size() - 8, 8);
   m->id = hex(sum);
   m->config_hash = model_relevant_hash(cfg);
-  const std::string tmp = dir + ".partial." + std::to_string(::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
+  write_directory_atomically(dir, force, [&](const std::string& tmp) {
     write_file_atomically(tmp + "/posterior.bin", post, false);
     write_kin_gp_ve(tmp + "/kin_gp_ve.yaml", m->rigid, cfg, false);
     write_file_atomically(tmp + "/model.yaml", format_model_yaml(*m, cfg, m->id, post.size()),
                           false);
-    if (fs::exists(dir)) {
-      const std::string old = dir + ".replaced." + std::to_string(::getpid());
-      fs::rename(dir, old);
-      fs::rename(tmp, dir);
-      fs::remove_all(old);
-    } else {
-      fs::rename(tmp, dir);
-    }
-  } catch (...) {
-    fs::remove_all(tmp);
-    throw;
-  }
+  });
 }
 
 namespace {

@@ -1,0 +1,201 @@
+// The onboard traversability stage, side by side with what it replaces:
+// a 1 000-pose planner query answered from the region (lookup of published
+// nodes) against answering each pose from scratch (RigidPredictor + R2dTte
+// per pose); the region refresh from scratch against a refresh after the
+// rover moved 10 cm (what stays in view is reused). Terrain: the tests'
+// fractal relief with a shadow; model: a fitted posterior of the trained
+// models' size (R = 2 latent functions, m = 64 inducing inputs).
+#include <benchmark/benchmark.h>
+#include <lcm/eventlog.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <r2d/pose_query_t.hpp>
+#include <vector>
+
+#include "core/kinematics/rigid_predictor.hpp"
+#include "core/r2d_tte.hpp"
+#include "io/onboard_process.hpp"
+#include "io/traversability_service.hpp"
+#include "support/default_config.hpp"
+#include "support/fractal_terrain.hpp"
+#include "support/log_reader.hpp"
+#include "support/small_model.hpp"
+#include "synth_log.hpp"
+
+namespace {
+
+constexpr auto& cfg = r2d::test::default_config;
+
+struct Fixture {
+  r2d::ElevationGrid grid = r2d::test::fractal_terrain(cfg());
+  r2d::ElevationGrid refined = r2d::test::fractal_terrain(cfg(), 0.0603);  // as after new depth
+  r2d::R2dModel model = r2d::test::small_model(1, cfg(), 64);              // m as trained, R = 2
+  std::vector<r2d::query_pose_t> poses;
+  std::vector<uint8_t> query;
+  Fixture() {
+    for (int i = 0; i < cfg().onboard.max_query_poses; ++i)
+      poses.push_back({1.0 + 0.003 * i, -1.5 + 0.0029 * i, 0.0063 * i});
+    r2d::pose_query_t q;
+    q.utime = 1;
+    q.request_id = 1;
+    q.nposes = static_cast<int32_t>(poses.size());
+    q.poses = poses;
+    query.resize(static_cast<size_t>(q.getEncodedSize()));
+    q.encode(query.data(), 0, static_cast<int>(query.size()));
+  }
+};
+
+const Fixture& fx() {
+  static const Fixture f;
+  return f;
+}
+
+r2d::PoseSample pose_at(double x) {
+  r2d::PoseSample p{};
+  p.utime = 1;
+  p.position[0] = x;
+  p.orientation[0] = 1;
+  return p;
+}
+
+void BM_PoseQuery1000(benchmark::State& state) {
+  r2d::TraversabilityService s(cfg(), &fx().model);
+  s.refresh(fx().grid, pose_at(0), 1, false);
+  bool reply = false;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(s.handle_query(fx().query.data(), fx().query.size(), 2, &reply));
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(fx().poses.size()));
+  state.counters["reply_bytes"] = static_cast<double>(s.reply().size);
+}
+
+// The same 1 000 poses, each predicted on its own: DEM-Kin on the 3 x 3
+// neighbourhood's window, Kin-GP-VE there, curvature, R2D-TTE mean + var.
+void BM_PoseQueryPerPoseReference(benchmark::State& state) {
+  r2d::RigidPredictor pred(cfg(), fx().model.rigid.params);
+  r2d::R2dTte tte(fx().model);
+  r2d::RigidFeatures rf;
+  r2d::R2dPrediction p;
+  for (auto _ : state) {
+    for (const auto& q : fx().poses) {
+      pred.at(fx().grid, q.x, q.y, q.heading, &rf);
+      tte.predict(rf, true, &p);
+      benchmark::DoNotOptimize(p.deform[0]);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(fx().poses.size()));
+}
+
+// Alternating between two maps 0.5 % apart in relief, as new depth refines
+// heights: nodes whose inputs moved within reuse_tolerance keep their
+// correction. FromScratch sets the tolerance to 0: every node is
+// re-evaluated, as on the first refresh.
+void refresh_after_change(benchmark::State& state, double tolerance) {
+  r2d::Config c = cfg();
+  c.traversability.reuse_tolerance = tolerance;
+  r2d::TraversabilityService s(c, &fx().model);
+  int k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        s.refresh((k++ % 2) ? fx().refined : fx().grid, pose_at(0), 1, false).size);
+  }
+  state.counters["evaluated"] = static_cast<double>(s.region().last_stats().r2d_evaluated);
+  state.counters["reused"] = static_cast<double>(s.region().last_stats().r2d_reused);
+}
+void BM_RegionRefreshAfterSmallMapChange(benchmark::State& state) {
+  refresh_after_change(state, 0.02);
+}
+void BM_RegionRefreshFromScratch(benchmark::State& state) { refresh_after_change(state, 0.0); }
+
+// 10 cm further each time, back and forth over 1 m: as when driving.
+void BM_RegionRefreshMoving10cm(benchmark::State& state) {
+  r2d::TraversabilityService s(cfg(), &fx().model);
+  int k = 0;
+  s.refresh(fx().grid, pose_at(0), 1, false);
+  for (auto _ : state) {
+    const int step = k++ % 20;
+    const double x = 0.1 * (step < 10 ? step : 20 - step);
+    benchmark::DoNotOptimize(s.refresh(fx().grid, pose_at(x), 1, false).size);
+  }
+  state.counters["evaluated"] = static_cast<double>(s.region().last_stats().r2d_evaluated);
+  state.counters["reused"] = static_cast<double>(s.region().last_stats().r2d_reused);
+}
+
+// The whole onboard process on its inputs: 10 s of 30 Hz PNG depth frames
+// (640 x 480) and 50 Hz pose and encoders over flat ground, replayed back to
+// back (utimes shifted) with the region refreshed at 1 Hz in line. The time
+// per simulated second is the share of one core the process needs.
+struct InputStream {
+  std::vector<std::string> channel;
+  std::vector<int64_t> stamp;
+  std::vector<std::vector<uint8_t>> bytes;
+  int64_t span = 0;
+  InputStream() {
+    r2d::SynthOptions o;
+    o.duration_s = 10;
+    o.png = true;
+    const std::string path = "/tmp/r2d-bench-onboard-" + std::to_string(::getpid()) + ".log";
+    r2d::write_synthetic_log(cfg(), o, path, true);
+    lcm_eventlog_t* log = lcm_eventlog_create(path.c_str(), "r");
+    while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
+      channel.emplace_back(ev->channel);
+      stamp.push_back(ev->timestamp);
+      const auto* d = static_cast<const uint8_t*>(ev->data);
+      bytes.emplace_back(d, d + ev->datalen);
+      lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+    std::remove(path.c_str());
+    span = stamp.back() - stamp.front() + 20'000;
+  }
+};
+
+void run_pipeline(benchmark::State& state, double refresh_rate) {
+  static InputStream in;
+  r2d::Config c = cfg();
+  c.traversability.refresh_rate = refresh_rate;
+  r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr, &fx().model);
+  p.start(in.stamp.front());
+  int64_t lap = 0, frames = 0;
+  for (auto _ : state) {
+    for (size_t i = 0; i < in.bytes.size(); ++i) {
+      if (lap > 0) r2d::test::shift_message_utime(&in.bytes[i], in.span);
+      const int64_t now = in.stamp[i] + lap * in.span;
+      if (p.status_due(now)) p.encode_status(now, false);
+      if (p.traversability_due(now)) benchmark::DoNotOptimize(p.encode_traversability(now).size);
+      p.handle(in.channel[i].c_str(), in.bytes[i].data(), in.bytes[i].size(), now);
+    }
+    ++lap;
+  }
+  frames = p.frames_fused();
+  state.counters["sim_s_per_iter"] = static_cast<double>(in.span) * 1e-6;
+  state.counters["frames_fused"] = static_cast<double>(frames);
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(in.bytes.size()));
+}
+
+void BM_OnboardPipeline10sRefresh1Hz(benchmark::State& state) { run_pipeline(state, 1.0); }
+void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
+
+}  // namespace
+
+BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+BENCHMARK(BM_OnboardPipeline10sInputsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_PoseQuery1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PoseQueryPerPoseReference)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RegionRefreshMoving10cm)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshAfterSmallMapChange)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshFromScratch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+int main(int argc, char** argv) {
+#ifndef NDEBUG
+  std::fprintf(stderr,
+               "bench_onboard: refusing to report from a build without NDEBUG (Debug); "
+               "build with CMAKE_BUILD_TYPE=Release\n");
+  return 1;
+#endif
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
