@@ -39,6 +39,7 @@
 #include "sim/terrain_io.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/log_reader.hpp"
+#include "support/pose_query.hpp"
 #include "support/small_model.hpp"
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
@@ -118,13 +119,7 @@ int score_traversability(const std::vector<r2d::traversability_map_t>& maps,
 // Publishes one pose query on url, from this process, as a planner would.
 void send_query(const std::string& url, const std::string& channel, int64_t id,
                 const std::vector<r2d::query_pose_t>& poses) {
-  r2d::pose_query_t q;
-  q.utime = 1;
-  q.request_id = id;
-  q.nposes = static_cast<int32_t>(poses.size());
-  q.poses = poses;
-  std::vector<uint8_t> b(static_cast<size_t>(q.getEncodedSize()));
-  q.encode(b.data(), 0, static_cast<int>(b.size()));
+  const std::vector<uint8_t> b = r2d::test::encode_pose_query(id, poses);
   lcm_t* lcm = lcm_create(url.c_str());
   ASSERT_NE(lcm, nullptr);
   EXPECT_EQ(lcm_publish(lcm, channel.c_str(), b.data(), static_cast<unsigned>(b.size())), 0);
@@ -391,6 +386,9 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   ASSERT_GE(live.size(), 2u);
   EXPECT_EQ(live.back().source, r2d::traversability_map_t::SOURCE_RIGID);  // no model loaded
   EXPECT_EQ(live.back().stale, 1);
+  // Status counts every refresh, whichever of the two regions made it.
+  EXPECT_EQ(last.stage_runs[2], static_cast<int64_t>(live.size()));
+  EXPECT_EQ(last.stage_runs[3], static_cast<int64_t>(live.size()));
   EXPECT_EQ(live.front().stale, 0);  // made while poses flowed
   const std::string out = dir + "/replay-for-live.log";
   ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out",
@@ -686,6 +684,14 @@ TEST(SimLogs, TrainerFitsAModelAndEvaluatesIt) {
   EXPECT_EQ(maps.back().source, r2d::traversability_map_t::SOURCE_R2D);
   EXPECT_EQ(maps.back().model_id, m.id);
   EXPECT_NE(r2d::test::read_file(dir + "/onboard.txt").find(m.id), std::string::npos);
+  // Deterministic with the model too: the same log, config and model give
+  // byte-identical outputs.
+  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", tiny_config(), "--model", model, "--replay",
+                         tiny().log, "--out", dir + "/again.log", "--quiet"},
+                        300),
+            0);
+  EXPECT_TRUE(r2d::test::read_file(out) == r2d::test::read_file(dir + "/again.log"))
+      << "replays differ";
   // ...and refuses it for a rover with other wheels, naming the problem.
   std::string other = r2d::test::read_file(tiny_config());
   const size_t at = other.find("wheel_radius: 0.06");
@@ -794,13 +800,7 @@ TEST(SimLogs, LongReplayAllocatesNothingAndKeepsResidentMemoryFlat) {
   for (int i = 0; i < cfg.onboard.max_query_poses; ++i)
     ahead.push_back(
         {truth.back().position[0] + 0.002 * i, truth.back().position[1] - 0.5 + 0.001 * i, 0.0});
-  r2d::pose_query_t q;
-  q.utime = 1;
-  q.request_id = 1;
-  q.nposes = static_cast<int32_t>(ahead.size());
-  q.poses = ahead;
-  std::vector<uint8_t> query(static_cast<size_t>(q.getEncodedSize()));
-  q.encode(query.data(), 0, static_cast<int>(query.size()));
+  const std::vector<uint8_t> query = r2d::test::encode_pose_query(1, ahead);
 
   std::FILE* quiet = std::fopen("/dev/null", "w");
   r2d::OnboardProcess p(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);

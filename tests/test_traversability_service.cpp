@@ -18,6 +18,7 @@
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
 #include "support/fractal_terrain.hpp"
+#include "support/pose_query.hpp"
 #include "support/small_model.hpp"
 
 namespace {
@@ -35,14 +36,7 @@ r2d::PoseSample pose_at(double x, double y, double yaw, int64_t utime) {
 }
 
 std::vector<uint8_t> encode_query(int64_t id, const std::vector<r2d::query_pose_t>& poses) {
-  r2d::pose_query_t q;
-  q.utime = 1;
-  q.request_id = id;
-  q.nposes = static_cast<int32_t>(poses.size());
-  q.poses = poses;
-  std::vector<uint8_t> b(static_cast<size_t>(q.getEncodedSize()));
-  q.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
+  return r2d::test::encode_pose_query(id, poses);
 }
 
 r2d::pose_reply_t decode_reply(const r2d::TraversabilityService& s) {

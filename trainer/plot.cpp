@@ -44,6 +44,7 @@ std::vector<double> ticks(double lo, double hi, int n) {
 }
 
 std::string fmt(double v) {
+  if (std::fabs(v) < 1e-12) v = 0;  // no "-0" from tick arithmetic
   char b[32];
   std::snprintf(b, sizeof b, std::fabs(v) >= 100 || v == std::round(v) ? "%.0f" : "%.2g", v);
   return b;

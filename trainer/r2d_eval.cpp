@@ -11,20 +11,6 @@ namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
 
-double p95_of(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  const size_t k = std::min(
-      v.size() - 1, static_cast<size_t>(std::ceil(0.95 * static_cast<double>(v.size()))) - 1);
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
-  return v[k];
-}
-
-double rms(const std::vector<double>& v) {
-  double s = 0;
-  for (double e : v) s += e * e;
-  return v.empty() ? NAN : std::sqrt(s / static_cast<double>(v.size()));
-}
-
 }  // namespace
 
 double roc_auc(const std::vector<double>& score, const std::vector<int>& label) {
@@ -93,7 +79,7 @@ R2dEval evaluate_r2d(const std::vector<ExperienceRecord>& recs, R2dTte& model, d
     for (int s = 0; s < kNumSplits; ++s) {
       for (int a = 0; a < kNumAngles; ++a) {
         e.rmse[m][s][a] = rms(err[m][s][a]) * kDeg;
-        e.p95[m][s][a] = p95_of(err[m][s][a]) * kDeg;
+        e.p95[m][s][a] = percentile95(err[m][s][a]) * kDeg;
       }
     }
   }

@@ -10,6 +10,8 @@ namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
 
+}  // namespace
+
 double percentile95(std::vector<double> v) {
   if (v.empty()) return NAN;
   const size_t k = std::min(
@@ -18,7 +20,11 @@ double percentile95(std::vector<double> v) {
   return v[k];
 }
 
-}  // namespace
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double e : v) s += e * e;
+  return v.empty() ? NAN : std::sqrt(s / static_cast<double>(v.size()));
+}
 
 RigidEval evaluate_rigid(const std::vector<ExperienceRecord>& recs, const KinGpVeParams& p,
                          double deformed_threshold) {

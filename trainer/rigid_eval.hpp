@@ -24,6 +24,11 @@ struct RigidEval {
   bool split_by_truth = false;       // simulator truth, else the paper's label on Kin-GP-VE
 };
 
+// The error statistics both evaluations report: 95th percentile and RMS of
+// absolute errors (NAN when empty).
+double percentile95(std::vector<double> v);
+double rms(const std::vector<double>& v);
+
 RigidEval evaluate_rigid(const std::vector<ExperienceRecord>& recs, const KinGpVeParams& p,
                          double deformed_threshold);
 std::string format_rigid_eval(const RigidEval& e);

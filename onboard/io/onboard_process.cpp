@@ -44,9 +44,12 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
     rejects_.set_channel_name(c, names[c]->c_str());
   }
   map_perf_.name = "map";
+  rigid_perf_.name = "rigid";
+  r2d_perf_.name = "r2d";
+  query_perf_.name = "query";
   status_.nstages = kStages;
-  status_.stage_name = {ingest_perf_.name, map_perf_.name, front_->region().rigid_perf().name,
-                        front_->region().r2d_perf().name, front_->query_perf().name};
+  status_.stage_name = {ingest_perf_.name, map_perf_.name, rigid_perf_.name, r2d_perf_.name,
+                        query_perf_.name};
   status_.stage_last_ms.assign(kStages, 0.f);
   status_.stage_max_ms.assign(kStages, 0.f);
   status_.stage_runs.assign(kStages, 0);
@@ -185,9 +188,15 @@ bool OnboardProcess::traversability_due(int64_t now_utime) const {
   return mode_ != status_t::MODE_LIVE || job_state_.load(std::memory_order_acquire) == kIdle;
 }
 
+void OnboardProcess::note_refresh() {
+  rigid_perf_.record(front_->region().rigid_perf().last_ms);
+  r2d_perf_.record(front_->region().r2d_perf().last_ms);
+}
+
 EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
   const EncodedBytes b =
       front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime));
+  note_refresh();
   return EncodedMessage{b.data, b.size};
 }
 
@@ -207,6 +216,7 @@ bool OnboardProcess::traversability_ready(EncodedMessage* out) {
   if (job_state_.load(std::memory_order_acquire) != kDone) return false;
   back_->schedule_from(*front_);
   std::swap(front_, back_);
+  note_refresh();
   *out = EncodedMessage{job_out_.data, job_out_.size};
   // The published bytes live in front_ now; back_ is free for the next job.
   job_state_.store(kIdle, std::memory_order_release);
@@ -218,8 +228,11 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len, i
   if (ch < 0) return false;
   if (ch == kQueryChannel) {
     bool reply = false;
-    const Reason r =
-        front_->handle_query(data, len, now_utime > 0 ? now_utime : last_pose_utime_, &reply);
+    Reason r;
+    {
+      ScopedTimer timer(query_perf_);
+      r = front_->handle_query(data, len, now_utime > 0 ? now_utime : last_pose_utime_, &reply);
+    }
     counters_[ch].count(r);
     if (r != Reason::kAccepted) rejects_.note(ch, r, front_->detail());
     reply_pending_ = reply;
@@ -285,8 +298,7 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.stage_last_ms[1] = timings ? static_cast<float>(map_perf_.last_ms) : 0.f;
   status_.stage_max_ms[1] = timings ? static_cast<float>(map_perf_.max_ms) : 0.f;
   status_.stage_runs[1] = map_perf_.runs;
-  const PerfCounter* later[3] = {&front_->region().rigid_perf(), &front_->region().r2d_perf(),
-                                 &front_->query_perf()};
+  const PerfCounter* later[3] = {&rigid_perf_, &r2d_perf_, &query_perf_};
   for (int k = 0; k < 3; ++k) {
     status_.stage_last_ms[2 + k] = timings ? static_cast<float>(later[k]->last_ms) : 0.f;
     status_.stage_max_ms[2 + k] = timings ? static_cast<float>(later[k]->max_ms) : 0.f;
@@ -297,9 +309,8 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.frames_superseded = frames_superseded_;
   status_.frames_bad_image = frames_bad_image_;
   status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
-  ingest_perf_.reset_interval();
-  map_perf_.reset_interval();
-  front_->reset_intervals();
+  for (PerfCounter* c : {&ingest_perf_, &map_perf_, &rigid_perf_, &r2d_perf_, &query_perf_})
+    c->reset_interval();
   rejects_.close_interval();
 
   const int n = status_.encode(status_buf_.data(), 0, static_cast<int>(status_buf_.size()));

@@ -109,7 +109,10 @@ class OnboardProcess {
   InputValidator validator_;
   std::array<ChannelCounters, kNumInputChannels> counters_{};
   RejectLog rejects_;
-  PerfCounter ingest_perf_, map_perf_;
+  // Stage statistics owned here, not by the two services (live, each holds
+  // only the refreshes it made, and the worker writes the back one).
+  PerfCounter ingest_perf_, map_perf_, rigid_perf_, r2d_perf_, query_perf_;
+  void note_refresh();
   DepthFrameView last_depth_{};  // the message being handled, once decoded
   PoseSample last_pose_{};
   ElevationMapper mapper_;

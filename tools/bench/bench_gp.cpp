@@ -10,6 +10,7 @@
 
 #include "core/gp/conv_kernel.hpp"
 #include "core/gp/pitc_evaluator.hpp"
+#include "release_main.hpp"
 
 namespace {
 
@@ -127,12 +128,5 @@ BENCHMARK(BM_R2dEvalMeanAndVariance)->Arg(32)->Arg(64)->Arg(128);
 BENCHMARK(BM_R2dEvalNaive)->Arg(32)->Arg(64)->Arg(128);
 
 int main(int argc, char** argv) {
-#ifndef NDEBUG
-  std::fprintf(stderr, "bench_gp: refusing to report from a build without NDEBUG (Debug)\n");
-  return 1;
-#endif
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return r2d::bench::run_release_benchmarks("bench_gp", argc, argv);
 }

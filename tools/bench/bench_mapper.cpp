@@ -16,6 +16,7 @@
 #include "core/mapping/elevation_mapper.hpp"
 #include "core/rocker_bogie.hpp"
 #include "io/depth_frame_codec.hpp"
+#include "release_main.hpp"
 #include "sim/depth_renderer.hpp"
 #include "sim/scenario.hpp"
 #include "sim/terrain_gen.hpp"
@@ -162,16 +163,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
 };
 
 int main(int argc, char** argv) {
-#ifndef NDEBUG
-  std::fprintf(stderr,
-               "bench_mapper: refusing to report from a build without NDEBUG (Debug); "
-               "build with CMAKE_BUILD_TYPE=Release\n");
-  return 1;
-#endif
-  benchmark::Initialize(&argc, argv);
   RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  reporter.Ratios();
-  benchmark::Shutdown();
-  return 0;
+  const int rc = r2d::bench::run_release_benchmarks("bench_mapper", argc, argv, &reporter);
+  if (rc == 0) reporter.Ratios();
+  return rc;
 }

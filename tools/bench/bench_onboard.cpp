@@ -17,9 +17,11 @@
 #include "core/r2d_tte.hpp"
 #include "io/onboard_process.hpp"
 #include "io/traversability_service.hpp"
+#include "release_main.hpp"
 #include "support/default_config.hpp"
 #include "support/fractal_terrain.hpp"
 #include "support/log_reader.hpp"
+#include "support/pose_query.hpp"
 #include "support/small_model.hpp"
 #include "synth_log.hpp"
 
@@ -36,13 +38,7 @@ struct Fixture {
   Fixture() {
     for (int i = 0; i < cfg().onboard.max_query_poses; ++i)
       poses.push_back({1.0 + 0.003 * i, -1.5 + 0.0029 * i, 0.0063 * i});
-    r2d::pose_query_t q;
-    q.utime = 1;
-    q.request_id = 1;
-    q.nposes = static_cast<int32_t>(poses.size());
-    q.poses = poses;
-    query.resize(static_cast<size_t>(q.getEncodedSize()));
-    q.encode(query.data(), 0, static_cast<int>(query.size()));
+    query = r2d::test::encode_pose_query(1, poses);
   }
 };
 
@@ -188,14 +184,5 @@ BENCHMARK(BM_RegionRefreshAfterSmallMapChange)->Unit(benchmark::kMillisecond)->M
 BENCHMARK(BM_RegionRefreshFromScratch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 int main(int argc, char** argv) {
-#ifndef NDEBUG
-  std::fprintf(stderr,
-               "bench_onboard: refusing to report from a build without NDEBUG (Debug); "
-               "build with CMAKE_BUILD_TYPE=Release\n");
-  return 1;
-#endif
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return r2d::bench::run_release_benchmarks("bench_onboard", argc, argv);
 }

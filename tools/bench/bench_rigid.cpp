@@ -13,6 +13,7 @@
 #include "core/kinematics/curvature.hpp"
 #include "core/kinematics/dem_kin.hpp"
 #include "core/kinematics/kin_gp_ve.hpp"
+#include "release_main.hpp"
 #include "sim/contact_solver.hpp"
 #include "sim/noise.hpp"
 
@@ -283,12 +284,5 @@ BENCHMARK(BM_DemKinHeadingLayer)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ContactSolverPoses)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {
-#ifndef NDEBUG
-  std::fprintf(stderr, "bench_rigid: refusing to report from a build without NDEBUG (Debug)\n");
-  return 1;
-#endif
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return r2d::bench::run_release_benchmarks("bench_rigid", argc, argv);
 }

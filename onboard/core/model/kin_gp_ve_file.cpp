@@ -26,7 +26,9 @@ std::string hex(uint64_t v) {
   return b;
 }
 
-std::string quoted(const std::string& s) {
+}  // namespace
+
+std::string yaml_quoted(const std::string& s) {
   std::string o = "\"";
   for (char c : s) {
     if (c == '"' || c == '\\') o += '\\';
@@ -34,8 +36,6 @@ std::string quoted(const std::string& s) {
   }
   return o + "\"";
 }
-
-}  // namespace
 
 std::string checksum_line(const std::string& body) {
   Fnv1a64 h;
@@ -74,7 +74,7 @@ std::string format_kin_gp_ve(const KinGpVeFile& f, const Config& cfg) {
       << ", length_yaw: " << num(k.length_yaw) << ", noise_var: " << num(k.noise_var) << " }\n";
   }
   o << "training:\n  logs: [";
-  for (size_t i = 0; i < f.logs.size(); ++i) o << (i ? ", " : " ") << quoted(f.logs[i]);
+  for (size_t i = 0; i < f.logs.size(); ++i) o << (i ? ", " : " ") << yaml_quoted(f.logs[i]);
   o << " ]\n"
     << "  states: " << f.states << "\n"
     << "  pairs: " << f.pairs << "\n"

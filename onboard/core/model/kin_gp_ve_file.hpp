@@ -42,6 +42,8 @@ KinGpVeFile load_kin_gp_ve(const std::string& path, const Config& cfg);
 // Shared by r2d's text model files: the checksum line that ends them, and
 // its check (returns the text before it, or throws ModelError).
 std::string checksum_line(const std::string& body);
+// A YAML double-quoted scalar ("\" and \" escaped).
+std::string yaml_quoted(const std::string& s);
 std::string verify_checksum(const std::string& path, const std::string& text);
 
 }  // namespace r2d

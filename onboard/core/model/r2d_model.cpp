@@ -43,15 +43,6 @@ std::string seq(It a, It b) {
   return s + " ]";
 }
 
-std::string quoted(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
-}
-
 std::string read_all(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot be read");
@@ -127,7 +118,7 @@ std::string format_model_yaml(const R2dModel& m, const Config& cfg, const std::s
     << "  fnv1a64: \"" << post_sum << "\"\n"
     << "training:\n  logs: [";
   for (size_t i = 0; i < m.training.logs.size(); ++i)
-    o << (i ? ", " : " ") << quoted(m.training.logs[i]);
+    o << (i ? ", " : " ") << yaml_quoted(m.training.logs[i]);
   o << " ]\n"
     << "  states: " << m.training.states << "\n"
     << "  unique_inputs: " << m.training.unique_inputs << "\n"
