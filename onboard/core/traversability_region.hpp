@@ -69,10 +69,6 @@ class TraversabilityRegion {
   const RegionStats& last_stats() const { return stats_; }
   const PerfCounter& rigid_perf() const { return rigid_perf_; }
   const PerfCounter& r2d_perf() const { return r2d_perf_; }
-  void reset_intervals() {
-    rigid_perf_.reset_interval();
-    r2d_perf_.reset_interval();
-  }
   size_t bytes() const;
 
  private:

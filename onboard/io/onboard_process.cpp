@@ -48,8 +48,8 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
   r2d_perf_.name = "r2d";
   query_perf_.name = "query";
   status_.nstages = kStages;
-  status_.stage_name = {ingest_perf_.name, map_perf_.name, rigid_perf_.name, r2d_perf_.name,
-                        query_perf_.name};
+  status_.stage_name.clear();
+  for (const PerfCounter* c : stages()) status_.stage_name.push_back(c->name);
   status_.stage_last_ms.assign(kStages, 0.f);
   status_.stage_max_ms.assign(kStages, 0.f);
   status_.stage_runs.assign(kStages, 0);
@@ -292,25 +292,18 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   }
   status_.queue_dropped = 0;  // inputs are handled as they arrive; no queue yet
   const bool timings = mode_ == status_t::MODE_LIVE;
-  status_.stage_last_ms[0] = timings ? static_cast<float>(ingest_perf_.last_ms) : 0.f;
-  status_.stage_max_ms[0] = timings ? static_cast<float>(ingest_perf_.max_ms) : 0.f;
-  status_.stage_runs[0] = ingest_perf_.runs;
-  status_.stage_last_ms[1] = timings ? static_cast<float>(map_perf_.last_ms) : 0.f;
-  status_.stage_max_ms[1] = timings ? static_cast<float>(map_perf_.max_ms) : 0.f;
-  status_.stage_runs[1] = map_perf_.runs;
-  const PerfCounter* later[3] = {&rigid_perf_, &r2d_perf_, &query_perf_};
-  for (int k = 0; k < 3; ++k) {
-    status_.stage_last_ms[2 + k] = timings ? static_cast<float>(later[k]->last_ms) : 0.f;
-    status_.stage_max_ms[2 + k] = timings ? static_cast<float>(later[k]->max_ms) : 0.f;
-    status_.stage_runs[2 + k] = later[k]->runs;
+  const auto stage = stages();
+  for (int k = 0; k < kStages; ++k) {
+    status_.stage_last_ms[k] = timings ? static_cast<float>(stage[k]->last_ms) : 0.f;
+    status_.stage_max_ms[k] = timings ? static_cast<float>(stage[k]->max_ms) : 0.f;
+    status_.stage_runs[k] = stage[k]->runs;
   }
   status_.frames_fused = frames_fused_;
   status_.frames_no_pose = frames_no_pose_;
   status_.frames_superseded = frames_superseded_;
   status_.frames_bad_image = frames_bad_image_;
   status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
-  for (PerfCounter* c : {&ingest_perf_, &map_perf_, &rigid_perf_, &r2d_perf_, &query_perf_})
-    c->reset_interval();
+  for (PerfCounter* c : stage) c->reset_interval();
   rejects_.close_interval();
 
   const int n = status_.encode(status_buf_.data(), 0, static_cast<int>(status_buf_.size()));

@@ -113,6 +113,10 @@ class OnboardProcess {
   // only the refreshes it made, and the worker writes the back one).
   PerfCounter ingest_perf_, map_perf_, rigid_perf_, r2d_perf_, query_perf_;
   void note_refresh();
+  // In status order.
+  std::array<PerfCounter*, kStages> stages() {
+    return {&ingest_perf_, &map_perf_, &rigid_perf_, &r2d_perf_, &query_perf_};
+  }
   DepthFrameView last_depth_{};  // the message being handled, once decoded
   PoseSample last_pose_{};
   ElevationMapper mapper_;

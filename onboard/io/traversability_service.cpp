@@ -83,7 +83,6 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
   reply_.model_id.assign(31, 'x');
   reply_buf_.resize(static_cast<size_t>(reply_.getEncodedSize()));
   reply_.reason.clear();
-  query_perf_.name = "query";
 }
 
 size_t TraversabilityService::bytes() const {
@@ -149,7 +148,6 @@ void TraversabilityService::encode_reply(int64_t now, int64_t request_id, int8_t
 }
 
 Reason TraversabilityService::handle_query(const void* data, size_t len, int64_t now, bool* reply) {
-  ScopedTimer t(query_perf_);
   *reply = false;
   detail_[0] = '\0';
   const auto* b = static_cast<const uint8_t*>(data);

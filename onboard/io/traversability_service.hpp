@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "core/inputs.hpp"
-#include "core/perf_counter.hpp"
 #include "core/rejection.hpp"
 #include "core/traversability_region.hpp"
 
@@ -54,11 +53,6 @@ class TraversabilityService {
 
   const std::string& model_id() const { return model_id_; }
   const TraversabilityRegion& region() const { return region_; }
-  const PerfCounter& query_perf() const { return query_perf_; }
-  void reset_intervals() {
-    query_perf_.reset_interval();
-    region_.reset_intervals();
-  }
   size_t bytes() const;
 
  private:
@@ -74,7 +68,6 @@ class TraversabilityService {
   pose_reply_t reply_;
   std::vector<uint8_t> reply_buf_;
   size_t reply_size_ = 0;
-  PerfCounter query_perf_;
   char detail_[120] = "";
 };
 
