@@ -77,3 +77,12 @@ traversability:
   reuse_tolerance: 0.02       # a node whose R2D-TTE inputs all moved less than this many input std keeps its correction
 model:
   path: ""                    # model directory; "" runs rigid predictions only
+  inputs: "paper"             # the inputs a model takes: "paper" (the paper's) or "extended" (+ terrain descriptors)
+experience:
+  enabled: 1                  # learn from the rover's own wheels (needs a model with an experience kernel)
+  site: 0.1                   # m, cell of an experience site
+  sectors: 8                  # heading sectors per cell (45 degrees)
+  neighbours: 16              # sites a prediction is conditioned on, at most
+  spacing: 0.02               # m of travel between driven states taken in
+  world_frame: "local"        # the frame poses are in; saved experience of another frame is refused
+  path: ""                    # file the experience is saved to at shutdown and loaded from at start-up; "" = none

@@ -8,6 +8,10 @@ add_library(r2d_core
   core/kinematics/dem_kin.cpp
   core/kinematics/kin_gp_ve.cpp
   core/kinematics/rigid_predictor.cpp
+  core/kinematics/terrain_descriptors.cpp
+  core/experience/experience_memory.cpp
+  core/experience/experience_recorder.cpp
+  core/experience/rover_experience.cpp
   core/model/kin_gp_ve_file.cpp
   core/gp/conv_kernel.cpp
   core/gp/pitc_evaluator.cpp
@@ -31,6 +35,7 @@ add_library(r2d_io
   io/log_writer.cpp
   io/message_decoder.cpp
   io/onboard_process.cpp
+  io/refresh_worker.cpp
   io/status_report.cpp
   io/traversability_service.cpp)
 target_include_directories(r2d_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

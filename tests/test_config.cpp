@@ -53,6 +53,7 @@ TEST(Config, DefaultLoadsWithDocumentedValues) {
   EXPECT_EQ(c.channels.status, "R2D_STATUS");
   EXPECT_EQ(c.onboard.lcm_url, "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304");
   EXPECT_EQ(c.model_path, "");
+  EXPECT_EQ(c.model_inputs, "paper");
   EXPECT_EQ(c.max_depth_bytes(), 2 * 1280 * 1024);
 }
 
@@ -76,6 +77,9 @@ TEST(Config, OutOfRangeNamesFieldAndValue) {
   const std::string err = load_error(replace(default_text(), "fx: 525.0", "fx: -3.0"));
   EXPECT_NE(err.find("camera.fx"), std::string::npos) << err;
   EXPECT_NE(err.find("outside"), std::string::npos) << err;
+  const std::string inputs =
+      load_error(replace(default_text(), "inputs: \"paper\"", "inputs: \"sonar\""));
+  EXPECT_NE(inputs.find("model.inputs: must be paper or extended"), std::string::npos) << inputs;
 }
 
 TEST(Config, WrongTypeIsRefused) {
@@ -152,7 +156,9 @@ TEST(Config, JsonIsAcceptedToo) {
       "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
       "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5, "
       "\"reuse_tolerance\": 0.02},\n"
-      "\"model\": {\"path\": \"\"}\n}\n";
+      "\"model\": {\"path\": \"\", \"inputs\": \"paper\"},\n"
+      "\"experience\": {\"enabled\": 1, \"site\": 0.1, \"sectors\": 8, \"neighbours\": 16, "
+      "\"spacing\": 0.02, \"world_frame\": \"local\", \"path\": \"\"}\n}\n";
   const std::string dir = r2d::test::make_temp_dir("json");
   r2d::test::write_file(dir + "/c.json", json);
   const r2d::Config j = r2d::load_config(dir + "/c.json");

@@ -45,6 +45,9 @@ void expect_refused(const std::string& dir, const std::string& why, const r2d::C
 TEST(R2dModel, SavedAndLoadedPredictIdentically) {
   const std::string dir = temp_dir("model") + "/m";
   r2d::R2dModel m = small_model(1);
+  m.has_experience = true;
+  m.experience = r2d::test::small_experience_kernel();
+  m.experience.share = {0.125, 1.0, 0.0, 0.75, 0.3};
   r2d::write_r2d_model(dir, &m, cfg(), false);
   EXPECT_EQ(m.id.size(), 16u);
   const r2d::R2dModel l = r2d::load_r2d_model(dir, cfg());
@@ -55,6 +58,11 @@ TEST(R2dModel, SavedAndLoadedPredictIdentically) {
     EXPECT_EQ(l.scaling[d].scale, m.scaling[d].scale);
   }
   EXPECT_EQ(l.training.logs, m.training.logs);
+  EXPECT_EQ(l.has_experience, m.has_experience);
+  EXPECT_EQ(l.experience.length_xy, m.experience.length_xy);
+  EXPECT_EQ(l.experience.signal_var, m.experience.signal_var);
+  EXPECT_EQ(l.experience.noise_var, m.experience.noise_var);
+  EXPECT_EQ(l.experience.share, m.experience.share);
   r2d::gp::PitcEvaluator a(m.posterior), b(l.posterior);
   std::mt19937 rng(3);
   std::normal_distribution<double> g(0, 1);
@@ -214,6 +222,31 @@ TEST(R2dModel, OracleModelIsRefusedOnboard) {
   } catch (const r2d::ModelError& e) {
     EXPECT_NE(std::string(e.what()).find("unknown input set"), std::string::npos) << e.what();
   }
+}
+
+// An extended model runs only where the configuration asks for extended
+// inputs: the rover computes the descriptors only then.
+TEST(R2dModel, InputSetMustMatchTheConfiguration) {
+  const std::string dir = temp_dir("extended") + "/m";
+  r2d::R2dModel m = r2d::test::small_model(8, cfg(), 12, r2d::R2dInputSet::kExtended);
+  r2d::write_r2d_model(dir, &m, cfg(), false);
+  expect_refused(dir, "model.inputs", cfg());
+  r2d::Config ext = cfg();
+  ext.model_inputs = "extended";
+  const r2d::R2dModel l = r2d::load_r2d_model(dir, ext);
+  EXPECT_EQ(l.inputs, r2d::R2dInputSet::kExtended);
+  EXPECT_EQ(l.input_count(), r2d::kR2dPaperInputs + r2d::kTerrainDescriptors);
+  // Without descriptors at the state, no R2D-TTE prediction; with them, one.
+  r2d::R2dTte tte(l);
+  r2d::RigidFeatures rf;
+  rf.gp.samples = 40;
+  rf.curv_valid = true;
+  r2d::R2dPrediction p;
+  tte.predict(rf, true, &p);
+  EXPECT_FALSE(p.valid);
+  rf.terrain_valid = true;
+  tte.predict(rf, true, &p);
+  EXPECT_TRUE(p.valid);
 }
 
 // Do no harm: inside the range training covered, the calibrated

@@ -952,7 +952,10 @@ TEST(SimLogs, LongReplayAllocatesNothingAndKeepsResidentMemoryFlat) {
 #endif
   r2d::Config cfg = r2d::load_config(tiny_config());
   cfg.traversability.refresh_rate = 0.2;
-  const r2d::R2dModel model = r2d::test::small_model(4, cfg);
+  // With an experience kernel: the rover's own experience is taken in and
+  // conditions every map, in the same fixed memory.
+  const r2d::R2dModel model =
+      r2d::test::small_model(4, cfg, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
   std::vector<LoggedEvent> events;
   {
     lcm_eventlog_t* log = lcm_eventlog_create(tiny().log.c_str(), "r");
@@ -1020,4 +1023,151 @@ TEST(SimLogs, LongReplayAllocatesNothingAndKeepsResidentMemoryFlat) {
     EXPECT_EQ(st.channels[c].accepted, st.channels[c].received) << st.channels[c].channel;
   }
   EXPECT_EQ(st.frames_fused, st.channels[0].accepted);
+  EXPECT_GT(st.experience_states, 100);
+  EXPECT_GT(st.experience_sites, 3);  // the same 0.7 m lap, 0.1 m sites
+}
+
+// The rover's own experience across runs: taken in while driving, saved at
+// shutdown, loaded at the next start-up and used from the first map on; the
+// replay stays deterministic; a file another model learnt is refused, set
+// aside (not overwritten) and the run goes on with an empty memory.
+TEST(SimLogs, ExperienceIsSavedLoadedAndUsedAcrossRuns) {
+  ASSERT_EQ(tiny().rc, 0);
+  const std::string dir = r2d::test::make_temp_dir("experience");
+  r2d::Config cfg = r2d::load_config(tiny_config());
+  r2d::R2dModel a = r2d::test::small_model(4, cfg, 12, r2d::R2dInputSet::kPaper, true);
+  r2d::R2dModel b = r2d::test::small_model(5, cfg, 12, r2d::R2dInputSet::kPaper, true);
+  r2d::write_r2d_model(dir + "/a", &a, cfg, false);
+  r2d::write_r2d_model(dir + "/b", &b, cfg, false);
+  ASSERT_NE(a.id, b.id);
+  const std::string exp_path = dir + "/rover.experience";
+  std::string text = r2d::test::read_file(tiny_config());
+  const std::string key = "path: \"\"";
+  const size_t at = text.find(key, text.find("\nexperience:"));
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, key.size(), "path: \"" + exp_path + "\"");
+  const std::string cfg_path = dir + "/with-experience.yaml";
+  r2d::test::write_file(cfg_path, text);
+  ASSERT_EQ(r2d::load_config(cfg_path).experience.path, exp_path);
+
+  auto replay = [&](const std::string& model, const std::string& name) {
+    const std::string out = dir + "/" + name + ".log";
+    EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--model", model, "--replay",
+                           tiny().log, "--out", out},
+                          300, dir + "/" + name + ".txt"),
+              0)
+        << r2d::test::read_file(dir + "/" + name + ".txt");
+    return out;
+  };
+  auto reports = [&](const std::string& out) {
+    return r2d::test::read_status_log(out, cfg.channels.status);
+  };
+  // First run: nothing saved yet; the memory fills as the rover drives.
+  const std::string first = replay(dir + "/a", "first");
+  EXPECT_NE(r2d::test::read_file(dir + "/first.txt").find("no experience saved yet"),
+            std::string::npos);
+  ASSERT_FALSE(r2d::test::read_file(exp_path).empty());
+  const auto r1 = reports(first);
+  ASSERT_GE(r1.size(), 3u);
+  EXPECT_EQ(r1.front().experience_states, 0);
+  EXPECT_GT(r1.back().experience_states, 20);  // 2 cm apart over the drive
+  EXPECT_GT(r1.back().experience_conditioned, 0.f);
+  const int64_t saved_states = r1.back().experience_states;
+  const std::string saved_bytes = r2d::test::read_file(exp_path);
+
+  // Second run: starts with what the first took in and conditions its
+  // first maps on it, so its predictions differ from the first run's.
+  const std::string second = replay(dir + "/a", "second");
+  EXPECT_NE(r2d::test::read_file(dir + "/second.txt").find("experience sites loaded"),
+            std::string::npos)
+      << r2d::test::read_file(dir + "/second.txt");
+  const auto r2 = reports(second);
+  ASSERT_GE(r2.size(), 3u);
+  EXPECT_EQ(r2.front().experience_states, saved_states);
+  const auto m1 =
+      r2d::test::read_messages<r2d::traversability_map_t>(first, cfg.channels.traversability);
+  const auto m2 =
+      r2d::test::read_messages<r2d::traversability_map_t>(second, cfg.channels.traversability);
+  ASSERT_FALSE(m1.empty());
+  ASSERT_EQ(m1.size(), m2.size());
+  EXPECT_NE(m1.front().roll, m2.front().roll);
+
+  // Deterministic: the same saved experience gives the same replay.
+  r2d::test::write_file(exp_path, saved_bytes);
+  const std::string again = replay(dir + "/a", "again");
+  EXPECT_TRUE(r2d::test::read_file(second) == r2d::test::read_file(again)) << "replays differ";
+
+  // Another model: the file is refused and set aside under another name,
+  // byte for byte; the run starts empty, like the first run did.
+  r2d::test::write_file(exp_path, saved_bytes);
+  const std::string other = replay(dir + "/b", "other");
+  const std::string why = r2d::test::read_file(dir + "/other.txt");
+  EXPECT_NE(why.find("learnt with model " + a.id), std::string::npos) << why;
+  const size_t moved = why.find("moved to ");
+  ASSERT_NE(moved, std::string::npos) << why;
+  const std::string aside = why.substr(moved + 9, why.find(')', moved) - moved - 9);
+  EXPECT_NE(aside.find(".refused."), std::string::npos) << aside;
+  EXPECT_TRUE(r2d::test::read_file(aside) == saved_bytes);
+  const auto r3 = reports(other);
+  ASSERT_FALSE(r3.empty());
+  EXPECT_EQ(r3.front().experience_states, 0);
+  EXPECT_GT(r3.back().experience_states, 20);
+  // What it saved is its own, and loads for it.
+  r2d::ExperienceMemory mem(b.experience, r2d::experience_spec(cfg),
+                            cfg.map.size_cells * cfg.map.resolution);
+  EXPECT_NO_THROW(
+      mem.load(exp_path, b.id, r2d::model_relevant_hash(cfg), cfg.experience.world_frame));
+  EXPECT_EQ(mem.stats().states, r3.back().experience_states);
+}
+
+// Live, the worker conditions on a copy of the experience taken when the
+// refresh starts, while the input path goes on taking experience in: fed
+// the same inputs at the same times, and waited for, the live process
+// publishes byte for byte the maps the in-line replay does.
+TEST(SimLogs, LiveWorkerConditionsOnTheExperienceTheReplayDoes) {
+  ASSERT_EQ(tiny().rc, 0);
+  r2d::Config cfg = r2d::load_config(tiny_config());
+  // Live, two services take turns, so a node's reuse rests on another
+  // history than in replay: compare without reuse.
+  cfg.traversability.reuse_tolerance = 0;
+  const r2d::R2dModel model =
+      r2d::test::small_model(4, cfg, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
+  std::FILE* quiet = std::fopen("/dev/null", "w");
+  r2d::OnboardProcess replay(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);
+  r2d::OnboardProcess live(cfg, r2d::status_t::MODE_LIVE, quiet, &model);
+  lcm_eventlog_t* log = lcm_eventlog_create(tiny().log.c_str(), "r");
+  ASSERT_NE(log, nullptr);
+  bool started = false;
+  int maps = 0, conditioned = 0;
+  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
+    const int64_t now = ev->timestamp;
+    if (!started) {
+      replay.start(now);
+      live.start(now);
+      started = true;
+    }
+    ASSERT_EQ(replay.traversability_due(now), live.traversability_due(now)) << now;
+    if (replay.traversability_due(now)) {
+      const r2d::EncodedMessage a = replay.encode_traversability(now);
+      const std::vector<uint8_t> want(a.data, a.data + a.size);
+      live.start_traversability(now);
+      r2d::EncodedMessage b{nullptr, 0};
+      while (!live.traversability_ready(&b))
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      EXPECT_TRUE(want == std::vector<uint8_t>(b.data, b.data + b.size))
+          << "map " << maps << " at " << now;
+      ++maps;
+      conditioned += live.traversability().region().last_stats().conditioned > 0;
+    }
+    replay.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen), now);
+    live.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen), now);
+    lcm_eventlog_free_event(ev);
+  }
+  lcm_eventlog_destroy(log);
+  std::fclose(quiet);
+  EXPECT_GE(maps, 5);
+  EXPECT_GE(conditioned, 2);  // experience was in use, not only present
+  ASSERT_NE(live.experience(), nullptr);
+  EXPECT_EQ(live.experience()->memory().stats().states,
+            replay.experience()->memory().stats().states);
 }

@@ -9,10 +9,12 @@
 
 #include "bootstrap.hpp"
 #include "calibration.hpp"
+#include "experience_learning.hpp"
 #include "fit.hpp"
 #include "r2d_eval.hpp"
 #include "study.hpp"
 #include "study_score.hpp"
+#include "support/small_model.hpp"
 
 namespace {
 
@@ -254,4 +256,48 @@ TEST(Calibration, TwoScoreLinkRecoversAKnownLogistic) {
   EXPECT_NEAR(c[0], 1.5, 0.1);
   EXPECT_NEAR(c[1], 0.0, 0.05);  // the uninformative score gets no weight
   EXPECT_NEAR(c[2], -1.0, 0.06);
+}
+
+// The experience shares: a lane driven twice. When the second pass meets
+// the residuals the first one left, the correction holds up (share near 1);
+// when it meets their opposite, it did harm and is dropped (0); on a lane
+// driven once nothing is conditioned at a 1 m horizon, and nothing
+// supports a share (0).
+TEST(ExperienceShares, KeptWhereTheyHeldUpDroppedWhereTheyDidHarm) {
+  auto lane = [](int passes, double second_sign) {
+    std::vector<r2d::ExperienceRecord> recs;
+    std::vector<r2d::StatePrediction> off;
+    for (int pass = 0; pass < passes; ++pass) {
+      for (int i = 0; i <= 200; ++i) {
+        r2d::ExperienceRecord r;
+        r.x = 0.5 + 0.02 * i;
+        r.y = 1.0 + 0.003 * pass;
+        r.yaw = 0.0;
+        r.utime = 1'000'000 + (pass * 300 + i) * 100'000LL;
+        const double res = 0.02 * std::sin(2 * M_PI * r.x / 0.8) * (pass ? second_sign : 1.0);
+        r2d::StatePrediction p;
+        p.valid = true;
+        p.p_deform = 0.1;
+        for (int a = 0; a < 4; ++a) {
+          p.r2d[a] = 0.01 * a;
+          p.r2d_sd[a] = 0.03;
+          r.rigid.gp.mean[a] = p.r2d[a];
+          r.experienced[a] = p.r2d[a] + res;
+        }
+        recs.push_back(r);
+        off.push_back(p);
+      }
+    }
+    r2d::ExperienceKernel k = r2d::test::small_experience_kernel();
+    k.length_xy = 0.16;  // as learnt: nothing reaches 1 m
+    return r2d::learn_experience_shares(recs, off, k, r2d::ExperienceSpec{}, 12.8, 1.0, 0.1);
+  };
+  const r2d::ExperienceShareReport same = lane(2, 1.0);
+  EXPECT_GT(same.conditioned, 150);
+  for (int a = 0; a < 4; ++a) EXPECT_GT(same.share[a], 0.9) << a;
+  const r2d::ExperienceShareReport opposite = lane(2, -1.0);
+  for (int a = 0; a < 4; ++a) EXPECT_EQ(opposite.share[a], 0.0) << a;
+  const r2d::ExperienceShareReport once = lane(1, 1.0);
+  EXPECT_EQ(once.conditioned, 0);
+  for (int q = 0; q < r2d::kExperienceOutputs; ++q) EXPECT_EQ(once.share[q], 0.0) << q;
 }

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "core/experience/experience_memory.hpp"
 #include "core/kinematics/rigid_predictor.hpp"
 #include "core/traversability_region.hpp"
 #include "support/alloc_counter.hpp"
@@ -149,4 +150,75 @@ TEST(TraversabilityRegion, SmallMapChangesReuseTheCorrectionWithinTolerance) {
   EXPECT_GT(nodes, 1000);
   EXPECT_EQ(rigid_diff, 0.0);  // the rigid part is always fresh
   EXPECT_LT(worst, 0.05) << "reused estimates moved by " << worst << " sigma";
+}
+
+// The rover's experience on top: every published node equals the offline
+// node (the same region without experience) conditioned on its own, through
+// ExperienceMemory::condition and apply_experience; nodes far from any site
+// are untouched; a reused node follows the experience added since; nothing
+// allocates.
+TEST(TraversabilityRegion, ExperienceConditionsEveryNodeItReachesAndNoOther) {
+  const r2d::ElevationGrid g = terrain();
+  const r2d::R2dModel m =
+      r2d::test::small_model(1, cfg(), 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
+  r2d::TraversabilityRegion reg(cfg(), m.rigid.params, &m), plain(cfg(), m.rigid.params, &m);
+  const double side = cfg().map.size_cells * cfg().map.resolution;
+  r2d::ExperienceMemory mem(m.experience, r2d::ExperienceSpec{}, side);
+  r2d::ExperienceMemory probe(m.experience, r2d::ExperienceSpec{}, side);
+  mem.recenter(0, 0);
+  // A driven strip along y = -0.5 m, heading +x, with a consistent residual.
+  int64_t t = 0;
+  for (double x = 0.5; x < 2.5; x += 0.03)
+    mem.add(x, -0.5, 0.0, ++t, {0.02, -0.01, 0.03, -0.03, 0.4});
+  auto check = [&] {
+    probe.copy_from(mem);
+    long long conditioned = 0, untouched = 0;
+    for (int h = 0; h < reg.pub_headings(); ++h) {
+      for (int r = 0; r < reg.pub_rows(); ++r) {
+        for (int c = 0; c < reg.pub_cols(); ++c) {
+          const r2d::NodeEstimate &a = reg.at(h, r, c), &b = plain.at(h, r, c);
+          ASSERT_EQ(a.status, b.status);
+          if (b.status != r2d::kNodeOk) {
+            EXPECT_EQ(a.deform, b.deform);
+            continue;
+          }
+          const double res = reg.pub_resolution();
+          const double x = reg.pub_origin_x() + c * res + 0.5 * cfg().map.resolution;
+          const double y = reg.pub_origin_y() + r * res + 0.5 * cfg().map.resolution;
+          r2d::ExperienceCorrection ec;
+          double mean[4], sd[4], pd = b.p_deform;
+          for (int k = 0; k < 4; ++k) {
+            mean[k] = b.deform[k];
+            sd[k] = b.deform_sd[k];
+          }
+          if (probe.condition(x, y, h * 2 * M_PI / reg.pub_headings(), &ec)) {
+            r2d::apply_experience(ec, mean, sd, &pd);
+            ++conditioned;
+          } else {
+            ++untouched;
+          }
+          for (int k = 0; k < 4; ++k) {
+            EXPECT_FLOAT_EQ(a.deform[k], static_cast<float>(mean[k]));
+            EXPECT_FLOAT_EQ(a.deform_sd[k], static_cast<float>(sd[k]));
+          }
+          EXPECT_FLOAT_EQ(a.p_deform, static_cast<float>(pd));
+        }
+      }
+    }
+    EXPECT_EQ(conditioned, reg.last_stats().conditioned);
+    EXPECT_GT(conditioned, 100);
+    EXPECT_GT(untouched, 3 * conditioned);  // strips 2 m long in a 4 m region, one way round
+  };
+  reg.refresh(g, 0.0, 0.0, 0.0, 1000, false, nullptr, &mem);
+  plain.refresh(g, 0.0, 0.0, 0.0, 1000, false);
+  check();
+  // More experience, the same map: nodes are reused, their conditioning is not.
+  for (double x = 0.5; x < 2.5; x += 0.03)
+    mem.add(x, 0.3, M_PI / 2, ++t, {-0.02, 0.01, -0.03, 0.03, -0.2});
+  r2d::test::arm_alloc_counter();
+  reg.refresh(g, 0.0, 0.0, 0.0, 2000, false, nullptr, &mem);
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  plain.refresh(g, 0.0, 0.0, 0.0, 2000, false);
+  EXPECT_GT(reg.last_stats().r2d_reused, 0);
+  check();
 }

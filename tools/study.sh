@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The held-out study behind the README's accuracy figures, from nothing:
-# simulates the Mars yard (train; held out: validate, harsh, slope) and the
+# simulates the Mars yard (train; held out: validate, harsh, slope, revisit) and the
 # same routes with a smaller attitude error (0.25 and 0.5 degrees: the
 # sensitivity rows), then runs `r2d-train study` with the ablation rows.
 # About 45 minutes on 2 cores (most of it simulation); logs are reused when
@@ -36,7 +36,7 @@ sim() {  # scenario-or-preset seed out
 }
 
 say "simulate the presets"
-for s in train validate harsh slope; do sim "$s" 1 "$data/$s.log"; done
+for s in train validate harsh slope revisit; do sim "$s" 1 "$data/$s.log"; done
 say "the same routes with a smaller attitude error"
 for deg in 0.25 0.5; do
   rad=$(python3 -c "import math; print(math.radians($deg))")
@@ -49,6 +49,11 @@ for deg in 0.25 0.5; do
 done
 
 say "r2d-train study"
+# Which terrain descriptor carries what: each held constant in turn.
+drops=()
+for d in plane_residual texture max_step relief log_count disagreement; do
+  drops+=(--row "ext-no-$d:inputs=extended,drop=$d")
+done
 sens=()
 for deg in 0.25 0.5; do
   d="$data/sens"
@@ -56,6 +61,7 @@ for deg in 0.25 0.5; do
 done
 "$bin/trainer/r2d-train" study --train "$data/train.log" \
   --eval "$data/validate.log" --eval "$data/harsh.log" --eval "$data/slope.log" \
+  --eval "$data/revisit.log" \
   --config "$data/train.log.config.yaml" --out "$out" --force \
   --row "before:scaling=std,opt-spacing=0,min-length=0.05,linear=off,calibration=off,fallback=off" \
   --row "uncalibrated:calibration=off" \
@@ -66,5 +72,5 @@ done
   --row "N1:latent=1" --row "N3:latent=3" --row "m128:inducing=128" \
   --row "truth-label:label=truth" \
   --row "oracle-no-fallback:inputs=oracle,fallback=off" \
-  "${sens[@]}"
+  "${drops[@]}" "${sens[@]}"
 say "done: $out/study.md"

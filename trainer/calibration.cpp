@@ -181,7 +181,9 @@ std::vector<int> assign_folds(const std::vector<ExperienceRecord>& recs, const R
 
 void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
                      const CalibrationOptions& o, const std::vector<std::string>& log_names,
-                     CalibrationReport* report, const FitProgress& progress) {
+                     CalibrationReport* report, const FitProgress& progress,
+                     std::vector<R2dGpOutputs>* oof_out) {
+  if (oof_out) oof_out->clear();
   const int N = static_cast<int>(ds.row_record.size());
   const int Q = kR2dOutputs, lab = Q - 1;
   std::vector<double> label(N), weight(N);
@@ -335,6 +337,7 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
     c.floor = coef[3];
     if (report) report->shrink[a] = c.shrink;
   }
+  if (oof_out) *oof_out = std::move(oof);
 }
 
 }  // namespace r2d

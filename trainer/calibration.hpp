@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/model/r2d_model.hpp"
+#include "core/r2d_tte.hpp"
 #include "dataset.hpp"
 #include "fit.hpp"
 
@@ -57,9 +58,11 @@ std::vector<int> assign_folds(const std::vector<ExperienceRecord>& recs, const R
 
 // Fills m->link_a/b, m->calibration, m->fallback (m->posterior, scaling and
 // output normalisation must be set: the full fit's).
+// oof (optional): each row's held-out GP outputs (empty without folds).
 void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
                      const CalibrationOptions& o, const std::vector<std::string>& log_names,
-                     CalibrationReport* report, const FitProgress& progress);
+                     CalibrationReport* report, const FitProgress& progress,
+                     std::vector<R2dGpOutputs>* oof_out = nullptr);
 
 // The shares (x, y) in [0, 1]^2 of two parts of a correction that best fit
 // residuals r ~ x a + y b (weighted least squares; exposed for tests).

@@ -71,9 +71,8 @@ R2dInputScaling scaling_of(const std::vector<double>& v, bool robust) {
 }  // namespace
 
 bool record_inputs(const ExperienceRecord& r, R2dInputSet set, double* x) {
-  if (!r2d_features(r.rigid, x)) return false;
-  if (set == R2dInputSet::kPaper) return true;
-  if (!r.has_truth) return false;
+  if (set != R2dInputSet::kOracle) return onboard_features(r.rigid, set, x);
+  if (!r2d_features(r.rigid, x) || !r.has_truth) return false;
   double sand = 0, unstable = 0;
   for (int w = 0; w < 6; ++w) {
     x[kR2dPaperInputs + w] = r.sinkage[w];
@@ -144,6 +143,12 @@ R2dDataset build_dataset(const std::vector<ExperienceRecord>& recs, const Datase
   for (int d = 0; d < D; ++d) {
     for (int i = 0; i < N; ++i) col[i] = X[i][d];
     ds.scaling[d] = scaling_of(col, o.robust_scaling);
+    // A dropped input (the study's ablations): every value maps to 0, so
+    // the GP and the linear mean cannot use it; the model stays runnable.
+    if (std::find(o.drop.begin(), o.drop.end(), r2d_input_name(o.inputs, d)) != o.drop.end()) {
+      ds.scaling[d] = R2dInputScaling{};
+      ds.scaling[d].scale = 1e12;
+    }
   }
   for (int q = 0; q < kR2dOutputs; ++q) {
     for (int i = 0; i < N; ++i) col[i] = Y[i][q];

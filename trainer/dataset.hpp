@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "core/gp/conv_kernel.hpp"
@@ -29,6 +30,8 @@ struct DatasetOptions {
   bool robust_scaling = true;
   LabelSource label = LabelSource::kPaper;
   double threshold = 0.1;  // rad
+  // Inputs (by name) made constant: the study's drop-one ablations.
+  std::vector<std::string> drop;
 };
 
 struct R2dDataset {

@@ -27,7 +27,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 EmpiricalCovariance empirical_covariance(const std::vector<StateSample>& s, double max_r, double dr,
-                                         int n_yaw) {
+                                         int n_yaw, double min_dt) {
   EmpiricalCovariance c;
   c.dr = dr;
   c.max_r = max_r;
@@ -68,6 +68,7 @@ EmpiricalCovariance empirical_covariance(const std::vector<StateSample>& s, doub
         for (int j : it->second) {
           if (j <= i) continue;
           const StateSample& q = s[j];
+          if (min_dt > 0 && std::fabs(p.t - q.t) < min_dt) continue;
           const double r = std::hypot(p.x - q.x, p.y - q.y);
           if (r >= max_r) continue;
           const double dyaw = std::fabs(std::remainder(p.yaw - q.yaw, 2.0 * M_PI));

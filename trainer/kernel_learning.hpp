@@ -18,7 +18,8 @@ namespace r2d {
 struct StateSample {
   double x, y, yaw;
   Angles phi;
-  int group;  // pairs are formed only within a group (one log = one world)
+  int group;     // pairs are formed only within a group (one log = one world)
+  double t = 0;  // s; see empirical_covariance's min_dt
 };
 
 // Pair covariance binned by distance (width dr up to max_r) and by |dpsi|
@@ -33,8 +34,10 @@ struct EmpiricalCovariance {
   long long pairs = 0;
 };
 
+// min_dt: pairs closer than this in time are left out (errors shared over a
+// few seconds - the localisation's - would pass for spatial correlation).
 EmpiricalCovariance empirical_covariance(const std::vector<StateSample>& s, double max_r, double dr,
-                                         int n_yaw);
+                                         int n_yaw, double min_dt = 0);
 
 struct KernelFitOptions {
   int restarts = 8;

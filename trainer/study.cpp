@@ -15,6 +15,7 @@
 #include "core/gp/conv_mogp.hpp"
 #include "core/gp/pitc_evaluator.hpp"
 #include "core/r2d_tte.hpp"
+#include "experience_replay.hpp"
 #include "r2d_eval.hpp"
 #include "study_result.hpp"
 
@@ -97,11 +98,12 @@ std::string fit_key(const TrainSpec& s) {
 std::vector<ExperienceRecord> collect_logs(const Config& cfg,
                                            const std::optional<KinGpVeParams>& gp,
                                            const std::vector<std::string>& logs, int first_index,
-                                           int stride, const char* stage,
+                                           const StudyOptions& o, const char* stage,
                                            const Progress& progress) {
   std::vector<ExperienceRecord> all;
   ExperienceOptions opt;
-  opt.stride = stride;
+  opt.stride = o.stride;
+  opt.freeze_tracks = o.freeze_tracks;
   for (size_t i = 0; i < logs.size(); ++i) {
     ExperienceStats st;
     auto recs = collect_experience(cfg, gp, logs[i], first_index + static_cast<int>(i), opt, &st,
@@ -119,9 +121,10 @@ std::vector<ExperienceRecord> collect_logs(const Config& cfg,
   return all;
 }
 
-KinGpVeFile learn_kernel(const Config& cfg, const std::vector<std::string>& logs, int stride,
-                         unsigned seed, KinGpVeLearnReport* rep, const Progress& progress) {
-  const auto first = collect_logs(cfg, std::nullopt, logs, 0, stride, "experience", progress);
+KinGpVeFile learn_kernel(const Config& cfg, const std::vector<std::string>& logs,
+                         const StudyOptions& o, unsigned seed, KinGpVeLearnReport* rep,
+                         const Progress& progress) {
+  const auto first = collect_logs(cfg, std::nullopt, logs, 0, o, "experience", progress);
   KinGpVeLearnOptions lo;
   lo.fit.seed = seed;
   KinGpVeFile f;
@@ -304,24 +307,30 @@ ExactVsSparse exact_vs_sparse(const StudyRowResult& ref, const std::vector<Exper
 
 InputAuc input_auc(const std::string& name, const std::vector<ExperienceRecord>& recs,
                    double threshold) {
+  // The extended set: the paper's inputs, then the terrain descriptors
+  // (where a state has them; each column is scored on its own states).
+  constexpr int D = kR2dMaxOnboardInputs;
   InputAuc ia;
   ia.log = name;
-  std::array<std::vector<double>, kR2dPaperInputs> v, av;
-  std::vector<int> lab;
+  std::array<std::vector<double>, D> v, av;
+  std::array<std::vector<int>, D> lab;
   for (const ExperienceRecord& r : recs) {
-    double x[kR2dPaperInputs];
+    double x[kR2dMaxInputs];
     if (!r.has_truth || !r.rigid.dem.valid || !r2d_features(r.rigid, x)) continue;
-    for (int d = 0; d < kR2dPaperInputs; ++d) {
+    const int l = truth_label(r, threshold) ? 1 : 0;
+    const int have = record_inputs(r, R2dInputSet::kExtended, x) ? D : kR2dPaperInputs;
+    for (int d = 0; d < have; ++d) {
       v[d].push_back(x[d]);
       av[d].push_back(std::fabs(x[d]));
+      lab[d].push_back(l);
     }
-    lab.push_back(truth_label(r, threshold));
-    ia.positives += lab.back();
+    ia.positives += l;
+    ++ia.states;
   }
-  ia.negatives = static_cast<long long>(lab.size()) - ia.positives;
-  for (int d = 0; d < kR2dPaperInputs; ++d) {
-    ia.signed_auc[d] = roc_auc(v[d], lab);
-    ia.abs_auc[d] = roc_auc(av[d], lab);
+  ia.negatives = ia.states - ia.positives;
+  for (int d = 0; d < D; ++d) {
+    ia.signed_auc[d] = lab[d].empty() ? NAN : roc_auc(v[d], lab[d]);
+    ia.abs_auc[d] = lab[d].empty() ? NAN : roc_auc(av[d], lab[d]);
   }
   return ia;
 }
@@ -402,6 +411,17 @@ bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* r
     } else if (k == "objective") {
       ok = v == "pitc" || v == "exact";
       t.fit.exact_objective = v == "exact";
+    } else if (k == "drop") {
+      // Names joined by '+', each an input of the row's set (checked when
+      // the set is known, below).
+      t.data.drop.clear();
+      size_t at = 0;
+      while (at <= v.size()) {
+        const size_t plus = std::min(v.find('+', at), v.size());
+        t.data.drop.push_back(v.substr(at, plus - at));
+        at = plus + 1;
+      }
+      ok = !v.empty();
     } else if (k == "label") {
       ok = v == "paper" || v == "truth";
       t.data.label = v == "truth" ? LabelSource::kTruth : LabelSource::kPaper;
@@ -411,6 +431,15 @@ bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* r
     }
     if (!ok) {
       *error = "row '" + text + "': bad value for " + k + ": '" + v + "'";
+      return false;
+    }
+  }
+  for (const std::string& name : t.data.drop) {
+    bool known = false;
+    for (int d = 0; d < r2d_input_count(t.data.inputs); ++d)
+      known |= name == r2d_input_name(t.data.inputs, d);
+    if (!known) {
+      *error = "row '" + text + "': drop: '" + name + "' is not an input of that row's set";
       return false;
     }
   }
@@ -443,13 +472,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
   for (const std::string& l : o.eval_logs) res.eval.push_back(log_info(l));
 
   say("[study 1/5] the Kin-GP-VE kernel from the training logs");
-  res.kernel = learn_kernel(cfg, o.train_logs, o.stride, o.seed, &res.kernel_report, progress);
+  res.kernel = learn_kernel(cfg, o.train_logs, o, o.seed, &res.kernel_report, progress);
   say("[study 2/5] experience with Kin-GP-VE: training and held-out logs");
-  const auto train =
-      collect_logs(cfg, res.kernel.params, o.train_logs, 0, o.stride, "train", progress);
+  const auto train = collect_logs(cfg, res.kernel.params, o.train_logs, 0, o, "train", progress);
   const int e0 = static_cast<int>(o.train_logs.size());
-  const auto eval_all =
-      collect_logs(cfg, res.kernel.params, o.eval_logs, e0, o.stride, "eval", progress);
+  const auto eval_all = collect_logs(cfg, res.kernel.params, o.eval_logs, e0, o, "eval", progress);
   const auto eval = by_log(eval_all, e0, o.eval_logs.size());
   for (size_t i = 0; i < o.train_logs.size(); ++i) {
     res.train[i].states = std::count_if(train.begin(), train.end(), [&](const auto& r) {
@@ -473,6 +500,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
   // The rows: the reference, the oracle (when every log has the truth), the ablations.
   std::vector<StudyRow> rows;
   rows.push_back(StudyRow{"paper", "", o.base});
+  {
+    StudyRow ext{"extended", "inputs=extended", o.base};
+    ext.train.data.inputs = R2dInputSet::kExtended;
+    rows.push_back(ext);
+  }
   if (o.oracle && train_truth && eval_truth) {
     StudyRow orc{"oracle", "inputs=oracle", o.base};
     orc.train.data.inputs = R2dInputSet::kOracle;
@@ -529,6 +561,32 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     res.rows.push_back(rr);
   }
 
+  // The rover's own experience on top of the extended row, at each
+  // horizon: derived rows, no fit of their own.
+  size_t ext_row = res.rows.size();
+  for (size_t k = 0; k < res.rows.size(); ++k)
+    if (res.rows[k].row.name == "extended") ext_row = k;
+  if (ext_row < res.rows.size() && res.rows[ext_row].model.has_experience) {
+    for (double h : o.experience_horizons) {
+      StudyRowResult rr = res.rows[ext_row];
+      char name[64], spec[200];
+      const auto& sh = rr.model.experience.share;
+      std::snprintf(name, sizeof name, "extended+experience@%.1fm", h);
+      std::snprintf(spec, sizeof spec,
+                    "extended, conditioned on states driven %.1f m before; experience share "
+                    "kept %.2f / %.2f / %.2f / %.2f, label %.2f",
+                    h, sh[0], sh[1], sh[2], sh[3], sh[4]);
+      rr.row.name = name;
+      rr.row.spec = spec;
+      rr.shared_fit = true;
+      rr.seconds = 0;
+      rr.experience_horizon = h;
+      rr.experience_base = ext_row;
+      res.rows.push_back(rr);
+    }
+  }
+  const double side = cfg.map.size_cells * cfg.map.resolution;
+
   say("[study 4/5] scoring on the held-out logs");
   ScoreOptions so;
   so.block_seconds = o.block_seconds;
@@ -540,6 +598,19 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
   for (size_t li = 0; li < eval.size(); ++li) {
     std::vector<std::vector<StatePrediction>> preds;
     for (StudyRowResult& rr : res.rows) {
+      if (rr.experience_horizon >= 0) {
+        ExperienceReplayStats es;
+        preds.push_back(replay_with_experience(eval[li], preds[rr.experience_base],
+                                               rr.model.experience, o.experience, side,
+                                               rr.experience_horizon, so.threshold, &es));
+        char b[200];
+        std::snprintf(b, sizeof b,
+                      "[experience] %s @%.1f m: %lld states taken in, %lld of %lld conditioned",
+                      o.eval_logs[li].c_str(), rr.experience_horizon, es.taken_in, es.conditioned,
+                      es.predicted);
+        say(b);
+        continue;
+      }
       R2dTte tte(rr.model);
       preds.push_back(predict_states(eval[li], &tte, res.kernel.params));
     }
@@ -588,11 +659,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     sr.train_logs = set.train;
     sr.eval_logs = set.eval;
     KinGpVeLearnReport kr;
-    const KinGpVeFile kf = learn_kernel(cfg, set.train, o.stride, o.seed, &kr, progress);
-    const auto st = collect_logs(cfg, kf.params, set.train, 0, o.stride, "train", progress);
+    const KinGpVeFile kf = learn_kernel(cfg, set.train, o, o.seed, &kr, progress);
+    const auto st = collect_logs(cfg, kf.params, set.train, 0, o, "train", progress);
     const int s0 = static_cast<int>(set.train.size());
-    const auto se = by_log(collect_logs(cfg, kf.params, set.eval, s0, o.stride, "eval", progress),
-                           s0, set.eval.size());
+    const auto se = by_log(collect_logs(cfg, kf.params, set.eval, s0, o, "eval", progress), s0,
+                           set.eval.size());
     TrainSpec spec = o.base;
     spec.fit.threads = o.threads;
     spec.calibration.threads = o.threads;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/experience/experience_memory.hpp"
 #include "experience.hpp"
 #include "train.hpp"
 
@@ -56,7 +57,13 @@ struct StudyOptions {
   int threads = 2;
   int exact_subset = 3000;  // states of the sparse-vs-exact comparison; 0 skips it
   int stride = 1;
+  // Off only to measure what freezing the tracks changes (--no-freeze).
+  bool freeze_tracks = true;
   std::vector<SensitivitySet> sensitivity;
+  // The rows of the rover's own experience on the extended row: one per
+  // horizon (m of path between the experience and the state predicted).
+  std::vector<double> experience_horizons = {0.5, 1.0, 1.5, 3.0};
+  ExperienceSpec experience;
 };
 
 // Throws std::runtime_error on unreadable logs or an existing DIR without

@@ -149,6 +149,7 @@ std::string record_yaml(const StudyResult& r, const StudyOptions& o) {
     << "command: " << yaml_quoted(o.command_line) << "\n"
     << "config: " << yaml_quoted(o.config_path) << "\nconfig_hash: \"" << r.config_hash << "\"\n"
     << "seed: " << o.seed << "\nquick: " << (o.quick ? 1 : 0) << "\n"
+    << "freeze_tracks: " << (o.freeze_tracks ? 1 : 0) << "\n"
     << "block_seconds: " << o.block_seconds << "\nreplicates: " << o.replicates << "\n"
     << "seconds: " << f2(r.seconds, "%.1f") << "\nlogs:\n";
   for (const auto* set : {&r.train, &r.eval}) {
@@ -322,10 +323,13 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
      << "Command (also in `study.yaml`, with every log's size and checksum):\n\n```\n"
      << o.command_line << "\n```\n\n"
      << "Written " << date << " in " << f2(r.seconds, "%.0f") << " s"
-     << (o.quick ? " (--quick)" : "") << ". Config `" << o.config_path << "` (model hash "
-     << r.config_hash << "); seed " << o.seed << ". Intervals: 95 %, block bootstrap, "
-     << f2(o.block_seconds, "%.0f") << " s blocks, " << o.replicates
-     << " replicates (AUC: " << std::max(50, o.replicates / 5)
+     << (o.quick ? " (--quick)" : "")
+     << (o.freeze_tracks ? ""
+                         : ". Tracks not frozen (--no-freeze): predictions also rest on depth "
+                           "seen after the wheels passed, as on the rover")
+     << ". Config `" << o.config_path << "` (model hash " << r.config_hash << "); seed " << o.seed
+     << ". Intervals: 95 %, block bootstrap, " << f2(o.block_seconds, "%.0f") << " s blocks, "
+     << o.replicates << " replicates (AUC: " << std::max(50, o.replicates / 5)
      << "); ratios are paired (both methods on the same resampled blocks). "
      << "Splits with fewer than " << kMinBlocks
      << " blocks are shown but left out of the criteria. Ground is split by the simulator's "
@@ -477,10 +481,10 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
          << (d ? f2(d->brier, "%.4f") + " (" + f2(d->brier_base, "%.4f") + ")" : "–") << " |\n";
     }
     // Other splits, the reference row.
-    md << "\n**By material under the wheels and by how far ahead the ground was last seen** "
-          "(reference row, against the experienced angles): ratio to Kin-GP-VE [95 %], 1 sigma "
-          "coverage\n\n| split | states (blocks) | roll | pitch | bogie L | bogie R |\n"
-          "|---|---|---|---|---|---|\n";
+    md << "\n**By material under the wheels, by how far ahead the ground was last seen, and "
+          "ground driven before** (reference row, against the experienced angles): ratio to "
+          "Kin-GP-VE [95 %], 1 sigma coverage\n\n| split | states (blocks) | roll | pitch | bogie "
+          "L | bogie R |\n|---|---|---|---|---|---|\n";
     for (int fam = 2; fam < kSplitFamilies; ++fam) {
       for (int sp = 0; sp < split_count(fam); ++sp) {
         const ScoreCell* x0 = find_cell(s, "paper", fam, sp, 0, exp);
@@ -492,6 +496,22 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
           md << "| " << ci(x->vs_kin, "%.3f") << ", " << pct(x->cover1) << " ";
         }
         md << "|\n";
+      }
+    }
+    // Every row on ground the rover drives a second time.
+    if (find_cell(s, "paper", 4, 1, 0, exp)) {
+      const ScoreCell* x0 = find_cell(s, "paper", 4, 1, 0, exp);
+      md << "\n**Ground driven before** (an earlier state at least 6 s before within 0.15 m; "
+         << x0->n << " states, " << x0->blocks
+         << " blocks), every row: ratio to Kin-GP-VE [95 %], 1 sigma coverage\n\n| row | roll | "
+            "pitch | bogie L | bogie R |\n|---|---|---|---|---|\n";
+      for (const StudyRowResult& rr : r.rows) {
+        md << "| " << rr.row.name;
+        for (int a = 0; a < kNumAngles; ++a) {
+          const ScoreCell* x = find_cell(s, rr.row.name, 4, 1, a, exp);
+          md << " | " << (x ? ci(x->vs_kin, "%.3f") + ", " + pct(x->cover1) : "–");
+        }
+        md << " |\n";
       }
     }
     // P(deform), both labels.
@@ -565,16 +585,17 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
       md << " | " << f2(f.auc, "%.3f") << " |\n";
     }
   }
-  md << "\n### How well each paper input alone ranks deformation (AUC against the simulator's "
-        "truth; 0.5 = no information)\n\n| log | deformed / not |";
-  for (int d = 0; d < kR2dPaperInputs; ++d)
-    md << " " << r2d_input_name(R2dInputSet::kPaper, d) << " |";
+  md << "\n### How well each input alone ranks deformation (AUC against the simulator's "
+        "truth; 0.5 = no information; the paper's inputs, then the extended set's terrain "
+        "descriptors)\n\n| log | deformed / not |";
+  for (int d = 0; d < kR2dMaxOnboardInputs; ++d)
+    md << " " << r2d_input_name(R2dInputSet::kExtended, d) << " |";
   md << "\n|---|---|";
-  for (int d = 0; d < kR2dPaperInputs; ++d) md << "---|";
+  for (int d = 0; d < kR2dMaxOnboardInputs; ++d) md << "---|";
   md << "\n";
   for (const InputAuc& ia : r.input_auc) {
     md << "| " << ia.log << " | " << ia.positives << " / " << ia.negatives << " |";
-    for (int d = 0; d < kR2dPaperInputs; ++d)
+    for (int d = 0; d < kR2dMaxOnboardInputs; ++d)
       md << " " << f2(ia.signed_auc[d]) << " (|x| " << f2(ia.abs_auc[d]) << ") |";
     md << "\n";
   }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/r2d_tte.hpp"
 #include "kernel_learning.hpp"
 #include "study.hpp"
 #include "study_score.hpp"
@@ -29,14 +30,19 @@ struct StudyRowResult {
   std::array<double, kR2dOutputs> noise_floor{};  // normalised
   double seconds = 0;
   bool shared_fit = false;  // re-calibrated from an earlier row's fit
+  // >= 0: a derived row, the row experience_base conditioned on experience
+  // from states driven this many metres before each state.
+  double experience_horizon = -1;
+  size_t experience_base = 0;
 };
 
 // Per input (the paper's), how well it alone ranks the simulator's
 // deformation label: AUC of the value and of its magnitude.
 struct InputAuc {
   std::string log;
-  std::array<double, kR2dPaperInputs> signed_auc{}, abs_auc{};
-  long long positives = 0, negatives = 0;
+  // The extended set's inputs (the paper's first).
+  std::array<double, kR2dMaxOnboardInputs> signed_auc{}, abs_auc{};
+  long long positives = 0, negatives = 0, states = 0;
 };
 
 // Per input, the tails the GP sees under plain and under robust scaling.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <r2d/wheel_truth_t.hpp>
+#include <unordered_map>
 
 #include "r2d_eval.hpp"
 #include "rigid_eval.hpp"
@@ -28,7 +29,8 @@ const char* split_family_name(int family) {
     case 0: return "all";
     case 1: return "ground";
     case 2: return "material";
-    default: return "last seen from";
+    case 3: return "last seen from";
+    default: return "driven before";
   }
 }
 
@@ -37,7 +39,8 @@ int split_count(int family) {
     case 0: return 1;
     case 1: return 2;
     case 2: return 5;
-    default: return 4;
+    case 3: return 4;
+    default: return 2;
   }
 }
 
@@ -46,11 +49,44 @@ std::string split_name(int family, int index) {
     case 0: return "all";
     case 1: return index == 0 ? "rigid" : "deformable";
     case 2: return index >= 0 && index < 5 ? kMaterial[index] : "?";
-    default: {
+    case 3: {
       static const char* const bins[4] = {"0-1 m", "1-2 m", "2-4 m", ">4 m"};
       return index >= 0 && index < 4 ? bins[index] : "?";
     }
+    default: return index == 0 ? "new ground" : "re-driven";
   }
+}
+
+std::vector<int> driven_before(const std::vector<ExperienceRecord>& recs,
+                               const std::vector<size_t>& idx) {
+  // A spatial hash of every state by 0.15 m cell.
+  constexpr double kCell = 0.15;
+  constexpr int64_t kGap = 6'000'000;  // us
+  std::unordered_map<int64_t, std::vector<size_t>> cells;
+  auto key = [](double x, double y) {
+    return (static_cast<int64_t>(std::floor(x / kCell)) << 32) ^
+           (static_cast<int64_t>(std::floor(y / kCell)) & 0xffffffff);
+  };
+  for (size_t i = 0; i < recs.size(); ++i) cells[key(recs[i].x, recs[i].y)].push_back(i);
+  std::vector<int> out(idx.size(), 0);
+  for (size_t k = 0; k < idx.size(); ++k) {
+    const ExperienceRecord& r = recs[idx[k]];
+    for (int dy = -1; dy <= 1 && !out[k]; ++dy) {
+      for (int dx = -1; dx <= 1 && !out[k]; ++dx) {
+        const auto it = cells.find(key(r.x + dx * kCell, r.y + dy * kCell));
+        if (it == cells.end()) continue;
+        for (size_t j : it->second) {
+          const ExperienceRecord& q = recs[j];
+          if (q.log_index == r.log_index && q.utime < r.utime - kGap &&
+              std::hypot(q.x - r.x, q.y - r.y) < kCell) {
+            out[k] = 1;
+            break;
+          }
+        }
+      }
+    }
+  }
+  return out;
 }
 
 StateSplit split_of(const ExperienceRecord& r, bool by_truth, double threshold) {
@@ -96,12 +132,14 @@ LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>&
   }
   const std::vector<long long> blocks = time_blocks(ut, li, o.block_seconds);
   out.blocks = count_blocks(blocks);
+  const std::vector<int> redriven = driven_before(recs, idx);
   auto member = [&](size_t k, int family, int split) {
     switch (family) {
       case 0: return true;
       case 1: return sp[k].ground == split;
       case 2: return sp[k].material == split;
-      default: return sp[k].seen == split;
+      case 3: return sp[k].seen == split;
+      default: return redriven[k] == split;
     }
   };
   for (int t = 0; t < 2; ++t) {

@@ -29,7 +29,11 @@ struct StateSplit {
                       // the material under most wheels (ties to the softer)
   int seen = -1;      // 0: 0-1 m, 1: 1-2 m, 2: 2-4 m, 3: beyond 4 m
 };
-constexpr int kSplitFamilies = 4;  // all, ground, material, seen
+constexpr int kSplitFamilies = 5;  // all, ground, material, last seen from, driven before
+// Per state idx[k] of recs: 1 where an earlier state of the same log, at
+// least 6 s before, stood within 0.15 m (ground the rover drives again).
+std::vector<int> driven_before(const std::vector<ExperienceRecord>& recs,
+                               const std::vector<size_t>& idx);
 const char* split_family_name(int family);
 // The name of split `index` of a family ("rigid", "loose_sand", "1-2 m", ...).
 std::string split_name(int family, int index);

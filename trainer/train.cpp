@@ -1,6 +1,7 @@
 #include "train.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 namespace r2d {
@@ -39,7 +40,57 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
   m.out_mean = t.ds.out_mean;
   m.out_std = t.ds.out_std;
   m.deform_threshold = spec.data.threshold;
-  calibrate_model(&m, t.ds, recs, spec.calibration, logs, &t.calibration, progress);
+  std::vector<R2dGpOutputs> oof;
+  calibrate_model(&m, t.ds, recs, spec.calibration, logs, &t.calibration, progress, &oof);
+  if (!oof.empty()) {
+    // The residuals the rover will see: experienced minus the calibrated
+    // prediction for states held out of the fit.
+    R2dTte tte(m);
+    std::vector<std::array<double, kExperienceOutputs>> res(recs.size());
+    std::vector<uint8_t> ok(recs.size(), 0);
+    std::vector<StatePrediction> held_out(recs.size());
+    for (size_t k = 0; k < recs.size(); ++k) {
+      const int row = t.ds.record_row[k];
+      if (row < 0) continue;
+      const ExperienceRecord& r = recs[k];
+      R2dPrediction p;
+      for (int a = 0; a < kNumAngles; ++a) {
+        p.rigid[a] = r.rigid.gp.mean[a];
+        p.rigid_sd[a] = std::sqrt(r.rigid.gp.var[a] + m.rigid.params.kernel[a].noise_var);
+      }
+      tte.calibrate(oof[static_cast<size_t>(row)], false, &p);
+      for (int a = 0; a < kNumAngles; ++a) res[k][a] = r.experienced[a] - p.deform[a];
+      res[k][4] =
+          (deformation_label(r, spec.data.label, spec.data.threshold) ? 1.0 : 0.0) - p.p_deform;
+      ok[k] = 1;
+      StatePrediction& h = held_out[k];
+      h.valid = true;
+      for (int a = 0; a < kNumAngles; ++a) {
+        h.r2d[a] = p.deform[a];
+        h.r2d_sd[a] = p.deform_sd[a];
+      }
+      h.p_deform = p.p_deform;
+    }
+    m.experience = learn_experience_kernel(recs, res, ok, ExperienceLearnOptions{}, &t.experience);
+    t.experience_shares =
+        learn_experience_shares(recs, held_out, m.experience, spec.experience, spec.layer_side,
+                                spec.experience_horizon, spec.data.threshold);
+    m.experience.share = t.experience_shares.share;
+    m.has_experience = true;
+    char line[240];
+    std::snprintf(line, sizeof line,
+                  "[experience] kernel from %lld held-out residuals, %lld pairs: length %.2f m, "
+                  "heading %.2f; correlated share of the pooled variance %.2f",
+                  t.experience.samples, t.experience.pairs, m.experience.length_xy,
+                  m.experience.length_yaw, t.experience.correlated_share);
+    say(line);
+    const auto& sh = m.experience.share;
+    std::snprintf(line, sizeof line,
+                  "[experience] replayed on the training logs (%lld states conditioned): share "
+                  "kept roll %.2f, pitch %.2f, bogie L %.2f, bogie R %.2f, label %.2f",
+                  t.experience_shares.conditioned, sh[0], sh[1], sh[2], sh[3], sh[4]);
+    say(line);
+  }
   m.training.logs = logs;
   m.training.states = t.ds.states;
   m.training.unique_inputs = t.ds.unique;

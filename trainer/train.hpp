@@ -11,6 +11,7 @@
 #include "core/model/kin_gp_ve_file.hpp"
 #include "core/model/r2d_model.hpp"
 #include "dataset.hpp"
+#include "experience_learning.hpp"
 #include "fit.hpp"
 
 namespace r2d {
@@ -19,6 +20,11 @@ struct TrainSpec {
   R2dFitOptions fit;
   DatasetOptions data;
   CalibrationOptions calibration;
+  // The rover's experience layer (the configuration's), for the shares of
+  // the experience kernel: replayed on the training logs as onboard.
+  ExperienceSpec experience;
+  double layer_side = 12.8;         // m, the elevation grid's side
+  double experience_horizon = 1.0;  // m of path between experience and prediction
 };
 
 struct TrainedModel {
@@ -26,6 +32,8 @@ struct TrainedModel {
   R2dDataset ds;
   R2dFitReport fit;
   CalibrationReport calibration;
+  ExperienceLearnReport experience;
+  ExperienceShareReport experience_shares;
 };
 
 // recs: experienced states with Kin-GP-VE features (collected with `rigid`'s

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/experience/rover_experience.hpp"
 #include "core/file_output.hpp"
 #include "core/gp/pitc_evaluator.hpp"
 #include "core/model/kin_gp_ve_file.hpp"
@@ -38,7 +39,8 @@ const char* kUsage =
     "              --log LOG (repeatable) --config C --out MODEL_DIR [--force]\n"
     "              [--latent N] [--inducing M] [--opt-points K] [--opt-spacing S]\n"
     "              [--min-length L] [--restarts R]\n"
-    "              [--max-evals E] [--threads T] [--inputs paper|oracle] [--folds K]\n"
+    "              [--max-evals E] [--threads T] [--inputs paper|extended|oracle]\n"
+    "              [--folds K]\n"
     "              [--no-calibration] [--no-fallback]\n"
     "  eval        DEM-Kin, Kin-GP-VE and R2D-TTE against experience on a held-out log\n"
     "              --model MODEL_DIR --log LOG --config C\n"
@@ -55,9 +57,12 @@ const char* kUsage =
     "              [--block-seconds S] [--replicates B] [--exact-subset N] [--no-oracle]\n"
     "              [fit options: the reference row]\n"
     "              row keys: latent inducing opt-points opt-spacing min-length restarts\n"
-    "              max-evals folds inputs=paper|oracle scaling=robust|std\n"
+    "              max-evals folds inputs=paper|extended|oracle scaling=robust|std\n"
     "              calibration=on|off fallback=on|off label=paper|truth\n"
     "              linear=on|off objective=pitc|exact shrink=robust|pooled\n"
+    "              drop=NAME+NAME (inputs held constant: an ablation)\n"
+    "              rows always run: paper, extended, extended+experience@H for each\n"
+    "              horizon H, oracle (unless --no-oracle)\n"
     "  sweep       fit on --log for each N in --latent LIST and evaluate on --eval-log\n"
     "              --log LOG --eval-log LOG --config C --latent 1,2,3 [fit options]\n"
     "  report      eval tables, PNG figures and a Markdown summary for held-out logs;\n"
@@ -73,7 +78,8 @@ const char* kUsage =
     "                 (only to measure what freezing the tracks changes)\n"
     "  --quiet        no progress\n"
     "  fit defaults:  --latent 2 --inducing 64 --opt-points 3000 --restarts 3\n"
-    "                 --max-evals 120 --threads 2 --inputs paper --folds 3\n"
+    "                 --max-evals 120 --threads 2 --folds 3; --inputs: the config's\n"
+    "                 model.inputs (paper: the paper's; extended: + terrain descriptors)\n"
     "                 --opt-spacing 2 (s between the states the hyperparameters are\n"
     "                 fitted on) --min-length 0.3 (normalised input units)\n"
     "                 (--inputs oracle adds the simulator's truth under the wheels: a\n"
@@ -95,6 +101,7 @@ struct Args {
   unsigned seed = 1;
   bool force = false, quiet = false, freeze = true;
   r2d::R2dInputSet inputs = r2d::R2dInputSet::kPaper;
+  bool inputs_given = false;  // else the configuration's model.inputs
   int folds = 3;
   bool calibrate = true, fallback = true;
 };
@@ -200,7 +207,9 @@ Args parse(int argc, char** argv) {
       a.fit.seed = a.seed;
     } else if (o == "--inputs") {
       const std::string v = value();
-      if (!r2d::parse_r2d_input_set(v, &a.inputs)) usage_error("--inputs must be paper or oracle");
+      if (!r2d::parse_r2d_input_set(v, &a.inputs))
+        usage_error("--inputs must be paper, extended or oracle");
+      a.inputs_given = true;
     } else if (o == "--folds") {
       a.folds = std::atoi(value().c_str());
       if (a.folds < 2 || a.folds > 20) usage_error("--folds must be in 2..20");
@@ -343,10 +352,13 @@ Trained train(const r2d::Config& cfg, const Args& a, const r2d::R2dFitOptions& f
   r2d::TrainSpec spec;
   spec.fit = fo;
   spec.data.inputs = a.inputs;
+  if (!a.inputs_given) r2d::parse_r2d_input_set(cfg.model_inputs, &spec.data.inputs);
   spec.calibration.folds = a.folds;
   spec.calibration.calibrate = a.calibrate;
   spec.calibration.fallback = a.fallback;
   spec.calibration.threads = fo.threads;
+  spec.experience = r2d::experience_spec(cfg);
+  spec.layer_side = cfg.map.size_cells * cfg.map.resolution;
   t.t =
       r2d::train_r2d(recs, kf, spec, a.logs, a.quiet ? r2d::FitProgress{} : r2d::FitProgress(say));
   return t;
@@ -460,9 +472,14 @@ int cmd_study(const Args& a) {
   so.seed = a.seed;
   so.threads = a.fit.threads;
   so.stride = a.stride;
+  so.freeze_tracks = a.freeze;
   so.exact_subset = a.exact_subset;
   so.base.fit = a.fit;
-  so.base.data.inputs = a.inputs;
+  so.base.experience = so.experience = r2d::experience_spec(cfg);
+  so.base.layer_side = cfg.map.size_cells * cfg.map.resolution;
+  // The reference row is the paper's inputs; other input sets are rows.
+  so.base.data.inputs = r2d::R2dInputSet::kPaper;
+  if (a.inputs_given) usage_error("study: choose input sets with --row NAME:inputs=...");
   so.base.calibration.folds = a.folds;
   so.base.calibration.calibrate = a.calibrate;
   so.base.calibration.fallback = a.fallback;

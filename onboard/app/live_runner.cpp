@@ -60,6 +60,12 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     lcm_destroy(lcm);
     return 2;
   }
+  if (proc.experience() != nullptr && !opt.quiet)
+    std::fprintf(stderr, "r2d-onboard: experience: %zu bytes held (of the preallocated)\n",
+                 proc.experience()->bytes());
+  std::string note;
+  if (proc.experience() != nullptr) proc.experience()->restore(&note);
+  if (!note.empty()) std::fprintf(stderr, "r2d-onboard: experience: %s\n", note.c_str());
   Ctx ctx{lcm, &proc, &cfg};
   for (const std::string* ch :
        {&cfg.channels.depth, &cfg.channels.pose, &cfg.channels.chassis, &cfg.channels.query}) {
@@ -98,8 +104,12 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
   }
   publish_status(lcm, proc, cfg.channels.status, true);
   lcm_destroy(lcm);
-  if (!opt.quiet) std::fprintf(stderr, "r2d-onboard: stopped by signal\n");
-  return 0;
+  std::string err;
+  const bool saved = proc.experience() != nullptr && proc.experience()->save(&err);
+  if (!err.empty()) std::fprintf(stderr, "r2d-onboard: experience not saved: %s\n", err.c_str());
+  if (!opt.quiet)
+    std::fprintf(stderr, "r2d-onboard: stopped by signal%s\n", saved ? "; experience saved" : "");
+  return err.empty() ? 0 : 2;
 }
 
 }  // namespace r2d

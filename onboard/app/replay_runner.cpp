@@ -80,6 +80,13 @@ int run_replay(const Config& cfg, const ReplayOptions& opt) {
     lcm_eventlog_destroy(in);
     return 2;
   }
+  if (proc.experience() != nullptr && !opt.quiet)
+    std::fprintf(stderr, "r2d-onboard: experience: %zu bytes held (of the preallocated)\n",
+                 proc.experience()->bytes());
+  std::string note;
+  if (proc.experience() != nullptr) proc.experience()->restore(&note);
+  if (!note.empty() && !opt.quiet)
+    std::fprintf(stderr, "r2d-onboard: experience: %s\n", note.c_str());
   status_t final_status;
   ReplayResult res;
   try {
@@ -92,6 +99,11 @@ int run_replay(const Config& cfg, const ReplayOptions& opt) {
     return 2;
   }
   lcm_eventlog_destroy(in);
+  std::string err;
+  if (proc.experience() != nullptr && !proc.experience()->save(&err) && !err.empty()) {
+    std::fprintf(stderr, "r2d-onboard: experience not saved: %s\n", err.c_str());
+    return 2;
+  }
 
   if (!opt.quiet) {
     std::printf("r2d-onboard replay: %lld events from %s (%lld on other channels) -> %s\n",

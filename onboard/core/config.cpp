@@ -209,6 +209,17 @@ Config load_config(const std::string& path) {
            "region (ahead + half its side + 0.5 m margin) does not fit in the map");
 
   c.model_path = r.text("model.path", true);
+  c.model_inputs = r.text("model.inputs", false);
+  if (c.model_inputs != "paper" && c.model_inputs != "extended")
+    r.fail("model.inputs", "must be paper or extended");
+  ExperienceConfig& e = c.experience;
+  e.enabled = r.integer("experience.enabled", 0, 1) != 0;
+  e.site = r.number("experience.site", 0.01, 2.0);
+  e.sectors = r.integer("experience.sectors", 1, 64);
+  e.neighbours = r.integer("experience.neighbours", 1, 64);
+  e.spacing = r.number("experience.spacing", 0.0, 10.0);
+  e.world_frame = r.text("experience.world_frame", false);
+  e.path = r.text("experience.path", true);
   return c;
 }
 

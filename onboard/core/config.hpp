@@ -79,6 +79,17 @@ struct TraversabilityConfig {
       reuse_tolerance;  // R2D-TTE inputs moved less than this (in input std) keep their correction
 };
 
+// The rover's own experience (core/experience).
+struct ExperienceConfig {
+  bool enabled;             // take in and use it (needs a model with an experience kernel)
+  double site;              // m, edge of a site's cell
+  int sectors;              // heading sectors per cell
+  int neighbours;           // sites a prediction rests on, at most
+  double spacing;           // m of travel between states taken in
+  std::string world_frame;  // tag of the frame poses are in: saved experience must match
+  std::string path;         // saved at shutdown and loaded at start-up; "" = kept in memory only
+};
+
 struct Config {
   std::string source;  // file it was read from
   RoverGeometry rover;
@@ -89,6 +100,11 @@ struct Config {
   OnboardConfig onboard;
   TraversabilityConfig traversability;
   std::string model_path;
+  // The inputs a model trained for this configuration takes: "paper" (the
+  // paper's) or "extended" (plus the terrain descriptors); a model with
+  // others is refused onboard.
+  std::string model_inputs;
+  ExperienceConfig experience;
 
   // Largest raw depth payload the onboard process accepts, in bytes.
   int64_t max_depth_bytes() const {

@@ -15,6 +15,14 @@ bool r2d_features(const RigidFeatures& rf, double* x) {
   return true;
 }
 
+bool onboard_features(const RigidFeatures& rf, R2dInputSet set, double* x) {
+  if (!r2d_features(rf, x)) return false;
+  if (set == R2dInputSet::kPaper) return true;
+  if (set != R2dInputSet::kExtended || !rf.terrain_valid) return false;
+  for (int k = 0; k < kTerrainDescriptors; ++k) x[kR2dPaperInputs + k] = rf.terrain[k];
+  return true;
+}
+
 R2dTte::R2dTte(const R2dModel& m) : m_(m), ev_(m.posterior) {
   if (m_.input_count() != ev_.inputs() || m_.input_count() > kR2dMaxInputs)
     throw std::invalid_argument("R2dTte: the model's input scaling and posterior disagree");
@@ -31,8 +39,8 @@ void R2dTte::rigid_part(const RigidFeatures& rf, R2dPrediction* out) const {
 }
 
 void R2dTte::predict(const RigidFeatures& rf, bool with_var, R2dPrediction* out) {
-  double x[kR2dPaperInputs];
-  out->valid = r2d_input_set_onboard(m_.inputs) && r2d_features(rf, x);
+  double x[kR2dMaxOnboardInputs];
+  out->valid = r2d_input_set_onboard(m_.inputs) && onboard_features(rf, m_.inputs, x);
   if (!out->valid) {
     rigid_part(rf, out);
     out->deform = out->rigid;

@@ -15,6 +15,7 @@
 
 #include "core/gp/pitc_evaluator.hpp"
 #include "core/kinematics/rigid_predictor.hpp"
+#include "core/kinematics/terrain_descriptors.hpp"
 #include "core/model/r2d_model.hpp"
 
 namespace r2d {
@@ -41,6 +42,11 @@ struct R2dGpOutputs {
 // The paper's inputs of a state (kR2dPaperInputs, in the order the input
 // set names them); false without them.
 bool r2d_features(const RigidFeatures& rf, double* x);
+// The inputs of an input set the onboard process can compute (paper,
+// extended) from a state's rigid features; false without them.
+bool onboard_features(const RigidFeatures& rf, R2dInputSet set, double* x);
+// The most inputs an onboard input set has.
+constexpr int kR2dMaxOnboardInputs = kR2dPaperInputs + kTerrainDescriptors;
 
 class R2dTte {
  public:

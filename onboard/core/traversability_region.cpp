@@ -19,6 +19,7 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       pub_n_(n_ / stride_),
       pub_b_(bins_ / stride_h_),
       kin_(cfg.rover, cfg.map.resolution),
+      descriptors_(cfg.rover, cfg.map.resolution),
       gp_(gp, cfg.map.resolution, cfg.heading_bins),
       gp_params_(gp) {
   if (model) {
@@ -28,9 +29,14 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
     // One unit of the GP's input at the centre of the training range, in the
     // input's own units (squashed inputs change less per unit further out,
     // so this is the strictest).
-    for (int d = 0; d < kR2dPaperInputs; ++d) {
+    inputs_ = model->input_count();
+    for (int d = 0; d < inputs_; ++d) {
       const R2dInputScaling& c = model->scaling[d];
       reuse_tol_[d] = static_cast<float>(cfg.traversability.reuse_tolerance * c.scale * c.sd);
+    }
+    if (model->inputs == R2dInputSet::kExtended) {
+      terrain_.resize(static_cast<size_t>(pub_n_) * pub_n_);
+      terrain_ok_.resize(terrain_.size());
     }
   }
   const size_t layer = static_cast<size_t>(n_) * n_, all = layer * bins_;
@@ -48,6 +54,8 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   key_gy_.assign(pub, INT64_MIN);
   feat_.assign(pub, {});
   corr_.assign(pub, {});
+  off_sd_.assign(pub, {});
+  off_p_.assign(pub, 0.f);
   feat_ok_.assign(pub, 0);
   rigid_perf_.name = "rigid";
   r2d_perf_.name = "r2d";
@@ -59,6 +67,8 @@ size_t TraversabilityRegion::bytes() const {
     b += (dem_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
   b += est_.size() *
        (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) + sizeof(corr_[0]) + 1);
+  b += terrain_.size() * (sizeof(terrain_[0]) + 1);
+  b += off_sd_.size() * sizeof(off_sd_[0]) + off_p_.size() * sizeof(float);
   return b + gp_.bytes() + (tte_ ? tte_->bytes() : 0);
 }
 
@@ -80,7 +90,9 @@ const NodeEstimate& TraversabilityRegion::at(int h, int r, int c) const {
 }
 
 bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
-                                   int64_t utime, bool stale, const std::atomic<bool>* abort) {
+                                   int64_t utime, bool stale, const std::atomic<bool>* abort,
+                                   ExperienceMemory* experience) {
+  experience_ = experience;
   auto stop = [&] {
     if (abort && abort->load(std::memory_order_relaxed)) {
       refreshed_ = false;
@@ -132,6 +144,17 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
   }
   {
     ScopedTimer t(r2d_perf_);
+    // The terrain descriptors, where the model takes them: one per
+    // published cell, whatever the heading.
+    for (int r = 0; r < pub_n_ && !terrain_.empty(); ++r)
+      for (int c = 0; c < pub_n_; ++c) {
+        const size_t i = static_cast<size_t>(r) * pub_n_ + c;
+        terrain_ok_[i] =
+            descriptors_.at_cell(grid, gx0_ + static_cast<int64_t>(c) * stride_,
+                                 gy0_ + static_cast<int64_t>(r) * stride_, terrain_[i].data())
+                ? 1
+                : 0;
+      }
     for (int hb = 0; hb < pub_b_; ++hb) {
       if (stop()) return false;
       for (int r = 0; r < pub_n_; ++r) {
@@ -148,6 +171,7 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
         }
       }
     }
+    if (experience_ != nullptr && tte_ != nullptr) condition_on_experience();
   }
   utime_ = utime;
   refreshed_ = true;
@@ -186,8 +210,13 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
     e.rigid[a] = static_cast<float>(rf.gp.mean[a]);
     e.rigid_sd[a] = static_cast<float>(std::sqrt(rf.gp.var[a] + gp_params_.kernel[a].noise_var));
   }
-  std::array<double, kR2dPaperInputs> x{};
-  const bool have = tte_ && r2d_features(rf, x.data());
+  if (!terrain_.empty()) {
+    const size_t i = static_cast<size_t>(r / stride_) * pub_n_ + static_cast<size_t>(c / stride_);
+    rf.terrain_valid = terrain_ok_[i] != 0;
+    rf.terrain = terrain_[i];
+  }
+  std::array<double, kR2dMaxOnboardInputs> x{};
+  const bool have = tte_ && onboard_features(rf, tte_->model().inputs, x.data());
   if (!have) {
     e.deform = e.rigid;
     e.deform_sd = e.rigid_sd;
@@ -199,29 +228,68 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
   // Re-evaluate only where the inputs moved by more than the tolerance since
   // the last evaluation (new depth mostly refines heights a little); a reused
   // node keeps its correction, σ and P(deform) on top of the fresh rigid mean.
-  std::array<float, kR2dPaperInputs> xf;
+  std::array<float, kR2dMaxOnboardInputs> xf{};
   bool same = feat_ok_[s] == 1;
-  for (int d = 0; d < kR2dPaperInputs; ++d) {
+  for (int d = 0; d < inputs_; ++d) {
     xf[d] = static_cast<float>(x[d]);
     same &= std::fabs(xf[d] - feat_[s][d]) <= std::max(reuse_tol_[d], 1e-5f);
   }
   if (same) {
-    for (int a = 0; a < kNumAngles; ++a) e.deform[a] = e.rigid[a] + corr_[s][a];
     ++stats_.r2d_reused;
   } else {
     R2dPrediction p;
     tte_->predict(rf, true, &p);
     for (int a = 0; a < kNumAngles; ++a) {
-      e.deform[a] = static_cast<float>(p.deform[a]);
-      e.deform_sd[a] = static_cast<float>(p.deform_sd[a]);
       corr_[s][a] = static_cast<float>(p.deform[a] - p.rigid[a]);
+      off_sd_[s][a] = static_cast<float>(p.deform_sd[a]);
     }
-    e.p_deform = static_cast<float>(p.p_deform);
+    off_p_[s] = static_cast<float>(p.p_deform);
     feat_[s] = xf;
     feat_ok_[s] = 1;
     ++stats_.r2d_evaluated;
   }
+  // The offline estimate on the fresh rigid mean (experience comes after,
+  // in condition_on_experience()).
+  for (int a = 0; a < kNumAngles; ++a) {
+    e.deform[a] = e.rigid[a] + corr_[s][a];
+    e.deform_sd[a] = off_sd_[s][a];
+  }
+  e.p_deform = off_p_[s];
   e.status = stale ? kNodeStale : kNodeOk;
+}
+
+void TraversabilityRegion::condition_on_experience() {
+  // What the rover's own experience near each node says (it changes between
+  // refreshes even where the inputs did not). Cell by cell, every heading
+  // in a row: the memory keeps a cell and sector's neighbourhood for the
+  // next heading there.
+  for (int r = 0; r < pub_n_; ++r) {
+    for (int c = 0; c < pub_n_; ++c) {
+      const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
+                    gy = gy0_ + static_cast<int64_t>(r) * stride_;
+      const double x = (static_cast<double>(gx) + 0.5) * res_;
+      const double y = (static_cast<double>(gy) + 0.5) * res_;
+      for (int hb = 0; hb < pub_b_; ++hb) {
+        const size_t s = slot(hb, gx, gy);
+        if (feat_ok_[s] != 1) continue;  // unknown or rigid only: no offline estimate
+        NodeEstimate& e = est_[s];
+        ExperienceCorrection ec;
+        if (!experience_->condition(x, y, hb * stride_h_ * 2.0 * M_PI / bins_, &ec)) continue;
+        double mean[kNumAngles], sd[kNumAngles], pd = e.p_deform;
+        for (int a = 0; a < kNumAngles; ++a) {
+          mean[a] = e.deform[a];
+          sd[a] = e.deform_sd[a];
+        }
+        apply_experience(ec, mean, sd, &pd);
+        for (int a = 0; a < kNumAngles; ++a) {
+          e.deform[a] = static_cast<float>(mean[a]);
+          e.deform_sd[a] = static_cast<float>(sd[a]);
+        }
+        e.p_deform = static_cast<float>(pd);
+        ++stats_.conditioned;
+      }
+    }
+  }
 }
 
 bool TraversabilityRegion::lookup(double x, double y, double yaw, NodeEstimate* out) const {

@@ -16,8 +16,10 @@
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/experience/experience_memory.hpp"
 #include "core/kinematics/dem_kin.hpp"
 #include "core/kinematics/kin_gp_ve.hpp"
+#include "core/kinematics/terrain_descriptors.hpp"
 #include "core/mapping/elevation_grid.hpp"
 #include "core/perf_counter.hpp"
 #include "core/r2d_tte.hpp"
@@ -34,6 +36,13 @@ struct NodeEstimate {
 
 struct RegionStats {
   long long r2d_evaluated = 0, r2d_reused = 0, gp_full = 0, gp_partial = 0, gp_none = 0;
+  long long conditioned = 0;  // R2D-TTE nodes the rover's experience moved
+  // Of the R2D-TTE nodes, the share experience conditioned.
+  float conditioned_share() const {
+    const long long n = r2d_evaluated + r2d_reused;
+    return n > 0 ? static_cast<float>(static_cast<double>(conditioned) / static_cast<double>(n))
+                 : 0.f;
+  }
 };
 
 class TraversabilityRegion {
@@ -45,8 +54,10 @@ class TraversabilityRegion {
   // the grid. stale: the pose it rests on is older than allowed.
   // abort (optional): checked between layers; returns false if it stopped
   // early (the region is then not valid until the next full refresh).
+  // experience (optional): the rover's own, conditioning every R2D-TTE node
+  // with sites near it.
   bool refresh(const ElevationGrid& grid, double x, double y, double yaw, int64_t utime, bool stale,
-               const std::atomic<bool>* abort = nullptr);
+               const std::atomic<bool>* abort = nullptr, ExperienceMemory* experience = nullptr);
 
   bool valid() const { return refreshed_; }
   int64_t utime() const { return utime_; }
@@ -76,11 +87,13 @@ class TraversabilityRegion {
   // Storage slot of a published node by its global cell (circular).
   size_t slot(int hb, int64_t gx, int64_t gy) const;
   void estimate_node(int b, int r, int c, size_t s, bool stale);
+  void condition_on_experience();
 
   const Config& cfg_;
   double res_;
   int n_, bins_, stride_, stride_h_, pub_n_, pub_b_;
   DemKin kin_;
+  TerrainDescriptors descriptors_;
   KinGpVe gp_;
   KinGpVeParams gp_params_;
   std::unique_ptr<R2dTte> tte_;
@@ -91,13 +104,21 @@ class TraversabilityRegion {
   // Published nodes, stored by global cell: what each was computed for and from.
   std::vector<NodeEstimate> est_;
   std::vector<int64_t> key_gx_, key_gy_;
-  std::vector<std::array<float, kR2dPaperInputs>> feat_;
+  std::vector<std::array<float, kR2dMaxOnboardInputs>> feat_;
   // R2D-TTE's correction to the rigid mean, kept so that a reused node
   // still follows a fresh Kin-GP-VE.
   std::vector<std::array<float, kNumAngles>> corr_;
+  // ... and its offline sigma and P(deform), before any experience.
+  std::vector<std::array<float, kNumAngles>> off_sd_;
+  std::vector<float> off_p_;
+  ExperienceMemory* experience_ = nullptr;  // during a refresh
   std::vector<uint8_t> feat_ok_;
-  std::array<float, kR2dPaperInputs> reuse_tol_{};  // per input, in its own units
-  int64_t gx0_ = 0, gy0_ = 0;                       // the region's first cell
+  // Terrain descriptors per published cell (extended models only).
+  std::vector<std::array<double, kTerrainDescriptors>> terrain_;
+  std::vector<uint8_t> terrain_ok_;
+  std::array<float, kR2dMaxOnboardInputs> reuse_tol_{};  // per input, in its own units
+  int inputs_ = 0;                                       // the model's input count
+  int64_t gx0_ = 0, gy0_ = 0;                            // the region's first cell
   int64_t utime_ = 0;
   bool refreshed_ = false;
   RegionStats stats_;

@@ -1,9 +1,5 @@
 #include "onboard_process.hpp"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -21,8 +17,8 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
                                   cfg.max_depth_bytes(), cfg.max_time_jump_us()}),
       rejects_(log),
       mapper_(cfg),
+      experience_(RoverExperience::create(cfg, model, mode == status_t::MODE_LIVE)),
       front_(std::make_unique<TraversabilityService>(cfg, model)),
-      snapshot_(cfg.map.resolution, mode == status_t::MODE_LIVE ? cfg.map.size_cells : 1),
       status_period_us_(static_cast<int64_t>(std::llround(cfg.onboard.status_period * 1e6))) {
   const std::string* names[kNumInputChannels] = {&cfg.channels.depth, &cfg.channels.pose,
                                                  &cfg.channels.chassis, &cfg.channels.query};
@@ -37,6 +33,10 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
   // Everything status_t will ever hold is sized here, once.
   status_.mode = mode;
   status_.model_id = front_->model_id();
+  status_.experience_states = 0;
+  status_.experience_sites = 0;
+  status_.experience_age = 0.f;
+  status_.experience_conditioned = 0.f;
   status_.nchannels = kNumInputChannels;
   status_.channels.resize(kNumInputChannels);
   for (int c = 0; c < kNumInputChannels; ++c) {
@@ -67,19 +67,15 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
     map_period_us_ = static_cast<int64_t>(std::llround(1e6 / cfg.map.publish_rate));
   }
   status_buf_.resize(static_cast<size_t>(status_.getEncodedSize()));
-  if (mode == status_t::MODE_LIVE) {
-    back_ = std::make_unique<TraversabilityService>(cfg, model);
-    sem_init(&wake_, 0, 0);
-    worker_ = std::thread([this] { worker_loop(); });  // at start-up, not on the first refresh
-  }
+  // At start-up, not on the first refresh.
+  if (mode == status_t::MODE_LIVE) worker_ = std::make_unique<RefreshWorker>(cfg, model);
   status_.heap_bytes = static_cast<int64_t>(preallocated_bytes());
 }
 
 size_t OnboardProcess::preallocated_bytes() const {
   return decoder_.reserved_bytes() + status_buf_.capacity() + sizeof(*this) + mapper_.bytes() +
-         front_->bytes() +
-         (back_ ? back_->bytes() + ElevationGrid::bytes_for(snapshot_.size()) : 0) +
-         pending_bytes_.capacity() + map_buf_.capacity() +
+         front_->bytes() + (worker_ ? worker_->bytes() : 0) + pending_bytes_.capacity() +
+         map_buf_.capacity() + (experience_ ? experience_->bytes() : 0) +
          map_msg_.height.capacity() * (2 * sizeof(float) + sizeof(int16_t));
 }
 
@@ -154,30 +150,6 @@ int OnboardProcess::channel_index(const char* channel) const {
   return -1;
 }
 
-OnboardProcess::~OnboardProcess() {
-  if (worker_.joinable()) {
-    abort_.store(true);  // a refresh in progress stops at its next layer
-    quit_.store(true);
-    sem_post(&wake_);
-    worker_.join();
-    sem_destroy(&wake_);
-  }
-}
-
-void OnboardProcess::worker_loop() {
-  // Below the inputs: a busy machine delays the map rather than drops
-  // messages (nice 19 still gets a share, unlike SCHED_IDLE).
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
-  while (true) {
-    while (sem_wait(&wake_) != 0) {  // EINTR: a signal, wait again
-    }
-    if (quit_.load()) return;
-    if (job_state_.load(std::memory_order_acquire) != kQueued) continue;
-    job_out_ = back_->refresh(snapshot_, job_pose_, job_now_, job_stale_, &abort_);
-    job_state_.store(kDone, std::memory_order_release);
-  }
-}
-
 bool OnboardProcess::pose_stale(int64_t now_utime) const {
   return static_cast<double>(now_utime - last_pose_rx_utime_) * 1e-6 >
          cfg_.traversability.max_pose_age;
@@ -185,7 +157,7 @@ bool OnboardProcess::pose_stale(int64_t now_utime) const {
 
 bool OnboardProcess::traversability_due(int64_t now_utime) const {
   if (frames_fused_ == 0 || !front_->due(now_utime)) return false;
-  return mode_ != status_t::MODE_LIVE || job_state_.load(std::memory_order_acquire) == kIdle;
+  return !worker_ || worker_->idle();
 }
 
 void OnboardProcess::note_refresh() {
@@ -195,31 +167,24 @@ void OnboardProcess::note_refresh() {
 
 EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
   const EncodedBytes b =
-      front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime));
+      front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime), nullptr,
+                      experience_ ? &experience_->memory() : nullptr);
   note_refresh();
   return EncodedMessage{b.data, b.size};
 }
 
 void OnboardProcess::start_traversability(int64_t now_utime) {
-  if (job_state_.load(std::memory_order_acquire) != kIdle) return;
-  // Idle: the worker touches neither snapshot_ nor back_ until it is woken.
-  snapshot_ = mapper_.grid();  // same size: the vectors reuse their storage
-  job_pose_ = last_pose_;
-  job_now_ = now_utime;
-  job_stale_ = pose_stale(now_utime);
-  job_state_.store(kQueued, std::memory_order_release);
+  if (!worker_ || !worker_->idle()) return;
+  worker_->start(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime),
+                 experience_ ? experience_->snapshot() : nullptr);
   front_->schedule_next(now_utime);  // the front keeps the clock
-  sem_post(&wake_);
 }
 
 bool OnboardProcess::traversability_ready(EncodedMessage* out) {
-  if (job_state_.load(std::memory_order_acquire) != kDone) return false;
-  back_->schedule_from(*front_);
-  std::swap(front_, back_);
+  EncodedBytes b{nullptr, 0};
+  if (!worker_ || !worker_->finish(&front_, &b)) return false;
   note_refresh();
-  *out = EncodedMessage{job_out_.data, job_out_.size};
-  // The published bytes live in front_ now; back_ is free for the next job.
-  job_state_.store(kIdle, std::memory_order_release);
+  *out = EncodedMessage{b.data, b.size};
   return true;
 }
 
@@ -252,7 +217,9 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len, i
   if (ch == kPoseChannel) {
     last_pose_rx_utime_ = now_utime > 0 ? now_utime : last_pose_.utime;
     on_pose(last_pose_);
+    if (experience_) experience_->on_pose(last_pose_, mapper_.grid());
   }
+  if (ch == kChassisChannel && experience_) experience_->on_chassis(last_chassis_, mapper_.grid());
   return true;
 }
 
@@ -270,10 +237,7 @@ Reason OnboardProcess::ingest(int ch, const void* data, size_t len) {
       return validate(ch, decoder_.decode_depth(data, len, &last_depth_), last_depth_);
     case kPoseChannel:
       return validate(ch, decoder_.decode_pose(data, len, &last_pose_), last_pose_);
-    default: {
-      ChassisSample c;
-      return validate(ch, decoder_.decode_chassis(data, len, &c), c);
-    }
+    default: return validate(ch, decoder_.decode_chassis(data, len, &last_chassis_), last_chassis_);
   }
 }
 
@@ -303,6 +267,13 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.frames_superseded = frames_superseded_;
   status_.frames_bad_image = frames_bad_image_;
   status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
+  if (experience_) {
+    const ExperienceReport e = experience_->report(last_pose_utime_);
+    status_.experience_states = e.states;
+    status_.experience_sites = e.sites;
+    status_.experience_age = e.age;
+    status_.experience_conditioned = front_->region().last_stats().conditioned_share();
+  }
   for (PerfCounter* c : stage) c->reset_interval();
   rejects_.close_interval();
 

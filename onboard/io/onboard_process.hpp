@@ -4,22 +4,20 @@
 // what is tested in-process is what runs on the rover.
 #pragma once
 
-#include <semaphore.h>
-
 #include <array>
-#include <atomic>
 #include <cstdio>
 #include <memory>
 #include <r2d/elevation_map_t.hpp>
 #include <r2d/status_t.hpp>
-#include <thread>
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/experience/rover_experience.hpp"
 #include "core/input_validator.hpp"
 #include "core/mapping/elevation_mapper.hpp"
 #include "core/perf_counter.hpp"
 #include "core/reject_log.hpp"
+#include "io/refresh_worker.hpp"
 #include "io/traversability_service.hpp"
 #include "message_decoder.hpp"
 
@@ -70,7 +68,6 @@ class OnboardProcess {
   void start_traversability(int64_t now_utime);             // live mode
   bool traversability_ready(EncodedMessage* out);           // live mode
   const TraversabilityService& traversability() const { return *front_; }
-  ~OnboardProcess();
 
   bool status_due(int64_t now_utime) const { return now_utime >= next_status_utime_; }
   // Encodes a report for time now and schedules the next one.
@@ -87,6 +84,11 @@ class OnboardProcess {
   int64_t frames_fused() const { return frames_fused_; }
   int64_t frames_no_pose() const { return frames_no_pose_; }
   int64_t frames_superseded() const { return frames_superseded_; }
+
+  // The rover's own experience, when the model has its kernel and
+  // experience.enabled (else null): the runners restore it at start-up and
+  // save it at shutdown.
+  RoverExperience* experience() { return experience_.get(); }
 
   const ChannelCounters& counters(InputChannel c) const { return counters_[c]; }
   const PerfCounter& ingest_perf() const { return ingest_perf_; }
@@ -119,25 +121,14 @@ class OnboardProcess {
   }
   DepthFrameView last_depth_{};  // the message being handled, once decoded
   PoseSample last_pose_{};
+  ChassisSample last_chassis_{};
   ElevationMapper mapper_;
-  // front_ answers queries and reports; back_ (live mode) is refreshed by
-  // the worker from snapshot_.
-  std::unique_ptr<TraversabilityService> front_, back_;
-  ElevationGrid snapshot_;
-  // The hand-off to the worker uses no lock the input path could wait on:
-  // a nice-19 worker preempted while holding a mutex would stall the
-  // inputs (priority inversion). The state says who owns back_/snapshot_.
-  enum JobState : int { kIdle, kQueued, kDone };
-  void worker_loop();
-  std::thread worker_;
-  sem_t wake_;
-  std::atomic<int> job_state_{kIdle};
-  std::atomic<bool> quit_{false}, abort_{false};
+  std::unique_ptr<RoverExperience> experience_;
+  // front_ answers queries and reports; live, the worker refreshes its own
+  // service and swaps it in.
+  std::unique_ptr<TraversabilityService> front_;
+  std::unique_ptr<RefreshWorker> worker_;
   bool pose_stale(int64_t now_utime) const;
-  PoseSample job_pose_{};
-  bool job_stale_ = false;
-  int64_t job_now_ = 0;
-  EncodedBytes job_out_{nullptr, 0};
   bool reply_pending_ = false;
   // A frame that arrived before the pose that follows it in time waits in
   // this one slot; a newer frame replaces it (counted as superseded).

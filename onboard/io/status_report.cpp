@@ -41,6 +41,13 @@ void print_status_table(const status_t& s, std::FILE* out) {
                static_cast<long long>(s.frames_superseded),
                static_cast<long long>(s.frames_bad_image),
                static_cast<long long>(s.map_cells_known));
+  if (s.experience_states > 0 || s.experience_sites > 0)
+    std::fprintf(out,
+                 "experience: %lld states taken in, %d sites held, oldest %.0f s; %.0f %% of the "
+                 "latest map's nodes conditioned\n",
+                 static_cast<long long>(s.experience_states), s.experience_sites,
+                 static_cast<double>(s.experience_age),
+                 100.0 * static_cast<double>(s.experience_conditioned));
   std::fprintf(out, "preallocated %lld bytes, queue drops %lld%s\n",
                static_cast<long long>(s.heap_bytes), static_cast<long long>(s.queue_dropped),
                s.shutting_down ? ", final report" : "");

@@ -93,11 +93,12 @@ size_t TraversabilityService::bytes() const {
 }
 
 EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const PoseSample& pose,
-                                            int64_t now, bool stale,
-                                            const std::atomic<bool>* abort) {
+                                            int64_t now, bool stale, const std::atomic<bool>* abort,
+                                            ExperienceMemory* experience) {
   const Attitude att = attitude_from_quaternion(pose.orientation[0], pose.orientation[1],
                                                 pose.orientation[2], pose.orientation[3]);
-  if (!region_.refresh(grid, pose.position[0], pose.position[1], att.yaw, pose.utime, stale, abort))
+  if (!region_.refresh(grid, pose.position[0], pose.position[1], att.yaw, pose.utime, stale, abort,
+                       experience))
     return {map_buf_.data(), 0};
   map_.utime = pose.utime;
   map_.stale = stale ? 1 : 0;

@@ -41,8 +41,10 @@ class TraversabilityService {
   // stale: the pose is older than traversability.max_pose_age (judged by the
   // caller on its receive clock). abort (optional): set from another thread
   // to stop early (nothing encoded).
+  // experience (optional): conditions the nodes (TraversabilityRegion).
   EncodedBytes refresh(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
-                       bool stale, const std::atomic<bool>* abort = nullptr);
+                       bool stale, const std::atomic<bool>* abort = nullptr,
+                       ExperienceMemory* experience = nullptr);
 
   // Decodes and answers a query. Returns the verdict to count (kAccepted
   // for an answered query); *reply is set whenever there is a reply to send

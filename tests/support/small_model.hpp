@@ -13,8 +13,18 @@
 namespace r2d::test {
 
 // inducing: m (the benchmark asks for the trained models' 64).
+// The experience kernel a small model carries when asked for one.
+inline ExperienceKernel small_experience_kernel() {
+  ExperienceKernel k;
+  k.length_xy = 0.3;
+  k.length_yaw = 1.0;
+  k.signal_var = {2e-4, 3e-4, 1e-3, 1e-3, 0.02};
+  k.noise_var = {3e-4, 3e-4, 5e-4, 5e-4, 0.05};
+  return k;
+}
+
 inline R2dModel small_model(unsigned seed, const Config& cfg, int inducing = 12,
-                            R2dInputSet set = R2dInputSet::kPaper) {
+                            R2dInputSet set = R2dInputSet::kPaper, bool experience = false) {
   const int D = r2d_input_count(set);
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0, 1);
@@ -58,6 +68,8 @@ inline R2dModel small_model(unsigned seed, const Config& cfg, int inducing = 12,
                            {0, 0.004, 0.08, 0.3, 0.001},
                            {0, 0.004, 0.08, 0.3, 0.001}};
   m.rigid.config_hash = model_relevant_hash(cfg);
+  m.has_experience = experience;
+  if (experience) m.experience = small_experience_kernel();
   m.training.logs = {"train.log"};
   m.training.states = 123;
   return m;

@@ -9,10 +9,14 @@
 #include <lcm/eventlog.h>
 #include <unistd.h>
 
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <r2d/pose_query_t.hpp>
 #include <vector>
 
+#include "core/experience/experience_memory.hpp"
+#include "core/experience/experience_recorder.hpp"
 #include "core/kinematics/rigid_predictor.hpp"
 #include "core/r2d_tte.hpp"
 #include "io/onboard_process.hpp"
@@ -33,6 +37,16 @@ struct Fixture {
   r2d::ElevationGrid grid = r2d::test::fractal_terrain(cfg());
   r2d::ElevationGrid refined = r2d::test::fractal_terrain(cfg(), 0.0603);  // as after new depth
   r2d::R2dModel model = r2d::test::small_model(1, cfg(), 64);              // m as trained, R = 2
+  // The same with an experience kernel: the process also takes in and
+  // conditions on the rover's own experience.
+  // Its kernel's reach as r2d-train learns it on the train preset (0.16 m,
+  // 0.66 rad; README, issue 12 study).
+  r2d::R2dModel with_experience = [] {
+    r2d::R2dModel m = r2d::test::small_model(1, cfg(), 64, r2d::R2dInputSet::kPaper, true);
+    m.experience.length_xy = 0.16;
+    m.experience.length_yaw = 0.66;
+    return m;
+  }();
   std::vector<r2d::query_pose_t> poses;
   std::vector<uint8_t> query;
   Fixture() {
@@ -104,6 +118,71 @@ void BM_RegionRefreshAfterSmallMapChange(benchmark::State& state) {
 }
 void BM_RegionRefreshFromScratch(benchmark::State& state) { refresh_after_change(state, 0.0); }
 
+// The region refreshed from scratch with every node conditioned on the
+// rover's experience: sites on every sector of every cell of a 4 m x 4 m
+// patch ahead (more than a day's driving there would leave), so each node
+// has its full neighbourhood. Side by side with the same refresh without.
+void refresh_with_experience(benchmark::State& state, bool experience) {
+  r2d::Config c = cfg();
+  c.traversability.reuse_tolerance = 0.0;
+  r2d::TraversabilityService s(c, &fx().with_experience);
+  r2d::ExperienceMemory mem(fx().with_experience.experience, r2d::experience_spec(c),
+                            c.map.size_cells * c.map.resolution);
+  mem.recenter(0, 0);
+  std::array<double, r2d::kExperienceOutputs> r{0.01, -0.01, 0.02, -0.02, 0.1};
+  int64_t t = 0;
+  for (double y = -2.0; y < 2.0; y += 0.05)
+    for (double x = 0.0; x < 4.0; x += 0.05)
+      for (int k = 0; k < 8; ++k) mem.add(x, y, k * M_PI / 4, ++t, r);
+  int n = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(s.refresh((n++ % 2) ? fx().refined : fx().grid, pose_at(0), 1, false,
+                                       nullptr, experience ? &mem : nullptr)
+                                 .size);
+  }
+  state.counters["nodes"] = static_cast<double>(s.region().last_stats().r2d_evaluated +
+                                                s.region().last_stats().r2d_reused);
+  state.counters["conditioned"] = static_cast<double>(s.region().last_stats().conditioned);
+  state.counters["sites"] = static_cast<double>(mem.stats().sites);
+  state.counters["memory_bytes"] = static_cast<double>(mem.bytes());
+}
+void BM_RegionRefreshFromScratchExperienceEverywhere(benchmark::State& state) {
+  refresh_with_experience(state, true);
+}
+void BM_RegionRefreshFromScratchNoExperience(benchmark::State& state) {
+  refresh_with_experience(state, false);
+}
+
+// The rover taking in its experience at 50 Hz poses and encoders: 10 s of
+// driving at 0.2 m/s over the fractal terrain (each pose the memory takes
+// is predicted from the map and its residual stored). Time per iteration
+// is per simulated 10 s, to set against BM_OnboardPipeline10sRefresh1Hz.
+void BM_ExperienceTakingIn10sAt50Hz(benchmark::State& state) {
+  r2d::ExperienceRecorder rec(cfg(), fx().with_experience, r2d::experience_spec(cfg()));
+  int64_t lap = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < 500; ++i) {
+      const int64_t t = (lap * 500 + i) * 20'000 + 1;
+      // Back and forth along a 2 m lane, with a slow weave.
+      const double s = 0.004 * i;
+      r2d::PoseSample p = pose_at(lap % 2 ? 2.0 - s : s);
+      p.utime = t;
+      p.position[1] = -0.3 + 0.2 * std::sin(0.5 * s + 0.3 * static_cast<double>(lap));
+      const double yaw = lap % 2 ? M_PI : 0.0;
+      p.orientation[0] = std::cos(0.5 * yaw);
+      p.orientation[3] = std::sin(0.5 * yaw);
+      r2d::ChassisSample c{t, 0.01, -0.01, 0.0, 7};
+      rec.on_pose(p, fx().grid);
+      rec.on_chassis(c, fx().grid);
+    }
+    ++lap;
+  }
+  state.counters["taken_in"] = static_cast<double>(rec.stats().taken_in);
+  state.counters["paired"] = static_cast<double>(rec.stats().paired);
+  state.counters["sites"] = static_cast<double>(rec.memory().stats().sites);
+  state.counters["bytes"] = static_cast<double>(rec.bytes());
+}
+
 // 10 cm further each time, back and forth over 1 m: as when driving.
 void BM_RegionRefreshMoving10cm(benchmark::State& state) {
   r2d::TraversabilityService s(cfg(), &fx().model);
@@ -147,11 +226,12 @@ struct InputStream {
   }
 };
 
-void run_pipeline(benchmark::State& state, double refresh_rate) {
+void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false) {
   static InputStream in;
   r2d::Config c = cfg();
   c.traversability.refresh_rate = refresh_rate;
-  r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr, &fx().model);
+  r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr,
+                        experience ? &fx().with_experience : &fx().model);
   p.start(in.stamp.front());
   int64_t lap = 0, frames = 0;
   for (auto _ : state) {
@@ -165,6 +245,15 @@ void run_pipeline(benchmark::State& state, double refresh_rate) {
     ++lap;
   }
   frames = p.frames_fused();
+  if (p.experience() != nullptr) {
+    state.counters["experience_states"] =
+        static_cast<double>(p.experience()->memory().stats().states);
+    state.counters["experience_sites"] =
+        static_cast<double>(p.experience()->memory().stats().sites);
+    state.counters["experience_bytes"] = static_cast<double>(p.experience()->bytes());
+    state.counters["conditioned"] =
+        static_cast<double>(p.traversability().region().last_stats().conditioned);
+  }
   state.counters["sim_s_per_iter"] = static_cast<double>(in.span) * 1e-6;
   state.counters["frames_fused"] = static_cast<double>(frames);
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(in.bytes.size()));
@@ -172,16 +261,28 @@ void run_pipeline(benchmark::State& state, double refresh_rate) {
 
 void BM_OnboardPipeline10sRefresh1Hz(benchmark::State& state) { run_pipeline(state, 1.0); }
 void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
+// The same laps with the rover's experience taken in and conditioning every
+// map: each lap re-drives the last, so from the second lap on the route
+// ahead is ground driven before.
+void BM_OnboardPipeline10sRefresh1HzExperience(benchmark::State& state) {
+  run_pipeline(state, 1.0, true);
+}
 
 }  // namespace
 
-BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sInputsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_ExperienceTakingIn10sAt50Hz)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_PoseQuery1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseQueryPerPoseReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RegionRefreshMoving10cm)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshAfterSmallMapChange)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshFromScratchNoExperience)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshFromScratchExperienceEverywhere)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0);
 
 int main(int argc, char** argv) {
   return r2d::bench::run_release_benchmarks("bench_onboard", argc, argv);

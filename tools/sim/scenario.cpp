@@ -81,7 +81,8 @@ AreaSpec piles(double x0, double size) {
 }  // namespace
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"train", "validate", "harsh", "slope", "tiny"};
+  static const std::vector<std::string> names = {"train", "validate", "harsh",
+                                                 "slope", "revisit",  "tiny"};
   return names;
 }
 
@@ -151,6 +152,37 @@ ScenarioSpec preset_scenario(const std::string& name, uint64_t seed) {
     s.start_x = 0.6;
     s.start_y = 1.0;
     s.route = {go(6.2, 1.2), go(5.5, 4.0), go(0.8, 2.6)};
+    s.sensors.camera_rate = 6;
+  } else if (name == "revisit") {
+    // Held out: a strip of three 3 m areas whose sand and bedrock patches
+    // are small, middling and large, with loose and embedded rocks; the
+    // route drives a lane, a parallel lane back, the first lane again the
+    // same way, and a crossing: ground driven before, at the same heading,
+    // the other way and across.
+    s.seed = seed + 3000;
+    const double scales[3] = {0.4, 1.0, 2.2};
+    for (int k = 0; k < 3; ++k) {
+      AreaSpec a;
+      a.name = "patches" + std::to_string(k + 1);
+      a.x0 = 3.0 * k;
+      a.size_x = 3.0;
+      a.size_y = 3.6;
+      a.patch_scale = scales[k];
+      a.bedrock_fraction = 0.15;
+      a.sand_fraction = 0.4;
+      a.sand_softness_min = 1.0;
+      a.sand_softness_max = 3.0;
+      a.rock_density = 0.5;
+      a.loose_single_fraction = 0.5;
+      a.piles = 1;
+      a.pile_loose_probability = 0.7;
+      a.pile_sites = {{{1.5, 1.2}}};  // on the first lane
+      s.areas.push_back(a);
+    }
+    s.start_x = 0.6;
+    s.start_y = 1.2;
+    s.route = {go(8.4, 1.2), go(8.4, 2.4), go(0.6, 2.4), go(0.6, 1.2),
+               go(8.4, 1.2), go(4.5, 3.0), go(0.6, 1.6)};
     s.sensors.camera_rate = 6;
   } else if (name == "tiny") {
     AreaSpec a;
@@ -264,6 +296,7 @@ ScenarioSpec load_scenario(const std::string& path, uint64_t seed) {
     rd.num(n, "bedrock_fraction", p, a.bedrock_fraction, 0, 1);
     rd.num(n, "sand_fraction", p, a.sand_fraction, 0, 1);
     rd.num(n, "bedrock_roughness", p, a.bedrock_roughness, 0, 0.2);
+    rd.num(n, "patch_scale", p, a.patch_scale, 0.1, 10);
     rd.num(n, "soil_softness_min", p, a.soil_softness_min, 0.05, 50);
     rd.num(n, "soil_softness_max", p, a.soil_softness_max, a.soil_softness_min, 50);
     rd.num(n, "sand_softness_min", p, a.sand_softness_min, 0.05, 50);
@@ -338,15 +371,15 @@ void save_scenario(const ScenarioSpec& s, const std::string& path) {
        << a.undulation_wavelength << "slope_x" << a.slope_x << "slope_y" << a.slope_y;
     if (!a.base_mesh.empty()) fs << "base_mesh" << a.base_mesh;
     fs << "bedrock_fraction" << a.bedrock_fraction << "sand_fraction" << a.sand_fraction
-       << "bedrock_roughness" << a.bedrock_roughness << "soil_softness_min" << a.soil_softness_min
-       << "soil_softness_max" << a.soil_softness_max << "sand_softness_min" << a.sand_softness_min
-       << "sand_softness_max" << a.sand_softness_max << "ripple_amp" << a.ripple_amp
-       << "ripple_wavelength" << a.ripple_wavelength << "ripple_direction" << a.ripple_direction
-       << "rock_density" << a.rock_density << "rock_min" << a.rock_min << "rock_max" << a.rock_max
-       << "loose_single_fraction" << a.loose_single_fraction << "piles" << a.piles << "pile_rocks"
-       << a.pile_rocks << "pile_radius" << a.pile_radius << "pile_loose_probability"
-       << a.pile_loose_probability << "pile_rock_min" << a.pile_rock_min << "pile_rock_max"
-       << a.pile_rock_max;
+       << "bedrock_roughness" << a.bedrock_roughness << "patch_scale" << a.patch_scale
+       << "soil_softness_min" << a.soil_softness_min << "soil_softness_max" << a.soil_softness_max
+       << "sand_softness_min" << a.sand_softness_min << "sand_softness_max" << a.sand_softness_max
+       << "ripple_amp" << a.ripple_amp << "ripple_wavelength" << a.ripple_wavelength
+       << "ripple_direction" << a.ripple_direction << "rock_density" << a.rock_density << "rock_min"
+       << a.rock_min << "rock_max" << a.rock_max << "loose_single_fraction"
+       << a.loose_single_fraction << "piles" << a.piles << "pile_rocks" << a.pile_rocks
+       << "pile_radius" << a.pile_radius << "pile_loose_probability" << a.pile_loose_probability
+       << "pile_rock_min" << a.pile_rock_min << "pile_rock_max" << a.pile_rock_max;
     if (!a.pile_sites.empty()) {
       fs << "pile_sites"
          << "[:";

@@ -22,6 +22,9 @@ struct AreaSpec {
   double bedrock_fraction = 0.2;
   double sand_fraction = 0.2;
   double bedrock_roughness = 0.01;  // m
+  // Size of the sand and bedrock patches: multiplies their pattern's
+  // wavelengths (1.5 m for sand, 1.2 m for bedrock).
+  double patch_scale = 1.0;
   double soil_softness_min = 0.7, soil_softness_max = 1.5;
   double sand_softness_min = 0.8, sand_softness_max = 2.0;
   double ripple_amp = 0.012;        // m
@@ -78,7 +81,8 @@ struct ScenarioSpec {
   SensorSpec sensors;
 };
 
-// "train", "validate", "harsh", "slope", "tiny"; throws std::invalid_argument otherwise.
+// "train", "validate", "harsh", "slope", "revisit", "tiny"; throws
+// std::invalid_argument otherwise.
 ScenarioSpec preset_scenario(const std::string& name, uint64_t seed);
 const std::vector<std::string>& preset_names();
 // Reads a scenario file; errors name the file and the field.

@@ -12,7 +12,7 @@
 namespace {
 
 const char* kUsage =
-    "usage: r2d-sim --scenario <train|validate|harsh|slope|tiny|FILE> --out LOG [options]\n"
+    "usage: r2d-sim --scenario <train|validate|harsh|slope|revisit|tiny|FILE> --out LOG [options]\n"
     "\n"
     "Drives a six-wheel rocker-bogie rover along the scenario's route over\n"
     "procedural Mars-analogue terrain that deforms under its wheels (sinkage in\n"
@@ -23,7 +23,7 @@ const char* kUsage =
     "simulated camera rate).\n"
     "\n"
     "options:\n"
-    "  --scenario S         preset (train, validate, harsh, slope, tiny) or a scenario file\n"
+    "  --scenario S         preset (train, validate, harsh, slope, revisit, tiny) or a file\n"
     "  --seed N             seed of everything random (default 1)\n"
     "  --out LOG            output log\n"
     "  --config FILE        rover and camera configuration\n"

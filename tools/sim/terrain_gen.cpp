@@ -62,8 +62,8 @@ void lay_ground(Terrain& t, const ScenarioSpec& s, const std::vector<AreaFields>
         const double base =
             a.undulation_amp * fractal_noise(f.seed + 1, x, y, a.undulation_wavelength, 4) +
             a.slope_x * (x - a.x0) + a.slope_y * (y - a.y0);
-        const double ns = fractal_noise(f.seed + 2, x, y, 1.5, 3);
-        const double nb = fractal_noise(f.seed + 3, x, y, 1.2, 3);
+        const double ns = fractal_noise(f.seed + 2, x, y, 1.5 * a.patch_scale, 3);
+        const double nb = fractal_noise(f.seed + 3, x, y, 1.2 * a.patch_scale, 3);
         const double soft_noise = 0.5 * (1 + fractal_noise(f.seed + 4, x, y, 1.0, 2));
         if (ns > f.sand_thr) {
           m = Material::kLooseSand;
@@ -203,8 +203,9 @@ std::unique_ptr<Terrain> generate_world(const ScenarioSpec& s, WorldStats* stats
   for (size_t k = 0; k < s.areas.size(); ++k) {
     const AreaSpec& a = s.areas[k];
     const uint64_t seed = mix64(s.seed * 1000003 + k);
-    fields.push_back(AreaFields{&a, seed, quantile_threshold(seed + 2, a, 1.5, a.sand_fraction),
-                                quantile_threshold(seed + 3, a, 1.2, a.bedrock_fraction)});
+    fields.push_back(
+        AreaFields{&a, seed, quantile_threshold(seed + 2, a, 1.5 * a.patch_scale, a.sand_fraction),
+                   quantile_threshold(seed + 3, a, 1.2 * a.patch_scale, a.bedrock_fraction)});
   }
   WorldStats st;
   lay_ground(*t, s, fields);

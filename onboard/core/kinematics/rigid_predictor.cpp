@@ -8,6 +8,7 @@ namespace r2d {
 
 RigidPredictor::RigidPredictor(const Config& cfg, const std::optional<KinGpVeParams>& gp)
     : dem_(cfg.rover, cfg.map.resolution),
+      terrain_(cfg.rover, cfg.map.resolution),
       res_(cfg.map.resolution),
       bin_w_(2.0 * M_PI / cfg.heading_bins),
       bins_(cfg.heading_bins) {
@@ -36,6 +37,7 @@ void RigidPredictor::at(const ElevationGrid& grid, double x, double y, double ya
   out->bin = bin_of(yaw);
   out->curv_valid = false;
   out->gp = GpPrediction{};
+  out->terrain_valid = terrain_.at(grid, x, y, out->terrain.data());
   if (!gp_) return;
   // DEM-Kin on the union of the windows of the 3 x 3 nodes around the state.
   const int half = hc_ + 1;

@@ -1,8 +1,9 @@
 // The rigid-terrain prediction at one state (x, y, heading), as the rover
 // and the trainer both compute it: DEM-Kin at the state itself; Kin-GP-VE
-// at the state from the DEM-Kin lattice around it; and the curvature
-// features of each angle's Kin-GP-VE field over the 3 x 3 lattice nodes
-// around the state's node, at its heading bin (paper Eqs. 1-3). Buffers are
+// at the state from the DEM-Kin lattice around it; the curvature features
+// of each angle's Kin-GP-VE field over the 3 x 3 lattice nodes around the
+// state's node, at its heading bin (paper Eqs. 1-3); and the terrain
+// descriptors at its cell. Buffers are
 // sized at construction; a query allocates nothing.
 #pragma once
 
@@ -14,6 +15,7 @@
 #include "core/config.hpp"
 #include "core/kinematics/dem_kin.hpp"
 #include "core/kinematics/kin_gp_ve.hpp"
+#include "core/kinematics/terrain_descriptors.hpp"
 #include "core/mapping/elevation_grid.hpp"
 
 namespace r2d {
@@ -23,6 +25,9 @@ struct RigidFeatures {
   GpPrediction gp;   // Kin-GP-VE at the exact state (samples 0: no lattice data)
   bool curv_valid = false;
   std::array<double, kNumAngles> curv{};  // combined curvature of each angle's field
+  // The terrain descriptors at the state's cell (terrain_descriptors.hpp).
+  bool terrain_valid = false;
+  std::array<double, kTerrainDescriptors> terrain{};
   // The lattice node the state falls in.
   int64_t gx = 0, gy = 0;
   int bin = 0;
@@ -49,6 +54,7 @@ class RigidPredictor {
 
  private:
   DemKin dem_;
+  TerrainDescriptors terrain_;
   std::unique_ptr<KinGpVe> gp_;
   double res_, bin_w_;
   int bins_;

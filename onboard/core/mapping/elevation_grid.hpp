@@ -44,6 +44,8 @@ class ElevationGrid {
   float variance(size_t i) const { return var_[i]; }
   uint16_t count(size_t i) const { return count_[i]; }
   int64_t last_update(size_t i) const { return last_[i]; }
+  // Measurements in a row the cell's estimate rejected (0 after one it took).
+  uint8_t disagreements(size_t i) const { return outliers_[i] & static_cast<uint8_t>(~kFrozen); }
   // NaN when outside the window or unknown.
   float height_at(double x, double y) const;
 

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/file_output.hpp"
+#include "core/kinematics/terrain_descriptors.hpp"
 
 namespace r2d {
 
@@ -19,32 +20,47 @@ const std::array<const char*, kR2dOutputs> kR2dOutputNames = {"roll", "pitch", "
 
 namespace {
 
-const char* const kInputNames[] = {"roll", "roll_curv", "pitch", "pitch_curv", "bogie_left",
-                                   "bogie_left_curv", "bogie_right", "bogie_right_curv",
-                                   // the oracle's additions
-                                   "sinkage_lf", "sinkage_lm", "sinkage_lr", "sinkage_rf",
-                                   "sinkage_rm", "sinkage_rr", "share_loose_sand",
-                                   "share_unstable_rock"};
-constexpr int kOracleInputs = static_cast<int>(sizeof kInputNames / sizeof kInputNames[0]);
-static_assert(kOracleInputs <= kR2dMaxInputs, "raise kR2dMaxInputs");
+const char* const kPaperNames[kR2dPaperInputs] = {
+    "roll",       "roll_curv",       "pitch",       "pitch_curv",
+    "bogie_left", "bogie_left_curv", "bogie_right", "bogie_right_curv"};
+// What each set adds after the paper's inputs.
+const char* const kOracleNames[] = {"sinkage_lf",       "sinkage_lm",         "sinkage_lr",
+                                    "sinkage_rf",       "sinkage_rm",         "sinkage_rr",
+                                    "share_loose_sand", "share_unstable_rock"};
+constexpr int kOracleExtra = static_cast<int>(sizeof kOracleNames / sizeof kOracleNames[0]);
+static_assert(kR2dPaperInputs + kOracleExtra <= kR2dMaxInputs, "raise kR2dMaxInputs");
+static_assert(kR2dPaperInputs + kTerrainDescriptors <= kR2dMaxInputs, "raise kR2dMaxInputs");
 
 }  // namespace
 
 int r2d_input_count(R2dInputSet s) {
-  return s == R2dInputSet::kOracle ? kOracleInputs : kR2dPaperInputs;
+  switch (s) {
+    case R2dInputSet::kOracle: return kR2dPaperInputs + kOracleExtra;
+    case R2dInputSet::kExtended: return kR2dPaperInputs + kTerrainDescriptors;
+    default: return kR2dPaperInputs;
+  }
 }
 
 const char* r2d_input_name(R2dInputSet s, int d) {
-  return d >= 0 && d < r2d_input_count(s) ? kInputNames[d] : "?";
+  if (d < 0 || d >= r2d_input_count(s)) return "?";
+  if (d < kR2dPaperInputs) return kPaperNames[d];
+  return s == R2dInputSet::kOracle ? kOracleNames[d - kR2dPaperInputs]
+                                   : kTerrainDescriptorNames[d - kR2dPaperInputs];
 }
 
 const char* r2d_input_set_name(R2dInputSet s) {
-  return s == R2dInputSet::kOracle ? "oracle" : "paper";
+  switch (s) {
+    case R2dInputSet::kOracle: return "oracle";
+    case R2dInputSet::kExtended: return "extended";
+    default: return "paper";
+  }
 }
 
 bool parse_r2d_input_set(const std::string& name, R2dInputSet* out) {
   if (name == "paper") {
     *out = R2dInputSet::kPaper;
+  } else if (name == "extended") {
+    *out = R2dInputSet::kExtended;
   } else if (name == "oracle") {
     *out = R2dInputSet::kOracle;
   } else {
@@ -154,6 +170,17 @@ std::string format_model_yaml(const R2dModel& m, const Config& cfg, const std::s
     o << "  " << kR2dOutputNames[a] << ": { shrink_linear: " << num(c.shrink_linear)
       << ", shrink: " << num(c.shrink) << ", gp: " << num(c.gp) << ", rigid: " << num(c.rigid)
       << ", deform: " << num(c.deform) << ", floor: " << num(c.floor) << " }\n";
+  }
+  {
+    const ExperienceKernel& e = m.experience;
+    o << "# the residual field of the rover's own experience: one squared-exponential\n"
+      << "# shape (m, rad chord), a variance and a site noise per output (rad^2; label last),\n"
+      << "# and the share of each output's correction that held up on the training logs\n"
+      << "experience_kernel: { learnt: " << (m.has_experience ? 1 : 0)
+      << ", length_xy: " << num(e.length_xy) << ", length_yaw: " << num(e.length_yaw)
+      << ",\n    signal_var: " << seq(e.signal_var.begin(), e.signal_var.end())
+      << ",\n    noise_var: " << seq(e.noise_var.begin(), e.noise_var.end())
+      << ",\n    share: " << seq(e.share.begin(), e.share.end()) << " }\n";
   }
   o << "fallback: { enabled: " << (m.fallback.enabled ? 1 : 0)
     << ", width: " << num(m.fallback.width) << ", base_rate: " << num(m.fallback.base_rate)
@@ -268,6 +295,9 @@ R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onbo
     throw ModelError(ypath + ": inputs: '" + set +
                      "' needs the simulator's truth (a trainer-only study model); r2d-onboard "
                      "cannot compute its inputs");
+  if (for_onboard && set != cfg.model_inputs)
+    throw ModelError(ypath + ": inputs: the model takes '" + set + "' inputs, " + cfg.source +
+                     " asks for '" + cfg.model_inputs + "' (model.inputs)");
   const int D = r2d_input_count(m.inputs);
   const cv::FileNode names = need(root, "input_names");
   if (!names.isSeq() || static_cast<int>(names.size()) != D)
@@ -332,6 +362,26 @@ R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onbo
         c.gp < 0 || c.rigid < 0 || c.deform < 0 || c.floor < 0 || !(c.gp + c.rigid + c.floor > 0))
       throw ModelError(ypath + ": " + where +
                        ": shrinks must be in [0, 1], the variance terms >= 0 and not all zero");
+  }
+  {
+    const cv::FileNode ek = need(root, "experience_kernel");
+    m.has_experience = finite(ek, "learnt", "experience_kernel") != 0;
+    ExperienceKernel& e = m.experience;
+    e.length_xy = finite(ek, "length_xy", "experience_kernel");
+    e.length_yaw = finite(ek, "length_yaw", "experience_kernel");
+    read_array(need(ek, "signal_var"), ypath, "experience_kernel.signal_var", &e.signal_var);
+    read_array(need(ek, "noise_var"), ypath, "experience_kernel.noise_var", &e.noise_var);
+    read_array(need(ek, "share"), ypath, "experience_kernel.share", &e.share);
+    if (m.has_experience) {
+      bool ok = e.length_xy > 0 && e.length_yaw > 0;
+      for (int q = 0; q < kExperienceOutputs; ++q)
+        ok &= e.signal_var[q] >= 0 && e.noise_var[q] > 0 && std::isfinite(e.signal_var[q]) &&
+              std::isfinite(e.noise_var[q]) && e.share[q] >= 0 && e.share[q] <= 1;
+      if (!ok)
+        throw ModelError(ypath +
+                         ": experience_kernel: lengths and noises must be > 0, variances >= 0, "
+                         "shares in [0, 1]");
+    }
   }
   const cv::FileNode fb = need(root, "fallback");
   m.fallback.enabled = finite(fb, "enabled", "fallback") != 0;

@@ -19,32 +19,36 @@
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/experience/experience_memory.hpp"
 #include "core/gp/conv_kernel.hpp"
 #include "core/model/kin_gp_ve_file.hpp"
 
 namespace r2d {
 
 // 2: input sets, robust input scaling, calibration and fallback.
-constexpr int kR2dModelFormatVersion = 2;
+// 3: the extended input set and the experience kernel.
+constexpr int kR2dModelFormatVersion = 3;
 constexpr int kR2dOutputs = 5;      // corrections of roll, pitch, a1, a2; deformation label
 constexpr int kR2dPaperInputs = 8;  // [phi, phi_curv, theta, theta_curv, a1, a1_curv, a2, a2_curv]
 constexpr int kR2dMaxInputs = 24;   // the largest input set
 extern const std::array<const char*, kR2dOutputs> kR2dOutputNames;
 
 // What a model's GP sees.
-//  kPaper:  the paper's Eq. 13: each Kin-GP-VE angle and its curvature.
-//  kOracle: the paper's inputs plus the simulator's truth under the wheels
-//           (the six sinkages, the share of wheels on loose sand and on
-//           unstable rock): a ceiling for what is learnable at all. Only
-//           the trainer can compute it; r2d-onboard refuses such a model.
-enum class R2dInputSet : int { kPaper = 0, kOracle = 1 };
+//  kPaper:    the paper's Eq. 13: each Kin-GP-VE angle and its curvature.
+//  kExtended: the paper's inputs plus the terrain descriptors at the state
+//             (core/kinematics/terrain_descriptors.hpp).
+//  kOracle:   the paper's inputs plus the simulator's truth under the wheels
+//             (the six sinkages, the share of wheels on loose sand and on
+//             unstable rock): a ceiling for what is learnable at all. Only
+//             the trainer can compute it; r2d-onboard refuses such a model.
+enum class R2dInputSet : int { kPaper = 0, kOracle = 1, kExtended = 2 };
 int r2d_input_count(R2dInputSet s);
 const char* r2d_input_name(R2dInputSet s, int d);
 const char* r2d_input_set_name(R2dInputSet s);
 // false for an unknown name.
 bool parse_r2d_input_set(const std::string& name, R2dInputSet* out);
 // Whether r2d-onboard can compute the inputs (from the grid alone).
-inline bool r2d_input_set_onboard(R2dInputSet s) { return s == R2dInputSet::kPaper; }
+inline bool r2d_input_set_onboard(R2dInputSet s) { return s != R2dInputSet::kOracle; }
 
 // How one raw input becomes what the GP sees: z = (x - center) / scale,
 // squashed z = asinh(z) when `squash` (heavy-tailed inputs: rocks make the
@@ -121,6 +125,10 @@ struct R2dModel {
   double link_a = 1, link_b = 0, link_a_linear = 1;
   std::array<R2dAngleCalibration, 4> calibration{};
   R2dFallback fallback;
+  // The kernel of the rover's own experience (core/experience), learnt
+  // from the training logs' held-out residuals; absent without folds.
+  bool has_experience = false;
+  ExperienceKernel experience;
   uint64_t config_hash = 0;
   R2dTrainingSummary training;
   std::string id;  // hex checksum of posterior.bin: names the model in status
