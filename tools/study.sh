@@ -3,7 +3,7 @@
 # simulates the Mars yard (train; held out: validate, harsh, slope, revisit) and the
 # same routes with a smaller attitude error (0.25 and 0.5 degrees: the
 # sensitivity rows), then runs `r2d-train study` with the ablation rows.
-# About 45 minutes on 2 cores (most of it simulation); logs are reused when
+# About an hour on 2 cores (most of it simulation); logs are reused when
 # they exist. Usage: tools/study.sh [--bin DIR] [--data DIR] [--out DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -73,4 +73,10 @@ done
   --row "truth-label:label=truth" \
   --row "oracle-no-fallback:inputs=oracle,fallback=off" \
   "${drops[@]}" "${sens[@]}"
-say "done: $out/study.md"
+# As the rover sees ground it drove before: its map shows the ruts.
+say "r2d-train study --no-freeze"
+"$bin/trainer/r2d-train" study --train "$data/train.log" \
+  --eval "$data/validate.log" --eval "$data/harsh.log" --eval "$data/slope.log" \
+  --eval "$data/revisit.log" \
+  --config "$data/train.log.config.yaml" --out "$out-nofreeze" --force --no-freeze
+say "done: $out/study.md, $out-nofreeze/study.md"
