@@ -166,6 +166,13 @@ TEST(Study, RowSpecificationsParseAndBadOnesAreRefused) {
   EXPECT_FALSE(row.train.calibration.calibrate);
   EXPECT_EQ(row.train.data.inputs, r2d::R2dInputSet::kOracle);
   EXPECT_EQ(row.train.fit.restarts, base.fit.restarts);  // the rest from the base
+  // Calibration alone shares the fit; dropping an input changes the data.
+  r2d::StudyRow ext, uncal, dropped;
+  ASSERT_TRUE(r2d::parse_study_row("e:inputs=extended", base, &ext, &err)) << err;
+  ASSERT_TRUE(r2d::parse_study_row("u:inputs=extended,calibration=off", base, &uncal, &err));
+  ASSERT_TRUE(r2d::parse_study_row("d:inputs=extended,drop=texture", base, &dropped, &err));
+  EXPECT_EQ(r2d::study_fit_key(ext.train), r2d::study_fit_key(uncal.train));
+  EXPECT_NE(r2d::study_fit_key(ext.train), r2d::study_fit_key(dropped.train));
   ASSERT_TRUE(r2d::parse_study_row("plain", base, &row, &err));
   EXPECT_EQ(row.spec, "");
   for (const char* bad : {"x:latent=0", "x:latent=two", "x:colour=red", ":latent=2", "a b:latent=2",

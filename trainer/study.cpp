@@ -82,9 +82,9 @@ StudyLogInfo log_info(const std::string& path) {
   return li;
 }
 
-// The fit-relevant part of a row (rows that differ only in calibration
-// share one fit).
-std::string fit_key(const TrainSpec& s) {
+}  // namespace
+
+std::string study_fit_key(const TrainSpec& s) {
   char b[320];
   std::snprintf(b, sizeof b, "%d/%d/%d/%.6g/%.6g/%.6g/%d/%d/%u/%d/%d/%d/%.6g/%d/%d", s.fit.latent,
                 s.fit.inducing, s.fit.opt_points, s.fit.opt_spacing, s.fit.min_length,
@@ -92,8 +92,13 @@ std::string fit_key(const TrainSpec& s) {
                 static_cast<int>(s.data.inputs), s.data.robust_scaling ? 1 : 0,
                 static_cast<int>(s.data.label), s.data.threshold, s.fit.linear_mean ? 1 : 0,
                 s.fit.exact_objective ? 1 : 0);
-  return b;
+  // A dropped input changes the data the posterior rests on: its own fit.
+  std::string key = b;
+  for (const std::string& d : s.data.drop) key += "/-" + d;
+  return key;
 }
+
+namespace {
 
 std::vector<ExperienceRecord> collect_logs(const Config& cfg,
                                            const std::optional<KinGpVeParams>& gp,
@@ -530,7 +535,7 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     TrainSpec spec = rows[k].train;
     spec.fit.threads = o.threads;
     spec.calibration.threads = o.threads;
-    const std::string key = fit_key(spec);
+    const std::string key = study_fit_key(spec);
     say("[row " + rr.row.name + "] " + (rr.row.spec.empty() ? "defaults" : rr.row.spec));
     const auto it = fitted.find(key);
     if (it != fitted.end()) {

@@ -32,6 +32,10 @@ struct StudyRow {
 // objective (pitc|exact: the likelihood the hyperparameters maximise),
 // shrink (robust|pooled: the shares every fold supports, or the pooled fit).
 // False with a message on error.
+// The fit-relevant part of a row: rows with the same key share one GP fit
+// (they differ only in calibration).
+std::string study_fit_key(const TrainSpec& s);
+
 bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* row,
                      std::string* error);
 
