@@ -67,6 +67,7 @@ onboard:
   max_depth_height: 1024      # px
   max_query_poses: 1000       # poses per pose query
   memory_budget_mb: 256       # MB; r2d-onboard refuses to start if its buffers need more
+  refresh_nice: 10            # nice of the live refresh thread (0-19): the inputs stay at the process's own
 traversability:
   region_cells: 120           # cells, side of the region kept ahead of the rover (120 x 0.05 = 6 m)
   ahead: 2.5                  # m, region centre ahead of the rover along its heading
@@ -75,6 +76,7 @@ traversability:
   publish_heading_stride: 2   # and every 2nd heading bin (16 of 32)
   max_pose_age: 0.5           # s, predictions resting on an older pose are flagged stale
   reuse_tolerance: 0.02       # a node whose R2D-TTE inputs all moved less than this many input std keeps its correction
+  height_tolerance: 0.002     # m, the region recomputes what depends on a map cell once its height moved more than this
 model:
   path: ""                    # model directory; "" runs rigid predictions only
   inputs: "paper"             # the inputs a model takes: "paper" (the paper's) or "extended" (+ terrain descriptors)

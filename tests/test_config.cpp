@@ -152,10 +152,10 @@ TEST(Config, JsonIsAcceptedToo) {
       "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
       "\"pose_rate\": 50.0, \"chassis_rate\": 50.0, \"max_time_jump\": 5.0, "
       "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000, "
-      "\"memory_budget_mb\": 256},\n"
+      "\"memory_budget_mb\": 256, \"refresh_nice\": 10},\n"
       "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
       "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5, "
-      "\"reuse_tolerance\": 0.02},\n"
+      "\"reuse_tolerance\": 0.02, \"height_tolerance\": 0.002},\n"
       "\"model\": {\"path\": \"\", \"inputs\": \"paper\"},\n"
       "\"experience\": {\"enabled\": 1, \"site\": 0.1, \"sectors\": 8, \"neighbours\": 16, "
       "\"spacing\": 0.02, \"world_frame\": \"local\", \"path\": \"\"}\n}\n";

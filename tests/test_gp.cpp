@@ -270,3 +270,32 @@ TEST(PitcEvaluator, MatchesThePosteriorAndAllocatesNothing) {
     }
   }
 }
+
+// The evaluator's vectorised kernel values against std::exp: within a few
+// ulp over the whole range a kernel can take, 0 below -708, exact at 0.
+TEST(PitcEvaluator, KernelValuesMatchStdExp) {
+  const int m = 4001;
+  std::vector<double> zt(m), out(m);
+  const double x = 0, iv = 1, lc = 0;                      // argument -0.5 z^2
+  for (int j = 0; j < m; ++j) zt[j] = 40.0 * j / (m - 1);  // arguments 0 .. -800
+  r2d::gp::kernel_values(&x, zt.data(), m, 1, &iv, lc, 2.5, out.data());
+  double worst = 0;
+  for (int j = 0; j < m; ++j) {
+    const double a = -0.5 * zt[j] * zt[j];
+    if (a < -708) {
+      EXPECT_EQ(out[j], 0.0) << a;
+      continue;
+    }
+    const double want = 2.5 * std::exp(a);
+    worst = std::max(worst, std::fabs(out[j] - want) / want);
+  }
+  EXPECT_EQ(out[0], 2.5);
+  EXPECT_LT(worst, 1e-15);
+  // Positive arguments (a log constant above 0) too.
+  const double lc2 = 5.0;
+  r2d::gp::kernel_values(&x, zt.data(), 50, 1, &iv, lc2, 1.0, out.data());
+  for (int j = 0; j < 50; ++j) {
+    const double want = std::exp(lc2 - 0.5 * zt[j] * zt[j]);
+    EXPECT_NEAR(out[j], want, 1e-15 * want);
+  }
+}

@@ -7,7 +7,9 @@
 #include <octomap/octomap.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <assimp/Importer.hpp>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -21,6 +23,7 @@
 #include <r2d/pose_t.hpp>
 #include <r2d/sim_truth_t.hpp>
 #include <r2d/traversability_map_t.hpp>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -60,7 +63,15 @@ struct TinyRun {
   TinyRun() {
     dir = r2d::test::make_temp_dir("sim");
     log = R2D_TEST_DATA_DIR "/tiny.log";
-    if (!r2d::test::read_file(log).empty()) {
+    // Made once per build tree; again when the configuration it was made
+    // with no longer loads (a field added since).
+    bool reusable = !r2d::test::read_file(log).empty();
+    try {
+      if (reusable) r2d::load_config(log + ".config.yaml");
+    } catch (const std::exception&) {
+      reusable = false;
+    }
+    if (reusable) {
       rc = 0;
       return;
     }
@@ -299,14 +310,101 @@ TEST(SimLogs, OnboardReplayAcceptsEveryMessage) {
 // recorded predictions score against the truth channel like the
 // deterministic in-process replay's; a planner's queries are answered (and
 // a bad one refused) over LCM.
-TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
+namespace {
+
+// For each live map, whether the replay made the same map at the same map
+// time: the tiny log handled in-process in replay mode, and after every
+// message while the latest pose is one a live map rests on, the map made
+// from the grid as it then is - the live map must equal one of those (live,
+// a frame older than the latest pose may be fused before or after the
+// refresh starts). Values compared exactly (quantised counts); the live
+// configuration takes every map change and reuses no correction, so a map
+// depends on its inputs alone, not on the region's history.
+int maps_equal_to_the_replay(const r2d::Config& cfg,
+                             const std::vector<r2d::traversability_map_t>& live) {
+  std::set<int64_t> want;
+  for (const auto& m : live) want.insert(m.utime);
+  std::vector<bool> matched(live.size(), false);
+  r2d::Config c = cfg;
+  c.traversability.refresh_rate = 0;  // maps made only where asked below
+  std::FILE* quiet = std::fopen("/dev/null", "w");
+  r2d::OnboardProcess replay(c, r2d::status_t::MODE_REPLAY, quiet, nullptr);
+  lcm_eventlog_t* log = lcm_eventlog_create(tiny().log.c_str(), "r");
+  int64_t pose_utime = -1;
+  bool started = false;
+  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
+    const int64_t now = ev->timestamp;
+    if (!started) replay.start(now);
+    started = true;
+    replay.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen), now);
+    r2d::pose_t p;
+    if (cfg.channels.pose == ev->channel && p.decode(ev->data, 0, ev->datalen) > 0)
+      pose_utime = p.utime;
+    const bool changes = cfg.channels.pose == ev->channel || cfg.channels.depth == ev->channel;
+    lcm_eventlog_free_event(ev);
+    if (!changes || want.count(pose_utime) == 0 || replay.frames_fused() == 0) continue;
+    const r2d::EncodedMessage e = replay.encode_traversability(now);
+    r2d::traversability_map_t m;
+    if (e.size == 0 || m.decode(e.data, 0, static_cast<int>(e.size)) < 0) continue;
+    for (size_t i = 0; i < live.size(); ++i) {
+      const auto& l = live[i];
+      if (matched[i] || l.utime != m.utime) continue;
+      matched[i] = l.origin_x == m.origin_x && l.origin_y == m.origin_y && l.roll == m.roll &&
+                   l.pitch == m.pitch && l.bogie_left == m.bogie_left &&
+                   l.bogie_right == m.bogie_right && l.roll_std == m.roll_std &&
+                   l.pitch_std == m.pitch_std && l.bogie_left_std == m.bogie_left_std &&
+                   l.bogie_right_std == m.bogie_right_std && l.p_deform == m.p_deform;
+    }
+  }
+  lcm_eventlog_destroy(log);
+  std::fclose(quiet);
+  return static_cast<int>(std::count(matched.begin(), matched.end(), true));
+}
+
+// lcm-logplayer into the live process (and lcm-logger recording what it
+// publishes), optionally with two busy loops competing for the two cores:
+// what is guaranteed either way - every input received and accepted, none
+// missed; every map and reply saying how old its inputs were; the live maps
+// equal to the replay's at equal map time; the final report counting every
+// refresh made and skipped.
+void live_against_the_replay(bool contended) {
   ASSERT_EQ(tiny().rc, 0);
-  const std::string dir = tiny().dir;
-  const std::string cfg_path = tiny().log + ".config.yaml";
-  const r2d::Config cfg = r2d::load_config(cfg_path);
-  const std::string url = "udpm://239.255.76.67:" + std::to_string(40000 + ::getpid() % 20000) +
-                          "?ttl=0&recv_buf_size=4194304";
+  const std::string dir = tiny().dir + (contended ? "/contended" : "/alone");
+  ASSERT_EQ(run_command({"mkdir", "-p", dir}, 10), 0);
+  r2d::Config cfg = r2d::load_config(tiny().log + ".config.yaml");
+  const std::string cfg_path = dir + "/config.yaml";
+  {
+    std::string text = r2d::test::read_file(tiny().log + ".config.yaml");
+    auto set = [&](const std::string& key, const std::string& value) {
+      const size_t at = text.find("  " + key + ":");
+      ASSERT_NE(at, std::string::npos) << key;
+      const size_t eol = text.find('\n', at);
+      text.replace(at, eol - at, "  " + key + ": " + value);
+    };
+    set("reuse_tolerance", "0");
+    set("height_tolerance", "0");
+    r2d::test::write_file(cfg_path, text);
+    cfg = r2d::load_config(cfg_path);
+  }
+  const std::string url =
+      "udpm://239.255.76.67:" + std::to_string(40000 + (::getpid() + (contended ? 7 : 0)) % 20000) +
+      "?ttl=0&recv_buf_size=4194304";
   const std::string rec = dir + "/live-outputs.log";
+  std::atomic<bool> spin{contended};
+  std::vector<std::thread> busy;
+  for (int i = 0; i < (contended ? 2 : 0); ++i)
+    busy.emplace_back([&spin] {
+      volatile uint64_t x = 0;
+      while (spin.load(std::memory_order_relaxed)) x = x + 1;
+    });
+  struct StopBusy {
+    std::atomic<bool>& spin;
+    std::vector<std::thread>& busy;
+    ~StopBusy() {
+      spin = false;
+      for (auto& t : busy) t.join();
+    }
+  } stop_busy{spin, busy};
   r2d::test::Subprocess logger(
       {"lcm-logger", "--lcm-url=" + url, "-c",
        cfg.channels.status + "|" + cfg.channels.traversability + "|" + cfg.channels.reply, "-q",
@@ -314,29 +412,26 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
       dir + "/logger.txt");
   r2d::test::Subprocess onboard(
       {R2D_ONBOARD_BIN, "--config", cfg_path, "--lcm-url", url, "--quiet"}, dir + "/onboard.txt");
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (r2d::test::read_status_log(rec, cfg.channels.status).empty() &&
-         std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_FALSE(r2d::test::read_status_log(rec, cfg.channels.status).empty());
-  // Twice real time: ~5 s of replay.
-  ASSERT_EQ(run_command({"lcm-logplayer", "--lcm-url=" + url, "-s", "2", tiny().log}, 120), 0);
-  // Wait for a refresh made after the poses stopped (flagged stale; slow
-  // under the sanitizers), then ask ahead of where the rover stopped.
   auto wait_for = [](const std::function<bool()>& done, int seconds) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
     while (!done() && std::chrono::steady_clock::now() < until)
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     return done();
   };
+  ASSERT_TRUE(
+      wait_for([&] { return !r2d::test::read_status_log(rec, cfg.channels.status).empty(); }, 20));
+  // Twice real time: ~5 s of replay.
+  ASSERT_EQ(run_command({"lcm-logplayer", "--lcm-url=" + url, "-s", "2", tiny().log}, 120), 0);
+  // Wait for a refresh made after the poses stopped (flagged stale; slow
+  // under the sanitizers and under contention), then ask ahead of where
+  // the rover stopped.
   EXPECT_TRUE(wait_for(
       [&] {
         const auto m =
             r2d::test::read_messages<r2d::traversability_map_t>(rec, cfg.channels.traversability);
         return !m.empty() && m.back().stale == 1;
       },
-      90));
+      contended ? 240 : 90));
   const auto truth = r2d::test::read_messages<r2d::sim_truth_t>(tiny().log, cfg.channels.truth);
   ASSERT_FALSE(truth.empty());
   const auto& end = truth.back();
@@ -354,10 +449,11 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
       },
       30));
   onboard.signal(SIGTERM);
-  ASSERT_EQ(onboard.wait(10), 0);
+  ASSERT_EQ(onboard.wait(30), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
   logger.signal(SIGINT);
   logger.wait(10);
+  spin = false;
   const auto reports = r2d::test::read_status_log(rec, cfg.channels.status);
   ASSERT_FALSE(reports.empty());
   const auto& last = reports.back();
@@ -366,9 +462,8 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   EXPECT_EQ(last.channels[r2d::kQueryChannel].received, 2);
   EXPECT_EQ(last.channels[r2d::kQueryChannel].rejected[static_cast<int>(r2d::Reason::kNonFinite)],
             1);
-  EXPECT_GT(last.stage_runs[2], 0);  // the rigid stage ran live
 
-  // The replies.
+  // The replies: the map they come from, and its age.
   const auto replies = r2d::test::read_messages<r2d::pose_reply_t>(rec, cfg.channels.reply);
   ASSERT_EQ(replies.size(), 2u);
   EXPECT_EQ(replies[0].request_id, 41);
@@ -379,40 +474,64 @@ TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndPredictsLikeTheReplay) {
   int stale = 0;
   for (int i = 0; i < 20; ++i) stale += replies[0].pose_status[i] == r2d::pose_reply_t::POSE_STALE;
   EXPECT_GT(stale, 10);
+  EXPECT_GT(replies[0].map_age, cfg.traversability.max_pose_age);
   EXPECT_EQ(replies[1].request_id, 42);
   EXPECT_EQ(replies[1].status, r2d::pose_reply_t::STATUS_BAD_POSE);
 
-  // Recorded predictions against the truth channel, and against the replay.
   const auto live =
       r2d::test::read_messages<r2d::traversability_map_t>(rec, cfg.channels.traversability);
   ASSERT_GE(live.size(), 2u);
+  EXPECT_EQ(replies[0].map_utime, live.back().utime);
   EXPECT_EQ(live.back().source, r2d::traversability_map_t::SOURCE_RIGID);  // no model loaded
   EXPECT_EQ(live.back().stale, 1);
-  // Status counts every refresh, whichever of the two regions made it.
-  EXPECT_EQ(last.stage_runs[2], static_cast<int64_t>(live.size()));
-  EXPECT_EQ(last.stage_runs[3], static_cast<int64_t>(live.size()));
   EXPECT_EQ(live.front().stale, 0);  // made while poses flowed
-  const std::string out = dir + "/replay-for-live.log";
-  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--config", cfg_path, "--replay", tiny().log, "--out",
-                         out, "--quiet", "--force"},
-                        120),
-            0);
-  const auto replayed =
-      r2d::test::read_messages<r2d::traversability_map_t>(out, cfg.channels.traversability);
-  double live_rmse[2], replay_rmse[2];
-  const int n_live = score_traversability(live, truth, live_rmse);
-  const int n_replay = score_traversability(replayed, truth, replay_rmse);
-  std::printf(
-      "live: %zu maps, %d states, roll %.2f pitch %.2f deg; replay: %zu maps, %d states, roll %.2f "
-      "pitch %.2f deg\n",
-      live.size(), n_live, live_rmse[0] * 180 / M_PI, live_rmse[1] * 180 / M_PI, replayed.size(),
-      n_replay, replay_rmse[0] * 180 / M_PI, replay_rmse[1] * 180 / M_PI);
-  EXPECT_GT(n_live, 100);
-  EXPECT_GT(n_replay, 100);
-  for (int a = 0; a < 2; ++a) {
-    EXPECT_LT(live_rmse[a], 3.0 * M_PI / 180);
-    EXPECT_NEAR(live_rmse[a], replay_rmse[a], 0.75 * M_PI / 180);
+  // Status counts every refresh, whichever of the two regions made it,
+  // and the last map says how many were skipped before it.
+  EXPECT_EQ(last.stage_runs[2], static_cast<int64_t>(live.size()));
+  EXPECT_EQ(last.refreshes, static_cast<int64_t>(live.size()));
+  EXPECT_GE(last.refreshes_skipped, live.back().refreshes_skipped);
+  // At most one per period of the run (it is ~10 s alone, more contended).
+  EXPECT_LT(last.refreshes_skipped, 600);
+  EXPECT_GE(last.map_age, 0.f);
+  float oldest = 0, newest = 1e9f;
+  for (size_t i = 0; i < live.size(); ++i) {
+    EXPECT_GE(live[i].age, 0.f) << i;
+    EXPECT_LT(live[i].age, 600.f) << i;
+    if (i > 0) {
+      EXPECT_GE(live[i].refreshes_skipped, live[i - 1].refreshes_skipped);
+    }
+    if (live[i].stale == 0) {
+      oldest = std::max(oldest, live[i].age);
+      newest = std::min(newest, live[i].age);
+    }
   }
+  // Predictions made before the rover got there, against what it then had.
+  double rmse[2];
+  const int scored = score_traversability(live, truth, rmse);
+  if (!contended) {
+    EXPECT_GT(scored, 100);
+    for (double e : rmse) EXPECT_LT(e, 3.0 * M_PI / 180);
+  }
+  const int same = maps_equal_to_the_replay(cfg, live);
+  std::printf(
+      "%s: %zu maps (%lld skipped), %d equal to the replay's at equal map time; age of the "
+      "maps made while poses flowed %.3f-%.3f s; the replies' map %.2f s old\n",
+      contended ? "two busy loops competing" : "alone", live.size(),
+      static_cast<long long>(last.refreshes_skipped), same, newest, oldest, replies[0].map_age);
+  EXPECT_EQ(same, static_cast<int>(live.size()));
+}
+
+}  // namespace
+
+TEST(SimLogs, LogplayerIntoLiveOnboardLosesNothingAndMapsEqualTheReplayAtEqualMapTime) {
+  live_against_the_replay(false);
+}
+
+// The same with two busy loops on the two cores: maps come later and fewer
+// (refreshes skipped, counted), and still lose nothing, say their age and
+// equal the replay's at equal map time.
+TEST(SimLogs, UnderCpuContentionTheLiveProcessStillLosesNothingAndSaysHowOldItsMapsAre) {
+  live_against_the_replay(true);
 }
 
 TEST(SimLogs, CameraSeesTheGroundBeforeTheFrontWheelsReachIt) {
@@ -1127,9 +1246,11 @@ TEST(SimLogs, ExperienceIsSavedLoadedAndUsedAcrossRuns) {
 TEST(SimLogs, LiveWorkerConditionsOnTheExperienceTheReplayDoes) {
   ASSERT_EQ(tiny().rc, 0);
   r2d::Config cfg = r2d::load_config(tiny_config());
-  // Live, two services take turns, so a node's reuse rests on another
-  // history than in replay: compare without reuse.
+  // Live, two services take turns, so a node's reuse and the map cells a
+  // region took rest on another history than in replay: compare without
+  // reuse, taking every change.
   cfg.traversability.reuse_tolerance = 0;
+  cfg.traversability.height_tolerance = 0;
   const r2d::R2dModel model =
       r2d::test::small_model(4, cfg, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
   std::FILE* quiet = std::fopen("/dev/null", "w");
@@ -1152,7 +1273,7 @@ TEST(SimLogs, LiveWorkerConditionsOnTheExperienceTheReplayDoes) {
       const std::vector<uint8_t> want(a.data, a.data + a.size);
       live.start_traversability(now);
       r2d::EncodedMessage b{nullptr, 0};
-      while (!live.traversability_ready(&b))
+      while (!live.traversability_ready(now, &b))
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       EXPECT_TRUE(want == std::vector<uint8_t>(b.data, b.data + b.size))
           << "map " << maps << " at " << now;

@@ -1,8 +1,11 @@
 // The onboard region against the trainer's per-state path: at published
 // nodes, the region's rigid and R2D-TTE estimates equal RigidPredictor +
 // R2dTte at the node's state; nodes that stay in view as the region moves
-// are reused, not recomputed, and still equal a fresh computation; no model
-// means rigid-only estimates, flagged; nothing allocates after start-up.
+// are kept, not recomputed, and still equal a fresh computation; an
+// incremental refresh equals, bit for bit, a refresh from scratch after the
+// map changed, the region moved, the map shifted and the model changed; no
+// model means rigid-only estimates, flagged; nothing allocates after
+// start-up.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -75,14 +78,18 @@ TEST(TraversabilityRegion, EqualsThePerStatePathAndReusesWhatStaysInView) {
         expect_node_matches(reg, h, r, c, pred, &tte, g);
     }
   }
-  // Moving 0.5 m along x: most published nodes stay in view and are reused.
+  // Moving 0.5 m along x: most published nodes stay in view and are kept.
   r2d::test::arm_alloc_counter();
   reg.refresh(g, 0.5, 0.0, 0.0, 2000, false);
   r2d::NodeEstimate e;
   const bool inside = reg.lookup(3.0, -0.8, 0.1, &e);
   EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
   EXPECT_TRUE(inside);
-  EXPECT_GT(reg.last_stats().r2d_reused, reg.last_stats().r2d_evaluated);
+  const long long nodes =
+      static_cast<long long>(reg.pub_rows()) * reg.pub_cols() * reg.pub_headings();
+  EXPECT_FALSE(reg.last_stats().full);
+  EXPECT_LT(reg.last_stats().r2d_estimated, nodes / 5);  // 10 of 120 columns entered
+  EXPECT_LT(reg.last_stats().dem_kin, 120 * 120 * 32 / 8);
   for (int h : {0, 5}) {
     for (int r = 1; r < reg.pub_rows() - 1; r += 6) {
       for (int c = 1; c < reg.pub_cols() - 1; c += 4)
@@ -118,7 +125,9 @@ TEST(TraversabilityRegion, SmallMapChangesReuseTheCorrectionWithinTolerance) {
   const r2d::ElevationGrid g = r2d::test::fractal_terrain(cfg(), 0.06);
   const r2d::ElevationGrid g2 = r2d::test::fractal_terrain(cfg(), 0.0603);  // 0.5 % taller relief
   const r2d::R2dModel m = r2d::test::small_model(1, cfg());
-  r2d::TraversabilityRegion reg(cfg(), m.rigid.params, &m), fresh(cfg(), m.rigid.params, &m);
+  r2d::Config exact = cfg();
+  exact.traversability.height_tolerance = 0;  // every cell is taken: reuse is what is tested
+  r2d::TraversabilityRegion reg(exact, m.rigid.params, &m), fresh(exact, m.rigid.params, &m);
   reg.refresh(g, 0.0, 0.0, 0.0, 1000, false);
   const long long first = reg.last_stats().r2d_evaluated;
   reg.refresh(g2, 0.0, 0.0, 0.0, 2000, false);
@@ -219,6 +228,188 @@ TEST(TraversabilityRegion, ExperienceConditionsEveryNodeItReachesAndNoOther) {
   reg.refresh(g, 0.0, 0.0, 0.0, 2000, false, nullptr, &mem);
   EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
   plain.refresh(g, 0.0, 0.0, 0.0, 2000, false);
-  EXPECT_GT(reg.last_stats().r2d_reused, 0);
+  EXPECT_EQ(reg.last_stats().r2d_estimated, 0);  // the map did not change
   check();
+}
+
+namespace {
+
+// Every published node of two regions over the same lattice, bit for bit.
+long long expect_same_nodes(const r2d::TraversabilityRegion& a, const r2d::TraversabilityRegion& b,
+                            const char* when) {
+  EXPECT_EQ(a.pub_origin_x(), b.pub_origin_x()) << when;
+  EXPECT_EQ(a.pub_origin_y(), b.pub_origin_y()) << when;
+  long long differ = 0, known = 0;
+  for (int h = 0; h < a.pub_headings(); ++h)
+    for (int r = 0; r < a.pub_rows(); ++r)
+      for (int c = 0; c < a.pub_cols(); ++c) {
+        const r2d::NodeEstimate &x = a.at(h, r, c), &y = b.at(h, r, c);
+        const bool same = x.status == y.status && x.rigid == y.rigid && x.rigid_sd == y.rigid_sd &&
+                          x.deform == y.deform && x.deform_sd == y.deform_sd &&
+                          x.p_deform == y.p_deform;
+        known += x.status != r2d::kNodeUnknown;
+        if (!same && ++differ <= 3)
+          ADD_FAILURE() << when << ": node (" << h << ", " << r << ", " << c << ") differs: status "
+                        << int(x.status) << "/" << int(y.status) << ", roll " << x.deform[0] << "/"
+                        << y.deform[0] << ", rigid pitch " << x.rigid[1] << "/" << y.rigid[1];
+      }
+  EXPECT_EQ(differ, 0) << when;
+  return known;
+}
+
+// Heights of a 5 x 5-cell patch raised by dz (a rock that shifted), a
+// patch forgotten (unknown) and one seen for the first time.
+void disturb(r2d::ElevationGrid* g, double x, double y, float dz) {
+  for (int dy = -2; dy <= 2; ++dy)
+    for (int dx = -2; dx <= 2; ++dx) {
+      const size_t i = g->index(g->gx_of(x) + dx, g->gy_of(y) + dy);
+      const float h = g->known(i) ? g->height(i) : 0.f;
+      g->fuse(i, h + dz, 1e-8f, 5, 1e9f, 3, 1e-9f);
+    }
+}
+
+}  // namespace
+
+// The incremental refresh against a refresh from scratch on the same map:
+// the same bits at every published node after the map changed in a few
+// cells, the region moved (10 cm, then diagonally and turning), the grid
+// shifted under it, and the model changed - and each of those recomputed
+// only part of the region.
+TEST(TraversabilityRegion, IncrementalRefreshEqualsARefreshFromScratch) {
+  r2d::Config c = cfg();
+  c.traversability.height_tolerance = 0;
+  c.traversability.reuse_tolerance = 0;
+  r2d::ElevationGrid g = terrain();
+  const r2d::R2dModel m = r2d::test::small_model(1, c), m2 = r2d::test::small_model(3, c);
+  r2d::TraversabilityRegion inc(c, m.rigid.params, &m);
+  auto against_scratch = [&](const r2d::R2dModel& model, double x, double y, double yaw,
+                             const char* when) {
+    r2d::TraversabilityRegion scratch(c, model.rigid.params, &model);
+    ASSERT_TRUE(scratch.refresh(g, x, y, yaw, 1, false));
+    EXPECT_GT(expect_same_nodes(inc, scratch, when), 10000) << when;
+  };
+  const long long all_poses = 120LL * 120 * 32;
+  ASSERT_TRUE(inc.refresh(g, 0.0, 0.0, 0.0, 1, false));
+  EXPECT_TRUE(inc.last_stats().full);
+  against_scratch(m, 0.0, 0.0, 0.0, "first refresh");
+
+  disturb(&g, 2.3, -0.4, 0.04f);
+  ASSERT_TRUE(inc.refresh(g, 0.0, 0.0, 0.0, 1, false));
+  EXPECT_FALSE(inc.last_stats().full);
+  EXPECT_EQ(inc.last_stats().cells_taken, 25);
+  EXPECT_LT(inc.last_stats().dem_kin, all_poses / 20);
+  EXPECT_GT(inc.last_stats().dem_kin, 0);
+  EXPECT_LT(inc.last_stats().r2d_estimated, 54000 / 10);
+  against_scratch(m, 0.0, 0.0, 0.0, "after a rock moved");
+
+  ASSERT_TRUE(inc.refresh(g, 0.1, 0.0, 0.0, 1, false));
+  EXPECT_LT(inc.last_stats().dem_kin, all_poses / 10);
+  against_scratch(m, 0.1, 0.0, 0.0, "after moving 10 cm");
+
+  disturb(&g, 1.5, 1.0, -0.03f);
+  ASSERT_TRUE(inc.refresh(g, 0.35, 0.22, 0.3, 1, false));
+  against_scratch(m, 0.35, 0.22, 0.3, "after moving diagonally and turning, the map changed");
+  ASSERT_TRUE(inc.refresh(g, 0.2, 0.1, 0.25, 1, false));
+  against_scratch(m, 0.2, 0.1, 0.25, "after backing up");
+  ASSERT_TRUE(inc.refresh(g, -1.6, 0.9, 0.1, 1, false));
+  against_scratch(m, -1.6, 0.9, 0.1, "after a 2 m jump");
+  ASSERT_TRUE(inc.refresh(g, 0.35, 0.22, 0.3, 1, false));
+  against_scratch(m, 0.35, 0.22, 0.3, "after jumping back");
+
+  // The grid recentred under the region (cells entering are cleared), and
+  // new ground seen there.
+  g.recenter(1.2, -0.6);
+  disturb(&g, 4.6, -1.0, 0.02f);
+  ASSERT_TRUE(inc.refresh(g, 0.5, 0.3, 0.3, 1, false));
+  against_scratch(m, 0.5, 0.3, 0.3, "after the grid shifted");
+
+  inc.set_model(m2.rigid.params, &m2);
+  ASSERT_TRUE(inc.refresh(g, 0.5, 0.3, 0.3, 1, false));
+  EXPECT_TRUE(inc.last_stats().full);
+  against_scratch(m2, 0.5, 0.3, 0.3, "after the model changed");
+
+  // A refresh that nothing changed recomputes nothing, allocation-free.
+  r2d::test::arm_alloc_counter();
+  ASSERT_TRUE(inc.refresh(g, 0.5, 0.3, 0.3, 1, false));
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  EXPECT_EQ(inc.last_stats().cells_taken, 0);
+  EXPECT_EQ(inc.last_stats().dem_kin, 0);
+  EXPECT_EQ(inc.last_stats().r2d_estimated, 0);
+  against_scratch(m2, 0.5, 0.3, 0.3, "after a refresh with no change");
+}
+
+// With a height tolerance the region takes a cell only once it moved by
+// more than it: its copy of the map stays within the tolerance of the
+// grid, and its values are, bit for bit, those of a refresh from scratch
+// on that copy. New depth that refines heights by less recomputes nothing.
+TEST(TraversabilityRegion, HeightToleranceKeepsTheMapCopyCloseAndTheResultExact) {
+  r2d::Config c = cfg();
+  c.traversability.height_tolerance = 0.002;
+  c.traversability.reuse_tolerance = 0;
+  r2d::ElevationGrid g = r2d::test::fractal_terrain(c, 0.06);
+  const r2d::R2dModel m = r2d::test::small_model(1, c);
+  r2d::TraversabilityRegion inc(c, m.rigid.params, &m);
+  ASSERT_TRUE(inc.refresh(g, 0.0, 0.0, 0.0, 1, false));
+  g = r2d::test::fractal_terrain(c, 0.0603);  // up to 0.3 mm: below the tolerance
+  ASSERT_TRUE(inc.refresh(g, 0.0, 0.0, 0.0, 2, false));
+  EXPECT_EQ(inc.last_stats().cells_taken, 0);
+  EXPECT_EQ(inc.last_stats().r2d_estimated, 0);
+  g = r2d::test::fractal_terrain(c, 0.07);  // centimetres where the relief is high
+  disturb(&g, 2.0, 0.9, 0.01f);
+  ASSERT_TRUE(inc.refresh(g, 0.1, 0.05, 0.1, 3, false));
+  EXPECT_GT(inc.last_stats().cells_taken, 100);
+  // The copy within the tolerance of the grid over the region and its margin.
+  double worst = 0;
+  long long cells = 0;
+  const int64_t gx0 = g.gx_of(inc.pub_origin_x() + 0.5 * c.map.resolution),
+                gy0 = g.gy_of(inc.pub_origin_y() + 0.5 * c.map.resolution);
+  for (int64_t gy = gy0 - 12; gy < gy0 + 132; ++gy)
+    for (int64_t gx = gx0 - 12; gx < gx0 + 132; ++gx) {
+      const size_t i = g.index(gx, gy);
+      ASSERT_EQ(g.known(i), inc.map_copy().known(i));
+      if (!g.known(i)) continue;
+      ++cells;
+      worst =
+          std::max(worst, static_cast<double>(std::fabs(g.height(i) - inc.map_copy().height(i))));
+    }
+  EXPECT_GT(cells, 10000);
+  EXPECT_LE(worst, 0.002);
+  r2d::TraversabilityRegion scratch(c, m.rigid.params, &m);
+  ASSERT_TRUE(scratch.refresh(inc.map_copy(), 0.1, 0.05, 0.1, 3, false));
+  expect_same_nodes(inc, scratch, "on the region's copy of the map");
+}
+
+// The rover's experience on an incremental region: the same as on a region
+// refreshed from scratch, as nodes are kept across refreshes while the
+// experience grows.
+TEST(TraversabilityRegion, IncrementalRefreshWithExperienceEqualsFromScratch) {
+  r2d::Config c = cfg();
+  c.traversability.height_tolerance = 0;
+  c.traversability.reuse_tolerance = 0;
+  r2d::ElevationGrid g = terrain();
+  const r2d::R2dModel m =
+      r2d::test::small_model(1, c, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
+  const double side = c.map.size_cells * c.map.resolution;
+  r2d::ExperienceMemory mem(m.experience, r2d::ExperienceSpec{}, side);
+  mem.recenter(0, 0);
+  r2d::TraversabilityRegion inc(c, m.rigid.params, &m);
+  int64_t t = 0;
+  for (int step = 0; step < 3; ++step) {
+    for (double x = 0.5; x < 2.5; x += 0.03)
+      mem.add(x, -0.5 + 0.4 * step, 0.3 * step, ++t, {0.02, -0.01, 0.03, -0.03, 0.4});
+    if (step == 2) disturb(&g, 1.8, 0.2, 0.03f);
+    const double x = 0.1 * step;
+    ASSERT_TRUE(inc.refresh(g, x, 0.0, 0.0, 1, false, nullptr, &mem));
+    r2d::TraversabilityRegion scratch(c, m.rigid.params, &m);
+    ASSERT_TRUE(scratch.refresh(g, x, 0.0, 0.0, 1, false, nullptr, &mem));
+    EXPECT_GT(inc.last_stats().conditioned, 100);
+    EXPECT_EQ(inc.last_stats().conditioned, scratch.last_stats().conditioned);
+    expect_same_nodes(inc, scratch, "with experience");
+  }
+  // Without experience afterwards: the nodes experience moved go back to the
+  // offline estimate.
+  ASSERT_TRUE(inc.refresh(g, 0.2, 0.0, 0.0, 1, false));
+  r2d::TraversabilityRegion scratch(c, m.rigid.params, &m);
+  ASSERT_TRUE(scratch.refresh(g, 0.2, 0.0, 0.0, 1, false));
+  expect_same_nodes(inc, scratch, "experience withdrawn");
 }

@@ -211,3 +211,41 @@ TEST(TraversabilityService, TheProcessCountsQueriesAndReportsFiveStages) {
   EXPECT_EQ(s.model_id, "");
   std::fclose(quiet);
 }
+
+// How old a map is, said where it is used: a refresh resting on a pose
+// received at t_rx and published at t_pub carries age t_pub - t_rx (stamped
+// in place at publication, together with the count of refreshes skipped),
+// a reply says which map it answers from and how old that map's inputs
+// are; periods that pass while a refresh overruns are counted, not run.
+TEST(TraversabilityService, MapsAndRepliesSayHowOldTheirInputsAre) {
+  const r2d::ElevationGrid g = r2d::test::fractal_terrain(cfg());
+  r2d::TraversabilityService s(cfg(), nullptr);  // 1 Hz
+  const int64_t t_rx = 5'000'000, t0 = t_rx + 40'000;
+  EXPECT_EQ(s.age_at(t0), -1.f);        // no region yet
+  EXPECT_EQ(s.periods_overdue(t0), 0);  // nor a schedule
+  ASSERT_GT(s.refresh(g, pose_at(0, 0, 0, 777), t0, false, nullptr, nullptr, t_rx).size, 0u);
+  const int64_t t_pub = t0 + 250'000;
+  r2d::traversability_map_t map;
+  r2d::EncodedBytes b = s.stamp(t_pub, 3);
+  ASSERT_GT(map.decode(b.data, 0, static_cast<int>(b.size)), 0);
+  EXPECT_EQ(map.utime, 777);
+  EXPECT_FLOAT_EQ(map.age, 0.29f);
+  EXPECT_EQ(map.refreshes_skipped, 3);
+  // Stamped again later: the same map, older.
+  b = s.stamp(t_pub + 1'000'000, 4);
+  ASSERT_GT(map.decode(b.data, 0, static_cast<int>(b.size)), 0);
+  EXPECT_FLOAT_EQ(map.age, 1.29f);
+  EXPECT_EQ(map.refreshes_skipped, 4);
+  EXPECT_GT(map.nvalues, 1000);
+  const std::vector<uint8_t> q = encode_query(9, {qp(2.5, 0.1, 0.2)});
+  bool reply = false;
+  ASSERT_EQ(s.handle_query(q.data(), q.size(), t_rx + 2'000'000, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t r = decode_reply(s);
+  EXPECT_EQ(r.map_utime, 777);
+  EXPECT_FLOAT_EQ(r.map_age, 2.0f);
+  // The next refresh was due at t0 + 1 s; at t0 + 3.5 s two more periods
+  // have passed without one starting.
+  EXPECT_EQ(s.periods_overdue(t0 + 900'000), 0);
+  EXPECT_EQ(s.periods_overdue(t0 + 1'000'000), 0);
+  EXPECT_EQ(s.periods_overdue(t0 + 3'500'000), 2);
+}

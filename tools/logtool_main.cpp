@@ -1,6 +1,7 @@
 // r2d-logtool: make and inspect r2d LCM logs. See --help.
 #include <lcm/eventlog.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include "io/status_report.hpp"
 #include "map_accuracy.hpp"
 #include "map_export.hpp"
+#include "map_score.hpp"
 #include "synth_log.hpp"
 
 namespace {
@@ -26,6 +28,7 @@ const char* kUsage =
     "                           [--png] [--faults] [--force]\n"
     "       r2d-logtool summary --config FILE LOG\n"
     "       r2d-logtool map-accuracy --config FILE LOG\n"
+    "       r2d-logtool score-maps --config FILE --truth SIM.LOG ONBOARD.LOG\n"
     "       r2d-logtool export --config FILE LOG [--octomap F.bt] [--png F.png]\n"
     "                          [--mesh F.ply|F.obj|F.stl] [--force]\n"
     "\n"
@@ -42,6 +45,10 @@ const char* kUsage =
     "         the camera, over rigid ground and over all ground, with coverage;\n"
     "         and within 3 m, bias and RMSE by material, at rock edges and at the\n"
     "         edges of what the camera could not see.\n"
+    "score-maps  r2d-onboard's published maps against the simulator's truth:\n"
+    "         for each true state, the latest map resting on an earlier pose, at\n"
+    "         the node nearest it - RMSE per angle and the share within the map's\n"
+    "         1 sigma, on rigid and on deformable ground; the maps' age.\n"
     "export   replay LOG through the onboard mapper and write the traverse as an\n"
     "         OctoMap (octovis), a colour-mapped elevation PNG with scale bars, and\n"
     "         a mesh (assimp, format by extension) for MeshLab or Blender.\n";
@@ -112,7 +119,7 @@ int main(int argc, char** argv) {
     return argc < 2 ? 1 : 0;
   }
   const std::string cmd = argv[1];
-  std::string config_path, out, positional;
+  std::string config_path, out, positional, truth;
   r2d::ExportOptions ex;
   r2d::SynthOptions opt;
   bool force = false;
@@ -133,6 +140,8 @@ int main(int argc, char** argv) {
       ex.octomap = argv[++i];
     } else if (a == "--mesh" && has_value) {
       ex.mesh = argv[++i];
+    } else if (a == "--truth" && i + 1 < argc) {
+      truth = argv[++i];
     } else if (a == "--png") {
       opt.png = true;
     } else if (a == "--faults") {
@@ -213,6 +222,25 @@ int main(int argc, char** argv) {
       for (int k = 0; k < r2d::MapAccuracy::kClasses; ++k)
         std::printf("                 %-14s %7.2f cm %7.2f cm %10lld\n",
                     r2d::MapAccuracy::class_name(k), a.bias[k] * 100, a.rms[k] * 100, a.cells[k]);
+    } catch (const std::exception& e) {
+      return fail(e.what());
+    }
+    return 0;
+  }
+  if (cmd == "score-maps") {
+    if (positional.empty() || truth.empty()) return fail("score-maps needs --truth and a log file");
+    try {
+      const r2d::MapScore m = r2d::score_maps(cfg, positional, truth);
+      std::printf("%s: %lld maps, age mean %.3f s, max %.3f s, %lld refreshes skipped\n",
+                  positional.c_str(), m.maps, m.age_mean, m.age_max, m.refreshes_skipped);
+      const char* names[4] = {"roll", "pitch", "bogie_left", "bogie_right"};
+      for (int g = 0; g < 2; ++g) {
+        std::printf("%s ground, %lld states: RMSE [deg] (within 1 sigma)\n",
+                    g ? "deformable" : "rigid", m.states[g]);
+        for (int a = 0; a < 4; ++a)
+          std::printf("  %-12s %6.3f  (%5.1f%%)\n", names[a], m.rmse[g][a] * 180 / M_PI,
+                      100 * m.within_1sd[g][a]);
+      }
     } catch (const std::exception& e) {
       return fail(e.what());
     }

@@ -92,7 +92,7 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     // The region is refreshed on a worker thread; inputs keep flowing.
     if (proc.traversability_due(now)) proc.start_traversability(now);
     EncodedMessage tm;
-    if (proc.traversability_ready(&tm) && tm.size > 0) {
+    if (proc.traversability_ready(now, &tm) && tm.size > 0) {
       lcm_publish(lcm, cfg.channels.traversability.c_str(), tm.data,
                   static_cast<unsigned>(tm.size));
     }

@@ -186,6 +186,7 @@ Config load_config(const std::string& path) {
   ob.max_depth_height = r.integer("onboard.max_depth_height", 8, 8192);
   ob.max_query_poses = r.integer("onboard.max_query_poses", 1, 1000000);
   ob.memory_budget_mb = r.integer("onboard.memory_budget_mb", 1, 1 << 20);
+  ob.refresh_nice = r.integer("onboard.refresh_nice", 0, 19);
   if (ob.max_depth_width < cam.width || ob.max_depth_height < cam.height) {
     r.fail("onboard.max_depth_width", "smaller than the configured camera image");
   }
@@ -198,6 +199,7 @@ Config load_config(const std::string& path) {
   tv.publish_heading_stride = r.integer("traversability.publish_heading_stride", 1, c.heading_bins);
   tv.max_pose_age = r.number("traversability.max_pose_age", 0.001, 3600.0);
   tv.reuse_tolerance = r.number("traversability.reuse_tolerance", 0.0, 1.0);
+  tv.height_tolerance = r.number("traversability.height_tolerance", 0.0, 0.1);
   if (c.heading_bins % tv.publish_heading_stride != 0)
     r.fail("traversability.publish_heading_stride", "must divide headings.bins");
   if (tv.region_cells % tv.publish_stride != 0)

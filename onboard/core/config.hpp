@@ -64,6 +64,8 @@ struct OnboardConfig {
   int max_depth_height;
   int max_query_poses;
   int memory_budget_mb;  // start-up refuses buffers beyond it
+  int refresh_nice;  // nice of the live refresh worker (0-19): below the inputs and the rover's own
+                     // processes
 };
 
 // The region ahead of the rover whose traversability the onboard process
@@ -77,6 +79,7 @@ struct TraversabilityConfig {
   double max_pose_age;         // s, older than this the predictions are flagged stale
   double
       reuse_tolerance;  // R2D-TTE inputs moved less than this (in input std) keep their correction
+  double height_tolerance;  // m, a map cell the region uses moved less than this is not recomputed
 };
 
 // The rover's own experience (core/experience).

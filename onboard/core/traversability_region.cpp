@@ -1,12 +1,27 @@
 #include "traversability_region.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "core/kinematics/curvature.hpp"
 
 namespace r2d {
+
+namespace {
+
+int64_t floor_mod(int64_t g, int64_t n) {
+  const int64_t m = g % n;
+  return m < 0 ? m + n : m;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
 
 TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParams& gp,
                                            const R2dModel* model)
@@ -20,27 +35,28 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       pub_b_(bins_ / stride_h_),
       kin_(cfg.rover, cfg.map.resolution),
       descriptors_(cfg.rover, cfg.map.resolution),
-      gp_(gp, cfg.map.resolution, cfg.heading_bins),
-      gp_params_(gp) {
-  if (model) {
-    tte_ = std::make_unique<R2dTte>(*model);
-    if (!r2d_input_set_onboard(model->inputs))
-      throw std::invalid_argument("the model's inputs cannot be computed onboard");
-    // One unit of the GP's input at the centre of the training range, in the
-    // input's own units (squashed inputs change less per unit further out,
-    // so this is the strictest).
-    inputs_ = model->input_count();
-    for (int d = 0; d < inputs_; ++d) {
-      const R2dInputScaling& c = model->scaling[d];
-      reuse_tol_[d] = static_cast<float>(cfg.traversability.reuse_tolerance * c.scale * c.sd);
-    }
-    if (model->inputs == R2dInputSet::kExtended) {
-      terrain_.resize(static_cast<size_t>(pub_n_) * pub_n_);
-      terrain_ok_.resize(terrain_.size());
-    }
+      gp_(std::make_unique<KinGpVe>(gp, cfg.map.resolution, cfg.heading_bins)),
+      gp_params_(gp),
+      snap_(cfg.map.resolution, cfg.map.size_cells),
+      height_tol_(static_cast<float>(cfg.traversability.height_tolerance)) {
+  // What a pose reads around its cell: its wheels' footprints (DEM-Kin) and
+  // the terrain descriptors' window with its ring (extended models).
+  reach_ = 2 * descriptors_.half_cells() + 1;
+  for (int b = 0; b < bins_; ++b) {
+    plans_.push_back(kin_.plan(b * 2.0 * M_PI / bins_));
+    std::vector<std::pair<int, int>> u;
+    for (const auto& w : plans_.back().wheel)
+      for (const auto& o : w)
+        if (std::find(u.begin(), u.end(), o) == u.end()) u.push_back(o);
+    reads_.push_back(std::move(u));
+    reach_ = std::max(reach_, plans_.back().reach);
   }
+  side_ = n_ + 2 * reach_;
+  taken_.assign(static_cast<size_t>(side_) * side_, 0);
+  taken_sum_.assign(static_cast<size_t>(side_ + 1) * (side_ + 1), 0);
   const size_t layer = static_cast<size_t>(n_) * n_, all = layer * bins_;
-  layer_.resize(layer);
+  cell_gx_.assign(layer, INT64_MIN);
+  cell_gy_.assign(layer, INT64_MIN);
   for (int a = 0; a < kNumAngles; ++a) {
     dem_[a].assign(all, 0.f);
     mean_[a].assign(all, 0.f);
@@ -48,6 +64,12 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   }
   dem_ok_.assign(all, 0);
   support_.assign(all, 0);
+  dk_dirty_.assign(all, 0);
+  gp_dirty_.assign(layer * pub_b_, 0);
+  plane_pad_ = gp.half_cells + 1;
+  plane_side_ = n_ + 2 * plane_pad_;
+  plane_.assign(static_cast<size_t>(plane_side_) * plane_side_, 0);
+  plane2_.assign(plane_.size(), 0);
   const size_t pub = static_cast<size_t>(pub_n_) * pub_n_ * pub_b_;
   est_.assign(pub, NodeEstimate{});
   key_gx_.assign(pub, INT64_MIN);
@@ -57,19 +79,57 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   off_sd_.assign(pub, {});
   off_p_.assign(pub, 0.f);
   feat_ok_.assign(pub, 0);
+  kind_.assign(pub, kNodeUnknown);
+  cond_.assign(pub, 0);
+  // Sized whatever the model, so that set_model() allocates no buffers.
+  terrain_.resize(static_cast<size_t>(pub_n_) * pub_n_);
+  terrain_ok_.assign(terrain_.size(), 0);
+  terrain_dirty_.assign(terrain_.size(), 0);
+  set_model_inputs(model);
   rigid_perf_.name = "rigid";
   r2d_perf_.name = "r2d";
 }
 
+void TraversabilityRegion::set_model_inputs(const R2dModel* model) {
+  tte_.reset();
+  inputs_ = 0;
+  reuse_tol_.fill(0.f);
+  if (!model) return;
+  if (!r2d_input_set_onboard(model->inputs))
+    throw std::invalid_argument("the model's inputs cannot be computed onboard");
+  tte_ = std::make_unique<R2dTte>(*model);
+  // One unit of the GP's input at the centre of the training range, in the
+  // input's own units (squashed inputs change less per unit further out,
+  // so this is the strictest).
+  inputs_ = model->input_count();
+  for (int d = 0; d < inputs_; ++d) {
+    const R2dInputScaling& c = model->scaling[d];
+    reuse_tol_[d] = static_cast<float>(cfg_.traversability.reuse_tolerance * c.scale * c.sd);
+  }
+}
+
+void TraversabilityRegion::set_model(const KinGpVeParams& gp, const R2dModel* model) {
+  if (gp.half_cells + 1 > plane_pad_)
+    throw std::invalid_argument(
+        "set_model: a wider Kin-GP-VE window than the region was built for");
+  gp_ = std::make_unique<KinGpVe>(gp, res_, bins_);
+  gp_params_ = gp;
+  set_model_inputs(model);
+  std::fill(feat_ok_.begin(), feat_ok_.end(), uint8_t{2});
+  full_next_ = true;
+}
+
 size_t TraversabilityRegion::bytes() const {
-  size_t b = layer_.size() * sizeof(DemKinResult) + dem_ok_.size() + support_.size();
+  size_t b = dem_ok_.size() + support_.size() + dk_dirty_.size() + gp_dirty_.size() +
+             plane_.size() + plane2_.size() + taken_.size() + taken_sum_.size() * sizeof(int32_t) +
+             (cell_gx_.size() + cell_gy_.size()) * sizeof(int64_t);
   for (int a = 0; a < kNumAngles; ++a)
     b += (dem_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
-  b += est_.size() *
-       (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) + sizeof(corr_[0]) + 1);
-  b += terrain_.size() * (sizeof(terrain_[0]) + 1);
-  b += off_sd_.size() * sizeof(off_sd_[0]) + off_p_.size() * sizeof(float);
-  return b + gp_.bytes() + (tte_ ? tte_->bytes() : 0);
+  b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) +
+                      sizeof(corr_[0]) + sizeof(off_sd_[0]) + sizeof(float) + 3);
+  b += terrain_.size() * (sizeof(terrain_[0]) + 2);
+  b += ElevationGrid::bytes_for(snap_.size());
+  return b + gp_->bytes() + (tte_ ? tte_->bytes() : 0);
 }
 
 double TraversabilityRegion::pub_origin_x() const { return static_cast<double>(gx0_) * res_; }
@@ -77,9 +137,8 @@ double TraversabilityRegion::pub_origin_y() const { return static_cast<double>(g
 
 size_t TraversabilityRegion::slot(int hb, int64_t gx, int64_t gy) const {
   auto wrap = [this](int64_t g) {
-    const int64_t p = g / stride_;  // published cells are multiples of the stride
-    const int64_t m = p % pub_n_;
-    return static_cast<size_t>(m < 0 ? m + pub_n_ : m);
+    // Published cells are multiples of the stride.
+    return static_cast<size_t>(floor_mod(g / stride_, pub_n_));
   };
   return (static_cast<size_t>(hb) * pub_n_ + wrap(gy)) * pub_n_ + wrap(gx);
 }
@@ -92,69 +151,69 @@ const NodeEstimate& TraversabilityRegion::at(int h, int r, int c) const {
 bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
                                    int64_t utime, bool stale, const std::atomic<bool>* abort,
                                    ExperienceMemory* experience) {
+  if (grid.size() != snap_.size() || grid.resolution() != snap_.resolution())
+    throw std::invalid_argument("TraversabilityRegion::refresh: a grid of another shape");
   experience_ = experience;
   auto stop = [&] {
     if (abort && abort->load(std::memory_order_relaxed)) {
       refreshed_ = false;
+      full_next_ = true;  // the layers are part old, part new
       return true;
     }
     return false;
   };
   stats_ = RegionStats{};
+  const bool full = full_next_ || !refreshed_;
+  stats_.full = full;
+  const int64_t old_gx0 = gx0_, old_gy0 = gy0_;
+  bool moved = false;
   {
     ScopedTimer t(rigid_perf_);
-    // The region's first cell, on the publishing stride so that published
-    // nodes keep their global cells as the region moves.
-    const double cx = x + cfg_.traversability.ahead * std::cos(yaw);
-    const double cy = y + cfg_.traversability.ahead * std::sin(yaw);
-    auto snap = [this](double v) {
-      const int64_t g = static_cast<int64_t>(std::floor(v / res_)) - n_ / 2;
-      const int64_t q = g >= 0 ? g / stride_ : -((-g + stride_ - 1) / stride_);
-      return q * stride_;
-    };
-    gx0_ = snap(cx);
-    gy0_ = snap(cy);
-    const size_t layer = static_cast<size_t>(n_) * n_;
+    auto t0 = std::chrono::steady_clock::now();
+    place(x, y, yaw);
+    moved = !full && (gx0_ != old_gx0 || gy0_ != old_gy0);
+    take_cells(grid, full);
+    stats_.ms_take = static_cast<float>(ms_since(t0));
+    t0 = std::chrono::steady_clock::now();
+    mark_dem_kin(full);
     for (int b = 0; b < bins_; ++b) {
       if (stop()) return false;
-      kin_.layer(grid, gx0_, gy0_, n_, n_, b * 2.0 * M_PI / bins_, layer_.data());
-      for (size_t i = 0; i < layer; ++i) {
-        const DemKinResult& d = layer_[i];
-        const size_t k = b * layer + i;
-        dem_ok_[k] = d.valid ? 1 : 0;
-        dem_[0][k] = static_cast<float>(d.roll);
-        dem_[1][k] = static_cast<float>(d.pitch);
-        dem_[2][k] = static_cast<float>(d.bogie_left);
-        dem_[3][k] = static_cast<float>(d.bogie_right);
-      }
+      const size_t base = static_cast<size_t>(b) * n_ * n_;
+      for (int r = 0; r < n_; ++r)
+        for (int c = 0; c < n_; ++c) {
+          uint8_t& dirty = dk_dirty_[base + static_cast<size_t>(r) * n_ + c];
+          if (!dirty) continue;
+          DemKinResult d;
+          kin_.wheels_at_cell(snap_, plans_[b], gx0_ + c, gy0_ + r, &d);
+          const size_t k = local(b, r, c);
+          const uint8_t ok = d.valid ? 1 : 0;
+          const float v[kNumAngles] = {static_cast<float>(d.roll), static_cast<float>(d.pitch),
+                                       static_cast<float>(d.bogie_left),
+                                       static_cast<float>(d.bogie_right)};
+          ++stats_.dem_kin;
+          // What depends on this pose is recomputed only if it changed (a
+          // pose new to the region always has, dirty == 2).
+          bool same = dirty == 1 && dem_ok_[k] == ok;
+          for (int a = 0; a < kNumAngles && same && ok; ++a) same = dem_[a][k] == v[a];
+          if (same) {
+            dirty = 0;
+            continue;
+          }
+          dem_ok_[k] = ok;
+          for (int a = 0; a < kNumAngles; ++a) dem_[a][k] = v[a];
+        }
     }
-    LatticeIn in{n_,
-                 n_,
-                 bins_,
-                 {dem_[0].data(), dem_[1].data(), dem_[2].data(), dem_[3].data()},
-                 dem_ok_.data()};
-    LatticeOut out{{mean_[0].data(), mean_[1].data(), mean_[2].data(), mean_[3].data()},
-                   {var_[0].data(), var_[1].data(), var_[2].data(), var_[3].data()},
-                   support_.data()};
-    RefreshStats rs;
-    gp_.refresh(in, out, &rs, stride_h_);
-    stats_.gp_full = rs.full;
-    stats_.gp_partial = rs.partial;
-    stats_.gp_none = rs.none;
+    stats_.ms_dem_kin = static_cast<float>(ms_since(t0));
+    if (stop()) return false;
+    t0 = std::chrono::steady_clock::now();
+    mark_and_run_kin_gp_ve(full, moved, old_gx0, old_gy0);
+    stats_.ms_kin_gp_ve = static_cast<float>(ms_since(t0));
   }
   {
     ScopedTimer t(r2d_perf_);
-    // The terrain descriptors, where the model takes them: one per
-    // published cell, whatever the heading.
-    for (int r = 0; r < pub_n_ && !terrain_.empty(); ++r)
-      for (int c = 0; c < pub_n_; ++c) {
-        const size_t i = static_cast<size_t>(r) * pub_n_ + c;
-        terrain_ok_[i] =
-            descriptors_.at_cell(grid, gx0_ + static_cast<int64_t>(c) * stride_,
-                                 gy0_ + static_cast<int64_t>(r) * stride_, terrain_[i].data())
-                ? 1
-                : 0;
-      }
+    const auto t0 = std::chrono::steady_clock::now();
+    if (stop()) return false;
+    mark_published();
     for (int hb = 0; hb < pub_b_; ++hb) {
       if (stop()) return false;
       for (int r = 0; r < pub_n_; ++r) {
@@ -162,33 +221,243 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
           const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
                         gy = gy0_ + static_cast<int64_t>(r) * stride_;
           const size_t s = slot(hb, gx, gy);
-          if (key_gx_[s] != gx || key_gy_[s] != gy) {
+          bool dirty = full || key_gx_[s] != gx || key_gy_[s] != gy;
+          if (dirty) {
             key_gx_[s] = gx;
             key_gy_[s] = gy;
             feat_ok_[s] = 2;  // never evaluated here
           }
-          estimate_node(hb * stride_h_, r * stride_, c * stride_, s, stale);
+          // Curvature reads the 3 x 3 Kin-GP-VE nodes around the node.
+          const int rr = r * stride_, cc = c * stride_;
+          const uint8_t* g = gp_dirty_.data() + static_cast<size_t>(hb) * n_ * n_;
+          for (int dr = -1; dr <= 1 && !dirty; ++dr)
+            for (int dc = -1; dc <= 1 && !dirty; ++dc) {
+              const int r2 = rr + dr, c2 = cc + dc;
+              dirty = r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_ &&
+                      g[static_cast<size_t>(r2) * n_ + c2] != 0;
+            }
+          dirty = dirty || (tte_ && terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c]);
+          // Curvature is not taken on the region's border rows and columns:
+          // a node that moved onto or off them changed.
+          dirty = dirty || (moved && (rr == 0 || cc == 0 || rr == n_ - 1 || cc == n_ - 1));
+          if (!dirty) continue;
+          estimate_node(hb * stride_h_, rr, cc, s);
+          ++stats_.r2d_estimated;
         }
       }
     }
-    if (experience_ != nullptr && tte_ != nullptr) condition_on_experience();
+    finish_nodes(stale);
+    stats_.ms_r2d = static_cast<float>(ms_since(t0));
   }
   utime_ = utime;
   refreshed_ = true;
+  full_next_ = false;
   return true;
 }
 
-void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool stale) {
+void TraversabilityRegion::place(double x, double y, double yaw) {
+  // The region's first cell, on the publishing stride so that published
+  // nodes keep their global cells as the region moves.
+  const double cx = x + cfg_.traversability.ahead * std::cos(yaw);
+  const double cy = y + cfg_.traversability.ahead * std::sin(yaw);
+  auto snap = [this](double v) {
+    const int64_t g = static_cast<int64_t>(std::floor(v / res_)) - n_ / 2;
+    const int64_t q = g >= 0 ? g / stride_ : -((-g + stride_ - 1) / stride_);
+    return q * stride_;
+  };
+  gx0_ = snap(cx);
+  gy0_ = snap(cy);
+  col0_ = static_cast<int>(floor_mod(gx0_, n_));
+  row0_ = static_cast<int>(floor_mod(gy0_, n_));
+}
+
+void TraversabilityRegion::take_cells(const ElevationGrid& grid, bool full) {
+  if (snap_.origin_gx() != grid.origin_gx() || snap_.origin_gy() != grid.origin_gy())
+    snap_.recenter_origin(grid.origin_gx(), grid.origin_gy());
+  const int64_t wx0 = gx0_ - reach_, wy0 = gy0_ - reach_;
+  long long taken = 0;
+  for (int j = 0; j < side_; ++j) {
+    const int64_t gy = wy0 + j;
+    for (int i = 0; i < side_; ++i) {
+      const int64_t gx = wx0 + i;
+      uint8_t t = 0;
+      if (grid.inside(gx, gy)) {  // snap_ has the grid's window
+        const size_t k = grid.index(gx, gy);
+        bool differ = full;
+        if (!differ && height_tol_ <= 0) {
+          differ = !snap_.same_cell(grid, k);
+        } else if (!differ) {
+          const bool kg = grid.known(k), ks = snap_.known(k);
+          differ = kg != ks || (kg && std::fabs(grid.height(k) - snap_.height(k)) > height_tol_);
+        }
+        if (differ) {
+          snap_.copy_cell(grid, k);
+          t = 1;
+          ++taken;
+        }
+      }
+      taken_[static_cast<size_t>(j) * side_ + i] = t;
+    }
+  }
+  stats_.cells_taken = taken;
+}
+
+void TraversabilityRegion::mark_dem_kin(bool full) {
+  const size_t layer = static_cast<size_t>(n_) * n_;
+  // Once most of the region's cells were taken, every pose is recomputed
+  // (and the scatter below skipped).
+  const bool all = full || static_cast<size_t>(stats_.cells_taken) > layer / 2;
+  std::fill(dk_dirty_.begin(), dk_dirty_.end(), full ? uint8_t{2} : all ? uint8_t{1} : uint8_t{0});
+  // Cells new to the region: every heading.
+  for (int r = 0; r < n_; ++r)
+    for (int c = 0; c < n_; ++c) {
+      const size_t k = local(0, r, c);
+      const int64_t gx = gx0_ + c, gy = gy0_ + r;
+      if (cell_gx_[k] == gx && cell_gy_[k] == gy) continue;
+      cell_gx_[k] = gx;
+      cell_gy_[k] = gy;
+      for (int b = 0; b < bins_; ++b) dk_dirty_[b * layer + static_cast<size_t>(r) * n_ + c] = 2;
+    }
+  if (all) return;
+  // Cells taken: every pose a wheel of which reads one.
+  for (int j = 0; j < side_; ++j)
+    for (int i = 0; i < side_; ++i) {
+      if (!taken_[static_cast<size_t>(j) * side_ + i]) continue;
+      const int cx = i - reach_, cy = j - reach_;  // region-relative
+      for (int b = 0; b < bins_; ++b) {
+        uint8_t* d = dk_dirty_.data() + b * layer;
+        for (const auto& [dx, dy] : reads_[b]) {
+          const int c = cx - dx, r = cy - dy;
+          if (c >= 0 && r >= 0 && c < n_ && r < n_) d[static_cast<size_t>(r) * n_ + c] = 1;
+        }
+      }
+    }
+}
+
+void TraversabilityRegion::mark_and_run_kin_gp_ve(bool full, bool moved, int64_t old_gx0,
+                                                  int64_t old_gy0) {
+  const size_t layer = static_cast<size_t>(n_) * n_;
+  const int h = gp_params_.half_cells, hh = gp_params_.half_headings, P = plane_side_,
+            pad = plane_pad_;
+  LatticeIn in{n_,
+               n_,
+               bins_,
+               {dem_[0].data(), dem_[1].data(), dem_[2].data(), dem_[3].data()},
+               dem_ok_.data(),
+               row0_,
+               col0_};
+  LatticeOut out{{mean_[0].data(), mean_[1].data(), mean_[2].data(), mean_[3].data()},
+                 {var_[0].data(), var_[1].data(), var_[2].data(), var_[3].data()},
+                 support_.data()};
+  RefreshStats rs;
+  auto in_old = [&](int r, int c) {
+    const int64_t gx = gx0_ + c, gy = gy0_ + r;
+    return gx >= old_gx0 && gy >= old_gy0 && gx < old_gx0 + n_ && gy < old_gy0 + n_;
+  };
+  for (int ph = 0; ph < pub_b_; ++ph) {
+    const int b = ph * stride_h_;
+    uint8_t* gd = gp_dirty_.data() + static_cast<size_t>(ph) * layer;
+    // What the nodes' windows read: DEM-Kin poses recomputed at the
+    // window's headings, and - when the region moved - samples that were
+    // in it and are no longer (outside the region they count as unknown).
+    std::fill(plane_.begin(), plane_.end(), uint8_t{0});
+    for (int db = -hh; db <= hh; ++db) {
+      const uint8_t* d = dk_dirty_.data() + static_cast<size_t>(floor_mod(b + db, bins_)) * layer;
+      for (int r = 0; r < n_; ++r)
+        for (int c = 0; c < n_; ++c)
+          plane_[static_cast<size_t>(r + pad) * P + c + pad] |= d[static_cast<size_t>(r) * n_ + c];
+    }
+    if (moved) {
+      for (int r = -h; r < n_ + h; ++r)
+        for (int c = -h; c < n_ + h; ++c) {
+          if (r >= 0 && c >= 0 && r < n_ && c < n_) continue;
+          if (in_old(r, c)) plane_[static_cast<size_t>(r + pad) * P + c + pad] = 1;
+        }
+    }
+    // Dilated by the window: along x, then along y.
+    for (int r = 0; r < P; ++r)
+      for (int c = h; c < P - h; ++c) {
+        uint8_t v = 0;
+        for (int dc = -h; dc <= h; ++dc) v |= plane_[static_cast<size_t>(r) * P + c + dc];
+        plane2_[static_cast<size_t>(r) * P + c] = v;
+      }
+    for (int r = 0; r < n_; ++r)
+      for (int c = 0; c < n_; ++c) {
+        uint8_t v = 0;
+        for (int dr = -h; dr <= h; ++dr)
+          v |= plane2_[static_cast<size_t>(r + pad + dr) * P + c + pad];
+        gd[static_cast<size_t>(r) * n_ + c] = v;
+        if (!v) continue;
+        // Published nodes beside this one are re-estimated only if it changed.
+        const size_t k = local(b, r, c);
+        float before[2 * kNumAngles];
+        for (int a = 0; a < kNumAngles; ++a) {
+          before[a] = mean_[a][k];
+          before[kNumAngles + a] = var_[a][k];
+        }
+        const uint8_t support = support_[k];
+        gp_->refresh_node(in, out, b, r, c, &rs);
+        // (A node on a cell new to the region always changed: its slot held
+        // another cell's.)
+        bool same =
+            !full && support == support_[k] &&
+            dk_dirty_[static_cast<size_t>(b) * layer + static_cast<size_t>(r) * n_ + c] != 2;
+        for (int a = 0; a < kNumAngles && same; ++a)
+          same = before[a] == mean_[a][k] && before[kNumAngles + a] == var_[a][k];
+        if (same) gd[static_cast<size_t>(r) * n_ + c] = 0;
+      }
+  }
+  stats_.gp_full = rs.full;
+  stats_.gp_partial = rs.partial;
+  stats_.gp_none = rs.none;
+  stats_.gp_solves = rs.solves;
+}
+
+void TraversabilityRegion::mark_published() {
+  // The terrain descriptors, where the model takes them: one per published
+  // cell, whatever the heading, recomputed where a cell in their window
+  // (with its ring) was taken.
+  std::fill(terrain_dirty_.begin(), terrain_dirty_.end(), uint8_t{0});
+  if (!tte_ || tte_->model().inputs != R2dInputSet::kExtended) return;
+  const int S = side_ + 1;
+  for (int j = 0; j < side_; ++j)
+    for (int i = 0; i < side_; ++i)
+      taken_sum_[static_cast<size_t>(j + 1) * S + i + 1] =
+          taken_[static_cast<size_t>(j) * side_ + i] +
+          taken_sum_[static_cast<size_t>(j) * S + i + 1] +
+          taken_sum_[static_cast<size_t>(j + 1) * S + i] -
+          taken_sum_[static_cast<size_t>(j) * S + i];
+  const int w = 2 * descriptors_.half_cells() + 1;  // the ring's reach
+  for (int r = 0; r < pub_n_; ++r)
+    for (int c = 0; c < pub_n_; ++c) {
+      const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
+                    gy = gy0_ + static_cast<int64_t>(r) * stride_;
+      const size_t s0 = slot(0, gx, gy), i = s0;  // heading 0's slot: one per cell
+      const int wc = c * stride_ + reach_, wr = r * stride_ + reach_;
+      const int lo_c = wc - w, hi_c = wc + w + 1, lo_r = wr - w, hi_r = wr + w + 1;
+      const int32_t box = taken_sum_[static_cast<size_t>(hi_r) * S + hi_c] -
+                          taken_sum_[static_cast<size_t>(lo_r) * S + hi_c] -
+                          taken_sum_[static_cast<size_t>(hi_r) * S + lo_c] +
+                          taken_sum_[static_cast<size_t>(lo_r) * S + lo_c];
+      const bool fresh = key_gx_[s0] != gx || key_gy_[s0] != gy || full_next_ || !refreshed_;
+      if (box == 0 && !fresh) continue;
+      terrain_ok_[i] = descriptors_.at_cell(snap_, gx, gy, terrain_[i].data()) ? 1 : 0;
+      terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c] = 1;
+    }
+}
+
+void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
   NodeEstimate& e = est_[s];
   const size_t k = local(b, r, c);
+  cond_[s] = 0;
   if (support_[k] == kSupportNone || !dem_ok_[k]) {
     e = NodeEstimate{};
-    e.status = kNodeUnknown;
+    kind_[s] = kNodeUnknown;
     feat_ok_[s] = 2;
     return;
   }
   RigidFeatures rf;
-  rf.gp.samples = support_[k] == kSupportFull ? gp_.window() : 1;
+  rf.gp.samples = support_[k] == kSupportFull ? gp_->window() : 1;
   for (int a = 0; a < kNumAngles; ++a) {
     rf.gp.mean[a] = mean_[a][k];
     rf.gp.var[a] = var_[a][k];
@@ -210,8 +479,8 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
     e.rigid[a] = static_cast<float>(rf.gp.mean[a]);
     e.rigid_sd[a] = static_cast<float>(std::sqrt(rf.gp.var[a] + gp_params_.kernel[a].noise_var));
   }
-  if (!terrain_.empty()) {
-    const size_t i = static_cast<size_t>(r / stride_) * pub_n_ + static_cast<size_t>(c / stride_);
+  if (tte_ && tte_->model().inputs == R2dInputSet::kExtended) {
+    const size_t i = slot(0, gx0_ + c, gy0_ + r);
     rf.terrain_valid = terrain_ok_[i] != 0;
     rf.terrain = terrain_[i];
   }
@@ -221,19 +490,17 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
     e.deform = e.rigid;
     e.deform_sd = e.rigid_sd;
     e.p_deform = 0;
-    e.status = stale ? kNodeStale : kNodeRigidOnly;
+    kind_[s] = kNodeRigidOnly;
     feat_ok_[s] = 2;
     return;
   }
   // Re-evaluate only where the inputs moved by more than the tolerance since
   // the last evaluation (new depth mostly refines heights a little); a reused
   // node keeps its correction, σ and P(deform) on top of the fresh rigid mean.
-  std::array<float, kR2dMaxOnboardInputs> xf{};
+  // With no tolerance, only identical inputs reuse (so the result is exact).
   bool same = feat_ok_[s] == 1;
-  for (int d = 0; d < inputs_; ++d) {
-    xf[d] = static_cast<float>(x[d]);
-    same &= std::fabs(xf[d] - feat_[s][d]) <= std::max(reuse_tol_[d], 1e-5f);
-  }
+  for (int d = 0; d < inputs_ && same; ++d)
+    same = reuse_tol_[d] > 0 ? std::fabs(x[d] - feat_[s][d]) <= reuse_tol_[d] : x[d] == feat_[s][d];
   if (same) {
     ++stats_.r2d_reused;
   } else {
@@ -244,18 +511,41 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s, bool sta
       off_sd_[s][a] = static_cast<float>(p.deform_sd[a]);
     }
     off_p_[s] = static_cast<float>(p.p_deform);
-    feat_[s] = xf;
+    feat_[s] = x;
     feat_ok_[s] = 1;
     ++stats_.r2d_evaluated;
   }
-  // The offline estimate on the fresh rigid mean (experience comes after,
-  // in condition_on_experience()).
+  // The offline estimate on the fresh rigid mean (experience comes after).
   for (int a = 0; a < kNumAngles; ++a) {
     e.deform[a] = e.rigid[a] + corr_[s][a];
     e.deform_sd[a] = off_sd_[s][a];
   }
   e.p_deform = off_p_[s];
-  e.status = stale ? kNodeStale : kNodeOk;
+  kind_[s] = kNodeOk;
+}
+
+void TraversabilityRegion::finish_nodes(bool stale) {
+  // The flags every refresh sets (the pose's age is not the map's), and
+  // the offline estimate back where experience moved a node last time.
+  for (int hb = 0; hb < pub_b_; ++hb)
+    for (int r = 0; r < pub_n_; ++r)
+      for (int c = 0; c < pub_n_; ++c) {
+        const size_t s = slot(hb, gx0_ + static_cast<int64_t>(c) * stride_,
+                              gy0_ + static_cast<int64_t>(r) * stride_);
+        NodeEstimate& e = est_[s];
+        e.status = kind_[s] == kNodeUnknown ? uint8_t{kNodeUnknown}
+                   : stale                  ? uint8_t{kNodeStale}
+                                            : kind_[s];
+        if (feat_ok_[s] == 1) ++stats_.r2d_nodes;
+        if (!cond_[s]) continue;
+        for (int a = 0; a < kNumAngles; ++a) {
+          e.deform[a] = e.rigid[a] + corr_[s][a];
+          e.deform_sd[a] = off_sd_[s][a];
+        }
+        e.p_deform = off_p_[s];
+        cond_[s] = 0;
+      }
+  if (experience_ != nullptr && tte_ != nullptr) condition_on_experience();
 }
 
 void TraversabilityRegion::condition_on_experience() {
@@ -286,6 +576,7 @@ void TraversabilityRegion::condition_on_experience() {
           e.deform_sd[a] = static_cast<float>(sd[a]);
         }
         e.p_deform = static_cast<float>(pd);
+        cond_[s] = 1;
         ++stats_.conditioned;
       }
     }

@@ -1,12 +1,20 @@
 // The traversability of a square region ahead of the rover, in fixed memory:
 // DEM-Kin on every heading layer, Kin-GP-VE on the published headings, and
 // R2D-TTE (when a model is loaded) at the published nodes - every
-// publish_stride-th cell, every publish_heading_stride-th heading. R2D-TTE is
-// re-evaluated only at nodes whose inputs changed since they were last
-// evaluated: published nodes are stored by global cell (a circular buffer),
-// so the part of the region that stays in view keeps its results as the
-// region moves with the rover. Buffers are sized at construction; refresh()
-// and lookup() allocate nothing.
+// publish_stride-th cell, every publish_heading_stride-th heading.
+//
+// A refresh is incremental. The region keeps its own copy of the map cells
+// it rests on and takes a cell from the grid only when it changed (its
+// height by more than traversability.height_tolerance, or it became known
+// or unknown); from the cells taken it recomputes only what depends on
+// them: the DEM-Kin poses a wheel of which stands on one, the Kin-GP-VE
+// nodes whose window holds such a pose (or lost a sample as the region
+// moved), the curvature and R2D-TTE of the published nodes beside those.
+// Every layer is stored by global cell (a circular buffer), so what stays
+// in view as the region moves with the rover keeps its values. The result
+// is, bit for bit, that of a refresh from scratch on the region's copy of
+// the map (tests), and that copy is within height_tolerance of the grid.
+// Buffers are sized at construction; refresh() and lookup() allocate nothing.
 #pragma once
 
 #include <array>
@@ -36,10 +44,18 @@ struct NodeEstimate {
 
 struct RegionStats {
   long long r2d_evaluated = 0, r2d_reused = 0, gp_full = 0, gp_partial = 0, gp_none = 0;
+  long long gp_solves = 0;      // partial Kin-GP-VE windows solved for
+  long long cells_taken = 0;    // map cells taken from the grid (changed or new to the region)
+  long long dem_kin = 0;        // DEM-Kin poses computed
+  long long r2d_estimated = 0;  // published nodes re-estimated (the others kept as they were)
+  bool full = false;            // recomputed from scratch
+  // Milliseconds per stage of the last refresh.
+  float ms_take = 0, ms_dem_kin = 0, ms_kin_gp_ve = 0, ms_r2d = 0;
   long long conditioned = 0;  // R2D-TTE nodes the rover's experience moved
+  long long r2d_nodes = 0;    // published nodes with an R2D-TTE estimate
   // Of the R2D-TTE nodes, the share experience conditioned.
   float conditioned_share() const {
-    const long long n = r2d_evaluated + r2d_reused;
+    const long long n = r2d_nodes;
     return n > 0 ? static_cast<float>(static_cast<double>(conditioned) / static_cast<double>(n))
                  : 0.f;
   }
@@ -58,6 +74,15 @@ class TraversabilityRegion {
   // with sites near it.
   bool refresh(const ElevationGrid& grid, double x, double y, double yaw, int64_t utime, bool stale,
                const std::atomic<bool>* abort = nullptr, ExperienceMemory* experience = nullptr);
+
+  // The next refresh recomputes everything (as after construction).
+  void invalidate() { full_next_ = true; }
+  // Another model (null: rigid only) with its Kin-GP-VE parameters; the
+  // next refresh recomputes everything.
+  void set_model(const KinGpVeParams& gp, const R2dModel* model);
+  // The map as the region last took it (for tests: a refresh from scratch
+  // on it gives this region's values).
+  const ElevationGrid& map_copy() const { return snap_; }
 
   bool valid() const { return refreshed_; }
   int64_t utime() const { return utime_; }
@@ -83,28 +108,62 @@ class TraversabilityRegion {
   size_t bytes() const;
 
  private:
-  size_t local(int b, int r, int c) const { return (static_cast<size_t>(b) * n_ + r) * n_ + c; }
+  // Storage of the full-resolution lattice at region-relative (b, r, c):
+  // by global cell, circular.
+  size_t local(int b, int r, int c) const {
+    const int rr = r + row0_ - (r + row0_ >= n_ ? n_ : 0);
+    const int cc = c + col0_ - (c + col0_ >= n_ ? n_ : 0);
+    return (static_cast<size_t>(b) * n_ + rr) * n_ + cc;
+  }
   // Storage slot of a published node by its global cell (circular).
   size_t slot(int hb, int64_t gx, int64_t gy) const;
-  void estimate_node(int b, int r, int c, size_t s, bool stale);
+  void place(double x, double y, double yaw);
+  void take_cells(const ElevationGrid& grid, bool full);
+  void mark_dem_kin(bool full);
+  void mark_and_run_kin_gp_ve(bool full, bool moved, int64_t old_gx0, int64_t old_gy0);
+  void mark_published();
+  void estimate_node(int b, int r, int c, size_t s);
+  void finish_nodes(bool stale);
   void condition_on_experience();
+  void set_model_inputs(const R2dModel* model);
 
   const Config& cfg_;
   double res_;
   int n_, bins_, stride_, stride_h_, pub_n_, pub_b_;
   DemKin kin_;
+  std::vector<DemKinPlan> plans_;  // per heading bin
+  // Per heading bin: every cell offset any wheel reads (the union of plans_).
+  std::vector<std::vector<std::pair<int, int>>> reads_;
   TerrainDescriptors descriptors_;
-  KinGpVe gp_;
+  std::unique_ptr<KinGpVe> gp_;
   KinGpVeParams gp_params_;
   std::unique_ptr<R2dTte> tte_;
-  // Full-resolution region lattice (region-relative, row-major per layer).
-  std::vector<DemKinResult> layer_;
+  // The map cells the region rests on, as it last took them from the grid.
+  ElevationGrid snap_;
+  float height_tol_;
+  int reach_ = 0;                   // cells a pose reads around its own (wheels; descriptors)
+  int side_ = 0;                    // of the window of cells taken: region + reach on each side
+  std::vector<uint8_t> taken_;      // side_ x side_: taken this refresh
+  std::vector<int32_t> taken_sum_;  // its summed-area table, (side_ + 1)^2
+  // Full-resolution region lattice, by global cell: what each column of
+  // storage holds (per cell, all headings), the DEM-Kin angles and validity,
+  // Kin-GP-VE's mean, variance and support.
+  std::vector<int64_t> cell_gx_, cell_gy_;
   std::array<std::vector<float>, kNumAngles> dem_, mean_, var_;
   std::vector<uint8_t> dem_ok_, support_;
+  // Region-relative work lists of a refresh: DEM-Kin poses to compute
+  // (bins x n x n), Kin-GP-VE nodes to compute (published headings, n x n),
+  // and a scratch plane with a margin of the window's half-size.
+  std::vector<uint8_t> dk_dirty_, gp_dirty_, plane_, plane2_;
+  int plane_side_ = 0, plane_pad_ = 0;
+  int row0_ = 0, col0_ = 0;  // storage row/column of the region's first cell
+  bool full_next_ = true;
+  std::vector<uint8_t> kind_;  // per published node: kNodeUnknown/kNodeRigidOnly/kNodeOk
+  std::vector<uint8_t> cond_;  // per published node: experience moved it last refresh
   // Published nodes, stored by global cell: what each was computed for and from.
   std::vector<NodeEstimate> est_;
   std::vector<int64_t> key_gx_, key_gy_;
-  std::vector<std::array<float, kR2dMaxOnboardInputs>> feat_;
+  std::vector<std::array<double, kR2dMaxOnboardInputs>> feat_;
   // R2D-TTE's correction to the rigid mean, kept so that a reused node
   // still follows a fresh Kin-GP-VE.
   std::vector<std::array<float, kNumAngles>> corr_;
@@ -115,7 +174,7 @@ class TraversabilityRegion {
   std::vector<uint8_t> feat_ok_;
   // Terrain descriptors per published cell (extended models only).
   std::vector<std::array<double, kTerrainDescriptors>> terrain_;
-  std::vector<uint8_t> terrain_ok_;
+  std::vector<uint8_t> terrain_ok_, terrain_dirty_;
   std::array<float, kR2dMaxOnboardInputs> reuse_tol_{};  // per input, in its own units
   int inputs_ = 0;                                       // the model's input count
   int64_t gx0_ = 0, gy0_ = 0;                            // the region's first cell

@@ -166,24 +166,35 @@ void OnboardProcess::note_refresh() {
 }
 
 EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
-  const EncodedBytes b =
+  refreshes_skipped_ += front_->periods_overdue(now_utime);
+  EncodedBytes b =
       front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime), nullptr,
-                      experience_ ? &experience_->memory() : nullptr);
+                      experience_ ? &experience_->memory() : nullptr, last_pose_rx_utime_);
   note_refresh();
+  if (b.size > 0) {
+    ++refreshes_;
+    b = front_->stamp(now_utime, refreshes_skipped_);
+  }
   return EncodedMessage{b.data, b.size};
 }
 
 void OnboardProcess::start_traversability(int64_t now_utime) {
   if (!worker_ || !worker_->idle()) return;
+  // Periods that passed while the previous refresh ran: skipped, counted.
+  refreshes_skipped_ += front_->periods_overdue(now_utime);
   worker_->start(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime),
-                 experience_ ? experience_->snapshot() : nullptr);
+                 experience_ ? experience_->snapshot() : nullptr, last_pose_rx_utime_);
   front_->schedule_next(now_utime);  // the front keeps the clock
 }
 
-bool OnboardProcess::traversability_ready(EncodedMessage* out) {
+bool OnboardProcess::traversability_ready(int64_t now_utime, EncodedMessage* out) {
   EncodedBytes b{nullptr, 0};
   if (!worker_ || !worker_->finish(&front_, &b)) return false;
   note_refresh();
+  if (b.size > 0) {
+    ++refreshes_;
+    b = front_->stamp(now_utime, refreshes_skipped_);
+  }
   *out = EncodedMessage{b.data, b.size};
   return true;
 }
@@ -267,6 +278,9 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.frames_superseded = frames_superseded_;
   status_.frames_bad_image = frames_bad_image_;
   status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
+  status_.refreshes = refreshes_;
+  status_.refreshes_skipped = refreshes_skipped_;
+  status_.map_age = front_->age_at(now_utime);
   if (experience_) {
     const ExperienceReport e = experience_->report(last_pose_utime_);
     status_.experience_states = e.states;

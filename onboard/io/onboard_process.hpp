@@ -62,11 +62,16 @@ class OnboardProcess {
   // The traversability region, at traversability.refresh_rate. In replay
   // mode it is computed in line (deterministic); in live mode on a worker
   // thread from a snapshot of the grid into a second service, swapped in
-  // when done, so that inputs keep being handled meanwhile.
+  // when done, so that inputs keep being handled meanwhile. A refresh that
+  // overruns its period makes the next ones late: the periods that pass
+  // before one can start are skipped and counted (status), and every map
+  // says how old its inputs were when it was published.
   bool traversability_due(int64_t now_utime) const;
-  EncodedMessage encode_traversability(int64_t now_utime);  // replay mode
-  void start_traversability(int64_t now_utime);             // live mode
-  bool traversability_ready(EncodedMessage* out);           // live mode
+  EncodedMessage encode_traversability(int64_t now_utime);            // replay mode
+  void start_traversability(int64_t now_utime);                       // live mode
+  bool traversability_ready(int64_t now_utime, EncodedMessage* out);  // live mode
+  int64_t refreshes() const { return refreshes_; }
+  int64_t refreshes_skipped() const { return refreshes_skipped_; }
   const TraversabilityService& traversability() const { return *front_; }
 
   bool status_due(int64_t now_utime) const { return now_utime >= next_status_utime_; }
@@ -140,6 +145,7 @@ class OnboardProcess {
   // time in replay): staleness must not depend on the sender's clock.
   int64_t last_pose_rx_utime_ = 0;
   int64_t frames_fused_ = 0, frames_no_pose_ = 0, frames_superseded_ = 0, frames_bad_image_ = 0;
+  int64_t refreshes_ = 0, refreshes_skipped_ = 0;
   elevation_map_t map_msg_;
   std::vector<uint8_t> map_buf_;
   int64_t next_map_utime_ = 0, map_period_us_ = 0, last_fused_utime_ = 0;

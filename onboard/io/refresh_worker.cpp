@@ -7,7 +7,8 @@
 namespace r2d {
 
 RefreshWorker::RefreshWorker(const Config& cfg, const R2dModel* model)
-    : back_(std::make_unique<TraversabilityService>(cfg, model)),
+    : nice_(cfg.onboard.refresh_nice),
+      back_(std::make_unique<TraversabilityService>(cfg, model)),
       grid_(cfg.map.resolution, cfg.map.size_cells) {
   sem_init(&wake_, 0, 0);
   thread_ = std::thread([this] { loop(); });
@@ -27,25 +28,26 @@ size_t RefreshWorker::bytes() const {
 
 void RefreshWorker::loop() {
   // Below the inputs: a busy machine delays the map rather than drops
-  // messages (nice 19 still gets a share, unlike SCHED_IDLE).
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
+  // messages (a niced thread still gets a share, unlike SCHED_IDLE).
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), nice_);
   while (true) {
     while (sem_wait(&wake_) != 0) {  // EINTR: a signal, wait again
     }
     if (quit_.load()) return;
     if (state_.load(std::memory_order_acquire) != kQueued) continue;
-    out_ = back_->refresh(grid_, pose_, now_, stale_, &abort_, experience_);
+    out_ = back_->refresh(grid_, pose_, now_, stale_, &abort_, experience_, inputs_rx_);
     state_.store(kDone, std::memory_order_release);
   }
 }
 
 void RefreshWorker::start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
-                          bool stale, ExperienceMemory* experience) {
+                          bool stale, ExperienceMemory* experience, int64_t inputs_rx_utime) {
   if (!idle()) return;
   // Idle: the thread touches nothing below until it is woken.
   grid_ = grid;  // same size: the vectors reuse their storage
   pose_ = pose;
   now_ = now_utime;
+  inputs_rx_ = inputs_rx_utime;
   stale_ = stale;
   experience_ = experience;
   state_.store(kQueued, std::memory_order_release);

@@ -30,8 +30,9 @@ class RefreshWorker {
   // Copies the grid and queues a refresh ahead of `pose`. experience (may be
   // null) is read by the worker until finish() returns true: hand it a
   // copy nobody else writes. Only when idle().
+  // inputs_rx_utime: when the pose was received (the map's age counts from it).
   void start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime, bool stale,
-             ExperienceMemory* experience);
+             ExperienceMemory* experience, int64_t inputs_rx_utime);
   // When the refresh is done: swaps the refreshed service into *front (the
   // old one is the worker's next target) and gives its encoded map.
   bool finish(std::unique_ptr<TraversabilityService>* front, EncodedBytes* out);
@@ -41,10 +42,11 @@ class RefreshWorker {
   enum State : int { kIdle, kQueued, kDone };
   void loop();
 
+  int nice_;
   std::unique_ptr<TraversabilityService> back_;
   ElevationGrid grid_;
   PoseSample pose_{};
-  int64_t now_ = 0;
+  int64_t now_ = 0, inputs_rx_ = 0;
   bool stale_ = false;
   ExperienceMemory* experience_ = nullptr;
   EncodedBytes out_{nullptr, 0};

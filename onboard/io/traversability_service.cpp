@@ -69,6 +69,10 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
     v->assign(n, kUnknown);
   map_.p_deform.assign(n, 0);
   map_buf_.resize(static_cast<size_t>(map_.getEncodedSize()));
+  // age and refreshes_skipped follow the fixed-size header fields: hash,
+  // utime, origin_x, origin_y, resolution, rows, cols, nheadings, source,
+  // stale.
+  age_offset_ = 8 + 8 + 3 * 8 + 3 * 4 + 1 + 1;
   const int maxq = cfg.onboard.max_query_poses;
   query_.poses.reserve(maxq);
   reply_.reason.reserve(160);
@@ -92,15 +96,40 @@ size_t TraversabilityService::bytes() const {
              (2 * sizeof(query_pose_t) + 2 * sizeof(config_estimate_t) + sizeof(float) + 1);
 }
 
+namespace {
+
+void put_be32(uint8_t* p, uint32_t v) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (24 - 8 * i));
+}
+void put_be64(uint8_t* p, uint64_t v) {
+  for (int i = 0; i < 8; ++i) p[i] = static_cast<uint8_t>(v >> (56 - 8 * i));
+}
+
+}  // namespace
+
+EncodedBytes TraversabilityService::stamp(int64_t publish_utime, int64_t refreshes_skipped) {
+  if (map_size_ == 0) return {map_buf_.data(), 0};
+  map_.age = age_at(publish_utime);
+  map_.refreshes_skipped = refreshes_skipped;
+  uint32_t bits;
+  std::memcpy(&bits, &map_.age, sizeof bits);
+  put_be32(map_buf_.data() + age_offset_, bits);
+  put_be64(map_buf_.data() + age_offset_ + 4, static_cast<uint64_t>(refreshes_skipped));
+  return {map_buf_.data(), map_size_};
+}
+
 EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const PoseSample& pose,
                                             int64_t now, bool stale, const std::atomic<bool>* abort,
-                                            ExperienceMemory* experience) {
+                                            ExperienceMemory* experience, int64_t inputs_rx_utime) {
+  map_size_ = 0;
   const Attitude att = attitude_from_quaternion(pose.orientation[0], pose.orientation[1],
                                                 pose.orientation[2], pose.orientation[3]);
   if (!region_.refresh(grid, pose.position[0], pose.position[1], att.yaw, pose.utime, stale, abort,
                        experience))
     return {map_buf_.data(), 0};
+  inputs_rx_ = inputs_rx_utime >= 0 ? inputs_rx_utime : now;
   map_.utime = pose.utime;
+  map_.age = age_at(now);
   map_.stale = stale ? 1 : 0;
   // Node centres, so that a reader needs no cell size.
   map_.origin_x = region_.pub_origin_x() + 0.5 * cfg_.map.resolution;
@@ -132,7 +161,8 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
   }
   schedule_next(now);
   const int n = map_.encode(map_buf_.data(), 0, static_cast<int>(map_buf_.size()));
-  return {map_buf_.data(), n < 0 ? 0 : static_cast<size_t>(n)};
+  map_size_ = n < 0 ? 0 : static_cast<size_t>(n);
+  return {map_buf_.data(), map_size_};
 }
 
 void TraversabilityService::encode_reply(int64_t now, int64_t request_id, int8_t status,
@@ -142,6 +172,8 @@ void TraversabilityService::encode_reply(int64_t now, int64_t request_id, int8_t
   reply_.status = status;
   reply_.reason.assign(reason, std::min<size_t>(std::strlen(reason), 159));
   reply_.model_id.assign(model_id_);
+  reply_.map_utime = region_.valid() ? region_.utime() : 0;
+  reply_.map_age = age_at(now);
   // The vectors keep their capacity; nposes says how much of them is sent.
   reply_.nposes = n;
   const int sz = reply_.encode(reply_buf_.data(), 0, static_cast<int>(reply_buf_.size()));

@@ -37,14 +37,32 @@ class TraversabilityService {
     }
   }
   void schedule_from(const TraversabilityService& o) { next_utime_ = o.next_utime_; }
+  // Whole periods the next refresh is late by at now: the refreshes that
+  // did not start because the one before overran (counted as skipped).
+  // None before the first refresh has set the schedule.
+  int64_t periods_overdue(int64_t now_utime) const {
+    return period_us_ > 0 && next_utime_ > 0 && next_utime_ <= now_utime
+               ? (now_utime - next_utime_) / period_us_
+               : 0;
+  }
   // Refreshes the region ahead of `pose` and encodes it; schedules the next.
   // stale: the pose is older than traversability.max_pose_age (judged by the
   // caller on its receive clock). abort (optional): set from another thread
   // to stop early (nothing encoded).
   // experience (optional): conditions the nodes (TraversabilityRegion).
+  // inputs_rx_utime: when the pose (and so the grid as it is) was received,
+  // on the caller's clock (default: now) - what the map's age counts from.
   EncodedBytes refresh(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
                        bool stale, const std::atomic<bool>* abort = nullptr,
-                       ExperienceMemory* experience = nullptr);
+                       ExperienceMemory* experience = nullptr, int64_t inputs_rx_utime = -1);
+  // The encoded map, stamped at publication with its age and the count of
+  // refreshes skipped so far (two fixed-size fields, written in place).
+  EncodedBytes stamp(int64_t publish_utime, int64_t refreshes_skipped);
+  // Age of the region's inputs at now (-1: no region yet).
+  float age_at(int64_t now_utime) const {
+    return region_.valid() ? static_cast<float>(static_cast<double>(now_utime - inputs_rx_) * 1e-6)
+                           : -1.f;
+  }
 
   // Decodes and answers a query. Returns the verdict to count (kAccepted
   // for an answered query); *reply is set whenever there is a reply to send
@@ -53,6 +71,8 @@ class TraversabilityService {
   EncodedBytes reply() const { return {reply_buf_.data(), reply_size_}; }
   const char* detail() const { return detail_; }
 
+  // The next refresh recomputes the whole region (benchmarks, model swap).
+  void invalidate() { region_.invalidate(); }
   const std::string& model_id() const { return model_id_; }
   const TraversabilityRegion& region() const { return region_; }
   size_t bytes() const;
@@ -64,8 +84,11 @@ class TraversabilityService {
   TraversabilityRegion region_;
   std::string model_id_;
   int64_t period_us_ = 0, next_utime_ = 0;
+  int64_t inputs_rx_ = 0;  // receive time of the region's inputs
   traversability_map_t map_;
   std::vector<uint8_t> map_buf_;
+  size_t map_size_ = 0;
+  size_t age_offset_ = 0;  // of traversability_map_t.age in the encoding
   pose_query_t query_;
   pose_reply_t reply_;
   std::vector<uint8_t> reply_buf_;

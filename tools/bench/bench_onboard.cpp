@@ -97,26 +97,48 @@ void BM_PoseQueryPerPoseReference(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(fx().poses.size()));
 }
 
-// Alternating between two maps 0.5 % apart in relief, as new depth refines
-// heights: nodes whose inputs moved within reuse_tolerance keep their
-// correction. FromScratch sets the tolerance to 0: every node is
-// re-evaluated, as on the first refresh.
-void refresh_after_change(benchmark::State& state, double tolerance) {
+// What a refresh did, per stage (the last iteration's).
+void stage_counters(benchmark::State& state, const r2d::TraversabilityRegion& reg) {
+  const r2d::RegionStats& st = reg.last_stats();
+  state.counters["cells_taken"] = static_cast<double>(st.cells_taken);
+  state.counters["dem_kin_poses"] = static_cast<double>(st.dem_kin);
+  state.counters["gp_nodes"] = static_cast<double>(st.gp_full + st.gp_partial + st.gp_none);
+  state.counters["r2d_estimated"] = static_cast<double>(st.r2d_estimated);
+  state.counters["evaluated"] = static_cast<double>(st.r2d_evaluated);
+  state.counters["reused"] = static_cast<double>(st.r2d_reused);
+  state.counters["ms_take"] = st.ms_take;
+  state.counters["ms_dem_kin"] = st.ms_dem_kin;
+  state.counters["ms_kin_gp_ve"] = st.ms_kin_gp_ve;
+  state.counters["ms_r2d"] = st.ms_r2d;
+}
+
+// Alternating between two maps 0.5 % apart in relief (up to 0.3 mm), as new
+// depth refines heights. With the default height tolerance no cell moved
+// enough to be taken; with none, every cell is taken and the nodes whose
+// inputs moved within reuse_tolerance keep their correction. FromScratch
+// invalidates the region each time: everything recomputed and re-evaluated,
+// as on the first refresh.
+void refresh_after_change(benchmark::State& state, double height_tolerance, bool scratch) {
   r2d::Config c = cfg();
-  c.traversability.reuse_tolerance = tolerance;
+  c.traversability.height_tolerance = height_tolerance;
   r2d::TraversabilityService s(c, &fx().model);
   int k = 0;
   for (auto _ : state) {
+    if (scratch) s.invalidate();
     benchmark::DoNotOptimize(
         s.refresh((k++ % 2) ? fx().refined : fx().grid, pose_at(0), 1, false).size);
   }
-  state.counters["evaluated"] = static_cast<double>(s.region().last_stats().r2d_evaluated);
-  state.counters["reused"] = static_cast<double>(s.region().last_stats().r2d_reused);
+  stage_counters(state, s.region());
 }
 void BM_RegionRefreshAfterSmallMapChange(benchmark::State& state) {
-  refresh_after_change(state, 0.02);
+  refresh_after_change(state, cfg().traversability.height_tolerance, false);
 }
-void BM_RegionRefreshFromScratch(benchmark::State& state) { refresh_after_change(state, 0.0); }
+void BM_RegionRefreshAfterSmallMapChangeNoHeightTolerance(benchmark::State& state) {
+  refresh_after_change(state, 0.0, false);
+}
+void BM_RegionRefreshFromScratch(benchmark::State& state) {
+  refresh_after_change(state, cfg().traversability.height_tolerance, true);
+}
 
 // The region refreshed from scratch with every node conditioned on the
 // rover's experience: sites on every sector of every cell of a 4 m x 4 m
@@ -136,6 +158,7 @@ void refresh_with_experience(benchmark::State& state, bool experience) {
       for (int k = 0; k < 8; ++k) mem.add(x, y, k * M_PI / 4, ++t, r);
   int n = 0;
   for (auto _ : state) {
+    s.invalidate();
     benchmark::DoNotOptimize(s.refresh((n++ % 2) ? fx().refined : fx().grid, pose_at(0), 1, false,
                                        nullptr, experience ? &mem : nullptr)
                                  .size);
@@ -193,8 +216,7 @@ void BM_RegionRefreshMoving10cm(benchmark::State& state) {
     const double x = 0.1 * (step < 10 ? step : 20 - step);
     benchmark::DoNotOptimize(s.refresh(fx().grid, pose_at(x), 1, false).size);
   }
-  state.counters["evaluated"] = static_cast<double>(s.region().last_stats().r2d_evaluated);
-  state.counters["reused"] = static_cast<double>(s.region().last_stats().r2d_reused);
+  stage_counters(state, s.region());
 }
 
 // The whole onboard process on its inputs: 10 s of 30 Hz PNG depth frames
@@ -234,12 +256,27 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
                         experience ? &fx().with_experience : &fx().model);
   p.start(in.stamp.front());
   int64_t lap = 0, frames = 0;
+  // Per refresh, on average: what it took and recomputed, and its stages.
+  double refreshes = 0, sum[9] = {};
   for (auto _ : state) {
     for (size_t i = 0; i < in.bytes.size(); ++i) {
       if (lap > 0) r2d::test::shift_message_utime(&in.bytes[i], in.span);
       const int64_t now = in.stamp[i] + lap * in.span;
       if (p.status_due(now)) p.encode_status(now, false);
-      if (p.traversability_due(now)) benchmark::DoNotOptimize(p.encode_traversability(now).size);
+      if (p.traversability_due(now)) {
+        benchmark::DoNotOptimize(p.encode_traversability(now).size);
+        const r2d::RegionStats& st = p.traversability().region().last_stats();
+        ++refreshes;
+        sum[0] += static_cast<double>(st.cells_taken);
+        sum[1] += static_cast<double>(st.dem_kin);
+        sum[2] += static_cast<double>(st.gp_full + st.gp_partial + st.gp_none);
+        sum[3] += static_cast<double>(st.gp_solves);
+        sum[4] += static_cast<double>(st.r2d_estimated);
+        sum[5] += static_cast<double>(st.r2d_evaluated);
+        sum[6] += st.ms_dem_kin;
+        sum[7] += st.ms_kin_gp_ve;
+        sum[8] += st.ms_r2d;
+      }
       p.handle(in.channel[i].c_str(), in.bytes[i].data(), in.bytes[i].size(), now);
     }
     ++lap;
@@ -254,6 +291,12 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
     state.counters["conditioned"] =
         static_cast<double>(p.traversability().region().last_stats().conditioned);
   }
+  if (refreshes > 0) {
+    const char* names[9] = {"cells_taken", "dem_kin_poses", "gp_nodes",
+                            "gp_solves",   "r2d_estimated", "r2d_evaluated",
+                            "ms_dem_kin",  "ms_kin_gp_ve",  "ms_r2d"};
+    for (int k = 0; k < 9; ++k) state.counters[names[k]] = sum[k] / refreshes;
+  }
   state.counters["sim_s_per_iter"] = static_cast<double>(in.span) * 1e-6;
   state.counters["frames_fused"] = static_cast<double>(frames);
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(in.bytes.size()));
@@ -261,6 +304,9 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
 
 void BM_OnboardPipeline10sRefresh1Hz(benchmark::State& state) { run_pipeline(state, 1.0); }
 void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
+// Five refreshes a second with the defaults otherwise: each takes in a
+// fifth of the change.
+void BM_OnboardPipeline10sRefresh5Hz(benchmark::State& state) { run_pipeline(state, 5.0); }
 // The same laps with the rover's experience taken in and conditioning every
 // map: each lap re-drives the last, so from the second lap on the route
 // ahead is ground driven before.
@@ -271,6 +317,7 @@ void BM_OnboardPipeline10sRefresh1HzExperience(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh5Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sInputsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_ExperienceTakingIn10sAt50Hz)->Unit(benchmark::kMillisecond)->MinTime(3.0);
@@ -278,6 +325,9 @@ BENCHMARK(BM_PoseQuery1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseQueryPerPoseReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RegionRefreshMoving10cm)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshAfterSmallMapChange)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshAfterSmallMapChangeNoHeightTolerance)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchNoExperience)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchExperienceEverywhere)

@@ -104,25 +104,57 @@ void DemKin::solve(DemKinResult* out) const {
   r.body_z = 0.5 * (pivot_z[0] + pivot_z[1]);
 }
 
+DemKinPlan DemKin::plan(double yaw) const {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const auto axles = axle_centres_body(g_, Joints{});
+  DemKinPlan p;
+  for (int i = 0; i < kNumWheels; ++i) {
+    for (const Eigen::Vector2d& o : offsets_) {
+      const double dx = c * (axles[i].x() + o.x()) - s * (axles[i].y() + o.y());
+      const double dy = s * (axles[i].x() + o.x()) + c * (axles[i].y() + o.y());
+      const std::pair<int, int> cell{static_cast<int>(std::floor(0.5 + dx / res_)),
+                                     static_cast<int>(std::floor(0.5 + dy / res_))};
+      if (std::find(p.wheel[i].begin(), p.wheel[i].end(), cell) == p.wheel[i].end()) {
+        p.wheel[i].push_back(cell);
+        p.reach = std::max({p.reach, std::abs(cell.first), std::abs(cell.second)});
+      }
+    }
+  }
+  return p;
+}
+
+void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, int64_t gx,
+                            int64_t gy, DemKinResult* out) const {
+  DemKinResult& r = *out;
+  r = DemKinResult{};
+  int known = 0, total = 0;
+  bool all = true;
+  for (int i = 0; i < kNumWheels; ++i) {
+    float best = -std::numeric_limits<float>::infinity();
+    for (const auto& [dx, dy] : plan.wheel[i]) {
+      ++total;
+      if (!grid.inside(gx + dx, gy + dy)) continue;
+      const size_t k = grid.index(gx + dx, gy + dy);
+      if (!grid.known(k)) continue;
+      ++known;
+      best = std::max(best, grid.height(k));
+    }
+    all &= std::isfinite(best);
+    r.contact_z[i] = best;
+  }
+  r.known_fraction = total ? static_cast<double>(known) / total : 0;
+  if (!all) return;
+  solve(&r);
+  r.valid = true;
+}
+
 void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols,
                    double yaw, DemKinResult* out) const {
   // Poses sit at cell centres, so for one heading every wheel's footprint
   // and the belly cover the same cells relative to the pose's cell: work
   // those out once, then each pose is lookups and the closed form.
   const double c = std::cos(yaw), s = std::sin(yaw);
-  const auto axles = axle_centres_body(g_, Joints{});
-  for (int i = 0; i < kNumWheels; ++i) {
-    plan_wheel_[i].clear();
-    for (const Eigen::Vector2d& o : offsets_) {
-      const double dx = c * (axles[i].x() + o.x()) - s * (axles[i].y() + o.y());
-      const double dy = s * (axles[i].x() + o.x()) + c * (axles[i].y() + o.y());
-      const std::pair<int, int> cell{static_cast<int>(std::floor(0.5 + dx / res_)),
-                                     static_cast<int>(std::floor(0.5 + dy / res_))};
-      if (std::find(plan_wheel_[i].begin(), plan_wheel_[i].end(), cell) == plan_wheel_[i].end()) {
-        plan_wheel_[i].push_back(cell);
-      }
-    }
-  }
+  plan_wheel_ = plan(yaw).wheel;
   plan_belly_.clear();
   for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
     for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {

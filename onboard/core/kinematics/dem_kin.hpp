@@ -33,6 +33,14 @@ struct DemKinResult {
   double belly_clearance = 0;         // lowest gap between the belly and the terrain under it
 };
 
+// The cells each wheel's footprint covers for one heading, as offsets from
+// the pose's cell (poses sit at cell centres, so they are the same for
+// every pose at that heading).
+struct DemKinPlan {
+  std::array<std::vector<std::pair<int, int>>, kNumWheels> wheel;
+  int reach = 0;  // the largest |offset| in x or y, cells
+};
+
 class DemKin {
  public:
   DemKin(const RoverGeometry& g, double grid_resolution);
@@ -44,6 +52,15 @@ class DemKin {
   // Not thread-safe: it reuses per-heading scratch held by this object.
   void layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols, double yaw,
              DemKinResult* out) const;
+
+  // For the traversability region: the plan of a heading (allocates; at
+  // start-up), and the pose on cell (gx, gy) with it - the four angles and
+  // validity as layer() gives them, without the belly clearance (the region
+  // does not publish it, and without it a pose depends on its wheels' cells
+  // alone). Allocation-free.
+  DemKinPlan plan(double yaw) const;
+  void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, int64_t gx, int64_t gy,
+                      DemKinResult* out) const;
 
  private:
   // From the six contact heights to the configuration.

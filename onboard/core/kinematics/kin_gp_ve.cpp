@@ -125,6 +125,10 @@ KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins)
   mat_.resize(static_cast<size_t>(n_) * n_);
   y_.resize(static_cast<size_t>(kNumAngles) * n_);
   known_.resize(n_);
+  pattern_.resize(kPatterns);
+  pattern_w_.resize(static_cast<size_t>(kPatterns) * kNumAngles * n_);
+  pattern_var_.resize(static_cast<size_t>(kPatterns) * kNumAngles);
+  pattern_ok_.resize(pattern_var_.size());
 }
 
 size_t KinGpVe::bytes() const {
@@ -134,6 +138,8 @@ size_t KinGpVe::bytes() const {
   }
   b += (S_.size() + M_.size()) * sizeof(int) + (cell_.size() + base_.size()) * sizeof(size_t);
   b += (kq_.size() + v_.size() + t_.size() + wq_.size() + mat_.size() + y_.size()) * sizeof(double);
+  b += pattern_.size() * sizeof(PatternEntry) + pattern_ok_.size() +
+       (pattern_w_.size() + pattern_var_.size()) * sizeof(double);
   return b + known_.size() + off_.size() * sizeof(Offset);
 }
 
@@ -234,71 +240,113 @@ void KinGpVe::predict(const double* y, const uint8_t* known, double qx, double q
 
 void KinGpVe::refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats,
                       int bin_stride) {
+  for (int b = 0; b < in.bins; b += std::max(1, bin_stride))
+    for (int r = 0; r < in.rows; ++r)
+      for (int c = 0; c < in.cols; ++c) refresh_node(in, out, b, r, c, stats);
+}
+
+void KinGpVe::refresh_node(const LatticeIn& in, const LatticeOut& out, int b, int r, int c,
+                           RefreshStats* stats) {
   const int R = in.rows, C = in.cols, B = in.bins;
   const size_t layer = static_cast<size_t>(R) * C;
-  const int hc = p_.half_cells;
-  const bool with_var = out.var[0] != nullptr;
-  GpPrediction pred;
-  for (int b = 0; b < B; b += std::max(1, bin_stride)) {
+  if (b != base_bin_ || B != base_bins_ || layer != base_layer_) {
     // Each sample's layer, with the heading wrapped once per layer.
-    for (int k = 0; k < n_; ++k) {
-      const Offset& o = off_[k];
-      base_[k] = static_cast<size_t>(((b + o.db) % B + B) % B) * layer;
+    for (int k = 0; k < n_; ++k)
+      base_[k] = static_cast<size_t>(((b + off_[k].db) % B + B) % B) * layer;
+    base_bin_ = b;
+    base_bins_ = B;
+    base_layer_ = layer;
+  }
+  const bool with_var = out.var[0] != nullptr;
+  const size_t node = in.index(b, r, c);
+  int nS = 0;
+  for (int k = 0; k < n_; ++k) {
+    const Offset& o = off_[k];
+    const int rr = r + o.dr, cc = c + o.dc;
+    cell_[k] = kNoCell;
+    if (rr < 0 || cc < 0 || rr >= R || cc >= C) continue;
+    const size_t idx = base_[k] + in.index(0, rr, cc);
+    if (in.valid[idx]) {
+      cell_[k] = idx;
+      ++nS;
     }
-    for (int r = 0; r < R; ++r) {
-      for (int c = 0; c < C; ++c) {
-        const size_t node = b * layer + static_cast<size_t>(r) * C + c;
-        const bool interior = r >= hc && c >= hc && r < R - hc && c < C - hc;
-        int nS = 0;
-        for (int k = 0; k < n_; ++k) {
-          const Offset& o = off_[k];
-          const int rr = r + o.dr, cc = c + o.dc;
-          cell_[k] = kNoCell;
-          if (!interior && (rr < 0 || cc < 0 || rr >= R || cc >= C)) continue;
-          const size_t idx = base_[k] + static_cast<size_t>(rr) * C + cc;
-          if (in.valid[idx]) {
-            cell_[k] = idx;
-            ++nS;
-          }
-        }
-        if (nS == n_) {
-          // The stencil: the hot path of a refresh.
-          for (int a = 0; a < kNumAngles; ++a) {
-            const double mu = p_.kernel[a].mean;
-            const float* f = in.angle[a];
-            const double* w = pa_[a].w0.data();
-            double m = 0;
-            for (int k = 0; k < n_; ++k) m += w[k] * (f[cell_[k]] - mu);
-            out.mean[a][node] = static_cast<float>(mu + m);
-            if (with_var) out.var[a][node] = static_cast<float>(pa_[a].var0);
-          }
-          out.support[node] = kSupportFull;
-          if (stats) ++stats->full;
-          continue;
-        }
-        for (int k = 0; k < n_; ++k) {
-          const size_t idx = cell_[k];
-          known_[k] = idx != kNoCell ? 1 : 0;
-          for (int a = 0; a < kNumAngles; ++a) {
-            y_[static_cast<size_t>(a) * n_ + k] = idx != kNoCell ? in.angle[a][idx] : 0.0;
-          }
-        }
-        predict(y_.data(), known_.data(), 0, 0, 0, with_var, &pred);
-        const bool ok = pred.samples > 0;
-        for (int a = 0; a < kNumAngles; ++a) {
-          out.mean[a][node] = static_cast<float>(pred.mean[a]);
-          if (with_var) out.var[a][node] = static_cast<float>(pred.var[a]);
-        }
-        out.support[node] = ok ? kSupportPartial : kSupportNone;
-        if (stats) {
-          if (ok) {
-            ++stats->partial;
-          } else {
-            ++stats->none;
-            if (nS > 0) ++stats->solve_failures;
-          }
-        }
+  }
+  if (nS == n_) {
+    // The stencil: the hot path of a refresh.
+    for (int a = 0; a < kNumAngles; ++a) {
+      const double mu = p_.kernel[a].mean;
+      const float* f = in.angle[a];
+      const double* w = pa_[a].w0.data();
+      double m = 0;
+      for (int k = 0; k < n_; ++k) m += w[k] * (f[cell_[k]] - mu);
+      out.mean[a][node] = static_cast<float>(mu + m);
+      if (with_var) out.var[a][node] = static_cast<float>(pa_[a].var0);
+    }
+    out.support[node] = kSupportFull;
+    if (stats) ++stats->full;
+    return;
+  }
+  Pattern pat{};
+  for (int k = 0; k < n_; ++k)
+    if (cell_[k] != kNoCell) pat[k >> 6] |= uint64_t{1} << (k & 63);
+  bool ok = nS > 0;
+  if (!ok) {
+    for (int a = 0; a < kNumAngles; ++a) {
+      out.mean[a][node] = static_cast<float>(p_.kernel[a].mean);
+      if (with_var) out.var[a][node] = static_cast<float>(p_.kernel[a].signal_var);
+    }
+  } else {
+    uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (uint64_t w : pat) h = (h ^ w) * 0xff51afd7ed558ccdull;
+    const int e = static_cast<int>((h >> 40) & (kPatterns - 1));
+    PatternEntry& pe = pattern_[e];
+    double* W = &pattern_w_[static_cast<size_t>(e) * kNumAngles * n_];
+    double* V = &pattern_var_[static_cast<size_t>(e) * kNumAngles];
+    uint8_t* O = &pattern_ok_[static_cast<size_t>(e) * kNumAngles];
+    if (!pe.used || pe.known != pat) {
+      // As predict() at the node: the weights of the known samples, per angle.
+      int s = 0, m = 0;
+      for (int k = 0; k < n_; ++k) (cell_[k] != kNoCell ? S_[s++] : M_[m++]) = k;
+      n_known_ = s;
+      pe.ok = true;
+      for (int a = 0; a < kNumAngles; ++a) {
+        const PerAngle& pa = pa_[a];
+        double* v = W + static_cast<size_t>(a) * n_;
+        O[a] = weights(pa, pa.k0.data(), true, v) ? 1 : 0;
+        pe.ok &= O[a] != 0;
+        double kv = 0;
+        for (int k = 0; k < n_; ++k)
+          if (cell_[k] != kNoCell) kv += pa.k0[k] * v[k];
+        V[a] = std::max(0.0, p_.kernel[a].signal_var - kv);
       }
+      pe.known = pat;
+      pe.used = true;
+      if (stats) ++stats->solves;
+    }
+    ok = pe.ok;
+    for (int a = 0; a < kNumAngles; ++a) {
+      const double mu = p_.kernel[a].mean;
+      double mean = mu, var = p_.kernel[a].signal_var;
+      if (O[a]) {
+        const float* f = in.angle[a];
+        const double* v = W + static_cast<size_t>(a) * n_;
+        double acc = 0;
+        for (int k = 0; k < n_; ++k)
+          if (cell_[k] != kNoCell) acc += v[k] * (static_cast<double>(f[cell_[k]]) - mu);
+        mean = mu + acc;
+        var = V[a];
+      }
+      out.mean[a][node] = static_cast<float>(mean);
+      if (with_var) out.var[a][node] = static_cast<float>(var);
+    }
+  }
+  out.support[node] = ok ? kSupportPartial : kSupportNone;
+  if (stats) {
+    if (ok) {
+      ++stats->partial;
+    } else {
+      ++stats->none;
+      if (nS > 0) ++stats->solve_failures;
     }
   }
 }

@@ -51,11 +51,19 @@ KinGpVeParams default_kin_gp_ve_params();
 std::string check_params(const KinGpVeParams& p, int heading_bins);
 
 // A region's DEM-Kin lattice: `bins` heading layers of rows x cols cells
-// (row along y, column along x), index (b * rows + r) * cols + c.
+// (row along y, column along x). Storage may be circular, as when the
+// layers move with the rover: region-relative (b, r, c) is stored at
+// (b * rows + (r + row0) % rows) * cols + (c + col0) % cols.
 struct LatticeIn {
   int rows = 0, cols = 0, bins = 0;
   std::array<const float*, kNumAngles> angle{};
   const uint8_t* valid = nullptr;
+  int row0 = 0, col0 = 0;  // in [0, rows) and [0, cols)
+  size_t index(int b, int r, int c) const {
+    const int rr = r + row0 - (r + row0 >= rows ? rows : 0);
+    const int cc = c + col0 - (c + col0 >= cols ? cols : 0);
+    return (static_cast<size_t>(b) * rows + rr) * cols + cc;
+  }
 };
 
 // Support of a node's posterior: how much of its window was known.
@@ -69,6 +77,7 @@ struct LatticeOut {
 
 struct RefreshStats {
   long long full = 0, partial = 0, none = 0, solve_failures = 0;
+  long long solves = 0;  // partial windows whose weights were solved for (not kept from before)
 };
 
 struct GpPrediction {
@@ -97,6 +106,10 @@ class KinGpVe {
   // Every node of a region (or of every bin_stride-th heading layer; the
   // others are left untouched). Samples outside the region count as unknown.
   void refresh(const LatticeIn& in, const LatticeOut& out, RefreshStats* stats, int bin_stride = 1);
+  // One node (b, r, c) of a region, as refresh() computes it (outputs at
+  // in.index(b, r, c)).
+  void refresh_node(const LatticeIn& in, const LatticeOut& out, int b, int r, int c,
+                    RefreshStats* stats);
 
   // Bytes held (factors, stencils, scratch), all allocated at construction.
   size_t bytes() const;
@@ -126,6 +139,23 @@ class KinGpVe {
   // refresh(): the lattice cell of each window sample, or kNoCell.
   static constexpr size_t kNoCell = ~size_t{0};
   std::vector<size_t> cell_, base_;
+  int base_bin_ = -1, base_bins_ = 0;  // what base_ holds
+  size_t base_layer_ = 0;
+  // refresh_node(): a window's posterior weights depend only on which of
+  // its samples are known, and a region has few such patterns (its edges,
+  // the rims of shadows), so the weights and variance of the latest ones
+  // are kept, direct-mapped by pattern. The same arithmetic as predict():
+  // a hit gives the same bits as a solve.
+  static constexpr int kPatterns = 1024;
+  using Pattern = std::array<uint64_t, 4>;  // bit k: sample k known (n <= 243)
+  struct PatternEntry {
+    Pattern known{};
+    bool used = false, ok = false;
+  };
+  std::vector<PatternEntry> pattern_;
+  std::vector<double> pattern_w_;    // kPatterns x kNumAngles x n
+  std::vector<double> pattern_var_;  // kPatterns x kNumAngles
+  std::vector<uint8_t> pattern_ok_;  // kPatterns x kNumAngles
 };
 
 // In-place Cholesky (lower) of the leading n x n block of a row-major

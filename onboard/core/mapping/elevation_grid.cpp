@@ -36,7 +36,10 @@ void ElevationGrid::clear_row(int64_t gy) {
 }
 
 void ElevationGrid::recenter(double x, double y) {
-  const int64_t nx = gx_of(x) - n_ / 2, ny = gy_of(y) - n_ / 2;
+  recenter_origin(gx_of(x) - n_ / 2, gy_of(y) - n_ / 2);
+}
+
+void ElevationGrid::recenter_origin(int64_t nx, int64_t ny) {
   const int64_t dx = nx - ox_, dy = ny - oy_;
   if (dx == 0 && dy == 0) return;
   if (dx >= n_ || dx <= -n_ || dy >= n_ || dy <= -n_) {

@@ -24,6 +24,23 @@ class ElevationGrid {
 
   // Centres the window on (x, y), clearing the cells that enter it.
   void recenter(double x, double y);
+  // Moves the window's first cell to (gx, gy), clearing the cells that
+  // enter it (another grid's origin, to keep a copy in step).
+  void recenter_origin(int64_t gx, int64_t gy);
+  // Cell i as it is in `from`, a grid of the same size and origin.
+  void copy_cell(const ElevationGrid& from, size_t i) {
+    height_[i] = from.height_[i];
+    var_[i] = from.var_[i];
+    count_[i] = from.count_[i];
+    outliers_[i] = from.outliers_[i];
+    last_[i] = from.last_[i];
+  }
+  // Cell i the same in both as the traversability region reads it: height
+  // (bit for bit), observation count and disagreements.
+  bool same_cell(const ElevationGrid& o, size_t i) const {
+    return count_[i] == o.count_[i] && outliers_[i] == o.outliers_[i] &&
+           (count_[i] == 0 || height_[i] == o.height_[i]);
+  }
 
   double resolution() const { return res_; }
   int size() const { return n_; }
