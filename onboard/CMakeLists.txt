@@ -26,6 +26,11 @@ add_library(r2d_core
   core/rocker_bogie.cpp)
 target_include_directories(r2d_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_core PRIVATE ${R2D_WARNINGS})
+# The R2D-TTE evaluator's AVX2 path also uses FMA (where the CPU has both):
+# let a * b + c contract into one instruction there. The baseline x86-64
+# build has no FMA, so its portable path is unchanged.
+set_source_files_properties(core/gp/pitc_evaluator.cpp PROPERTIES COMPILE_OPTIONS
+                            -ffp-contract=fast)
 find_package(ZLIB REQUIRED)
 target_link_libraries(r2d_core PUBLIC r2d::opencv_core Eigen3::Eigen ZLIB::ZLIB)
 

@@ -53,6 +53,8 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   }
   side_ = n_ + 2 * reach_;
   taken_.assign(static_cast<size_t>(side_) * side_, 0);
+  win_row_.assign(side_, -1);
+  win_col_.assign(side_, -1);
   taken_sum_.assign(static_cast<size_t>(side_ + 1) * (side_ + 1), 0);
   const size_t layer = static_cast<size_t>(n_) * n_, all = layer * bins_;
   cell_gx_.assign(layer, INT64_MIN);
@@ -184,7 +186,8 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
           uint8_t& dirty = dk_dirty_[base + static_cast<size_t>(r) * n_ + c];
           if (!dirty) continue;
           DemKinResult d;
-          kin_.wheels_at_cell(snap_, plans_[b], gx0_ + c, gy0_ + r, &d);
+          kin_.wheels_at_cell(snap_, plans_[b], win_row_.data() + r + reach_,
+                              win_col_.data() + c + reach_, &d);
           const size_t k = local(b, r, c);
           const uint8_t ok = d.valid ? 1 : 0;
           const float v[kNumAngles] = {static_cast<float>(d.roll), static_cast<float>(d.pitch),
@@ -275,6 +278,15 @@ void TraversabilityRegion::take_cells(const ElevationGrid& grid, bool full) {
   if (snap_.origin_gx() != grid.origin_gx() || snap_.origin_gy() != grid.origin_gy())
     snap_.recenter_origin(grid.origin_gx(), grid.origin_gy());
   const int64_t wx0 = gx0_ - reach_, wy0 = gy0_ - reach_;
+  const int64_t size = snap_.size();
+  for (int i = 0; i < side_; ++i) {
+    const int64_t gx = wx0 + i, gy = wy0 + i;
+    const bool in_x = gx >= snap_.origin_gx() && gx < snap_.origin_gx() + size;
+    const bool in_y = gy >= snap_.origin_gy() && gy < snap_.origin_gy() + size;
+    // ElevationGrid::index(gx, gy) = wrap(gy) * size + wrap(gx).
+    win_col_[i] = in_x ? floor_mod(gx, size) : -1;
+    win_row_[i] = in_y ? floor_mod(gy, size) * size : -1;
+  }
   long long taken = 0;
   for (int j = 0; j < side_; ++j) {
     const int64_t gy = wy0 + j;

@@ -141,9 +141,12 @@ class TraversabilityRegion {
   // The map cells the region rests on, as it last took them from the grid.
   ElevationGrid snap_;
   float height_tol_;
-  int reach_ = 0;                   // cells a pose reads around its own (wheels; descriptors)
-  int side_ = 0;                    // of the window of cells taken: region + reach on each side
-  std::vector<uint8_t> taken_;      // side_ x side_: taken this refresh
+  int reach_ = 0;               // cells a pose reads around its own (wheels; descriptors)
+  int side_ = 0;                // of the window of cells taken: region + reach on each side
+  std::vector<uint8_t> taken_;  // side_ x side_: taken this refresh
+  // Storage of the window's cells in the map copy: row * size per window
+  // row, column per window column (-1: outside the grid), for DEM-Kin.
+  std::vector<int64_t> win_row_, win_col_;
   std::vector<int32_t> taken_sum_;  // its summed-area table, (side_ + 1)^2
   // Full-resolution region lattice, by global cell: what each column of
   // storage holds (per cell, all headings), the DEM-Kin angles and validity,

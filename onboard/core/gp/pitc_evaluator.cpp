@@ -46,7 +46,7 @@ PitcEvaluator::PitcEvaluator(const PitcPosterior& post)
   Eigen::VectorXi idx = Eigen::VectorXi::LinSpaced(M_, 0, M_ - 1);
   idx = ldlt.transpositionsP() * idx;  // row i of P k is k[idx[i]]
   perm_.assign(idx.data(), idx.data() + M_);
-  Mp_ = (M_ + 3) / 4 * 4;  // padded with zeros to whole vectors
+  Mp_ = (M_ + 7) / 8 * 8;  // padded with zeros to whole blocks of rows
   d_.assign(Mp_, 0.0);
   std::copy(D.data(), D.data() + M_, d_.begin());
   Lt_.assign(static_cast<size_t>(Mp_) * Mp_, 0.0);
@@ -68,7 +68,7 @@ size_t PitcEvaluator::bytes() const {
 namespace {
 
 // sum_i d_i (L^T y_q)_i^2 for Q vectors y_q = P k_q at once. L^T is stored
-// column-major, M x M (M a multiple of 4, zero below the diagonal): four
+// column-major, M x M (M a multiple of 8, zero below the diagonal): eight
 // rows of u_q = L^T y_q at a time stay in registers while the columns go
 // by, every output's accumulator fed by the same load of L, so the loop is
 // bound by multiply-adds rather than by reading and writing u.
@@ -77,19 +77,27 @@ using v4d = double __attribute__((vector_size(32)));
 template <int Q>
 inline __attribute__((always_inline)) void quadratic_block(const double* Lt, const double* d, int M,
                                                            const double* y, double* out) {
+  // Eight rows at a time: per column, two loads of L and one broadcast per
+  // output feed 2 Q multiply-adds.
   double s[Q] = {};
-  for (int i0 = 0; i0 < M; i0 += 4) {
-    v4d acc[Q];
-    for (int q = 0; q < Q; ++q) acc[q] = v4d{0, 0, 0, 0};
+  for (int i0 = 0; i0 < M; i0 += 8) {
+    v4d lo[Q], hi[Q];
+    for (int q = 0; q < Q; ++q) lo[q] = hi[q] = v4d{0, 0, 0, 0};
     for (int j = i0; j < M; ++j) {
-      v4d l;
-      std::memcpy(&l, Lt + static_cast<size_t>(j) * M + i0, sizeof l);
-      for (int q = 0; q < Q; ++q) acc[q] += l * y[static_cast<size_t>(q) * M + j];
+      v4d l0, l1;
+      std::memcpy(&l0, Lt + static_cast<size_t>(j) * M + i0, sizeof l0);
+      std::memcpy(&l1, Lt + static_cast<size_t>(j) * M + i0 + 4, sizeof l1);
+      for (int q = 0; q < Q; ++q) {
+        const double yj = y[static_cast<size_t>(q) * M + j];
+        lo[q] += l0 * yj;
+        hi[q] += l1 * yj;
+      }
     }
-    v4d dv;
-    std::memcpy(&dv, d + i0, sizeof dv);
+    v4d d0, d1;
+    std::memcpy(&d0, d + i0, sizeof d0);
+    std::memcpy(&d1, d + i0 + 4, sizeof d1);
     for (int q = 0; q < Q; ++q) {
-      const v4d t = dv * acc[q] * acc[q];
+      const v4d t = d0 * lo[q] * lo[q] + d1 * hi[q] * hi[q];
       s[q] += (t[0] + t[1]) + (t[2] + t[3]);
     }
   }
@@ -114,11 +122,12 @@ inline __attribute__((always_inline)) void quadratic_forms_any(const double* Lt,
   }
 }
 
-// AVX2 where the CPU has it (checked once); the baseline x86-64 build runs
-// everywhere, and other processors take the portable path.
+// AVX2 + FMA where the CPU has them (checked once); the baseline x86-64
+// build runs everywhere, and other processors take the portable path.
 #if defined(__x86_64__)
-__attribute__((target("avx2"))) void quadratic_forms_avx2(const double* Lt, const double* d, int M,
-                                                          int Q, const double* y, double* out) {
+__attribute__((target("avx2,fma"))) void quadratic_forms_avx2(const double* Lt, const double* d,
+                                                              int M, int Q, const double* y,
+                                                              double* out) {
   quadratic_forms_any(Lt, d, M, Q, y, out);
 }
 #endif
@@ -130,7 +139,7 @@ void quadratic_forms_portable(const double* Lt, const double* d, int M, int Q, c
 void quadratic_forms(const double* Lt, const double* d, int M, int Q, const double* y,
                      double* out) {
 #if defined(__x86_64__)
-  static const bool avx2 = __builtin_cpu_supports("avx2");
+  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   if (avx2) return quadratic_forms_avx2(Lt, d, M, Q, y, out);
 #endif
   quadratic_forms_portable(Lt, d, M, Q, y, out);
@@ -215,9 +224,9 @@ inline __attribute__((always_inline)) void kernel_values_any(const double* x, co
 }
 
 #if defined(__x86_64__)
-__attribute__((target("avx2"))) void kernel_values_avx2(const double* x, const double* zt, int m,
-                                                        int D, const double* iv, double lc,
-                                                        double S, double* out) {
+__attribute__((target("avx2,fma"))) void kernel_values_avx2(const double* x, const double* zt,
+                                                            int m, int D, const double* iv,
+                                                            double lc, double S, double* out) {
   kernel_values_any(x, zt, m, D, iv, lc, S, out);
 }
 #endif
@@ -231,7 +240,7 @@ void kernel_values_portable(const double* x, const double* zt, int m, int D, con
 void kernel_values(const double* x, const double* zt, int m, int D, const double* iv, double lc,
                    double S, double* out) {
 #if defined(__x86_64__)
-  static const bool avx2 = __builtin_cpu_supports("avx2");
+  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   if (avx2) return kernel_values_avx2(x, zt, m, D, iv, lc, S, out);
 #endif
   kernel_values_portable(x, zt, m, D, iv, lc, S, out);

@@ -148,6 +148,32 @@ void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, i
   r.valid = true;
 }
 
+void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
+                            const int64_t* col, DemKinResult* out) const {
+  DemKinResult& r = *out;
+  r = DemKinResult{};
+  int known = 0, total = 0;
+  bool all = true;
+  for (int i = 0; i < kNumWheels; ++i) {
+    float best = -std::numeric_limits<float>::infinity();
+    for (const auto& [dx, dy] : plan.wheel[i]) {
+      ++total;
+      const int64_t rb = row[dy], cb = col[dx];
+      if (rb < 0 || cb < 0) continue;
+      const size_t k = static_cast<size_t>(rb + cb);
+      if (!grid.known(k)) continue;
+      ++known;
+      best = std::max(best, grid.height(k));
+    }
+    all &= std::isfinite(best);
+    r.contact_z[i] = best;
+  }
+  r.known_fraction = total ? static_cast<double>(known) / total : 0;
+  if (!all) return;
+  solve(&r);
+  r.valid = true;
+}
+
 void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows, int cols,
                    double yaw, DemKinResult* out) const {
   // Poses sit at cell centres, so for one heading every wheel's footprint

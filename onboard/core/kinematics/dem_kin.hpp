@@ -61,6 +61,11 @@ class DemKin {
   DemKinPlan plan(double yaw) const;
   void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, int64_t gx, int64_t gy,
                       DemKinResult* out) const;
+  // The same with the grid's storage addressed through tables around the
+  // pose's cell: the cell at offset (dx, dy) is at row[dy] + col[dx] (-1 in
+  // either: outside the grid). The tables must cover the plan's reach.
+  void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
+                      const int64_t* col, DemKinResult* out) const;
 
  private:
   // From the six contact heights to the configuration.

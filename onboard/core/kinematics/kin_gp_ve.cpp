@@ -41,19 +41,35 @@ std::string check_params(const KinGpVeParams& p, int heading_bins) {
   return {};
 }
 
+namespace {
+
+// a . b over n, in four independent sums: a long chain of dependent adds
+// would bound the factor by the add latency.
+inline double dot4(const double* a, const double* b, int n) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    s0 += a[k] * b[k];
+    s1 += a[k + 1] * b[k + 1];
+    s2 += a[k + 2] * b[k + 2];
+    s3 += a[k + 3] * b[k + 3];
+  }
+  for (; k < n; ++k) s0 += a[k] * b[k];
+  return (s0 + s1) + (s2 + s3);
+}
+
+}  // namespace
+
 bool cholesky_in_place(double* a, int n, int ld) {
   for (int j = 0; j < n; ++j) {
     double* rj = a + static_cast<size_t>(j) * ld;
-    double d = rj[j];
-    for (int k = 0; k < j; ++k) d -= rj[k] * rj[k];
+    double d = rj[j] - dot4(rj, rj, j);
     if (!(d > 0)) return false;
     d = std::sqrt(d);
     rj[j] = d;
     for (int i = j + 1; i < n; ++i) {
       double* ri = a + static_cast<size_t>(i) * ld;
-      double s = ri[j];
-      for (int k = 0; k < j; ++k) s -= ri[k] * rj[k];
-      ri[j] = s / d;
+      ri[j] = (ri[j] - dot4(ri, rj, j)) / d;
     }
   }
   return true;
@@ -62,9 +78,7 @@ bool cholesky_in_place(double* a, int n, int ld) {
 void cholesky_solve_in_place(const double* l, int n, int ld, double* b) {
   for (int i = 0; i < n; ++i) {
     const double* ri = l + static_cast<size_t>(i) * ld;
-    double s = b[i];
-    for (int k = 0; k < i; ++k) s -= ri[k] * b[k];
-    b[i] = s / ri[i];
+    b[i] = (b[i] - dot4(ri, b, i)) / ri[i];
   }
   for (int i = n - 1; i >= 0; --i) {
     double s = b[i];
