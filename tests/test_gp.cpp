@@ -299,3 +299,50 @@ TEST(PitcEvaluator, KernelValuesMatchStdExp) {
     EXPECT_NEAR(out[j], want, 1e-15 * want);
   }
 }
+
+// The portable path (what a CPU without AVX2 + FMA, or another processor,
+// runs) against the vectorised one: the same predictions to rounding, both
+// against the posterior; and the kernel values both ways against std::exp.
+TEST(PitcEvaluator, PortablePathMatchesTheVectorisedOne) {
+  const r2d::gp::ConvParams p = conv_params(5, 2, 8, 31);
+  const r2d::gp::MoData d = mo_data(p, 200, 32);
+  const RowMat Z = random_inputs(64, 8, 33);
+  const r2d::gp::PitcPosterior post = r2d::gp::mogp_pitc_posterior(p, d, Z);
+  r2d::gp::PitcEvaluator ev(post);
+  const RowMat xs = random_inputs(40, 8, 34);
+  const bool simd = r2d::gp::use_simd(true);
+  double worst_mean = 0, worst_var = 0, smallest_var = 1e300;
+  for (int s = 0; s < xs.rows(); ++s) {
+    double m1[5], v1[5], m2[5], v2[5];
+    r2d::gp::use_simd(true);
+    ev.predict(xs.row(s).data(), m1, v1);
+    r2d::gp::use_simd(false);
+    ev.predict(xs.row(s).data(), m2, v2);
+    for (int q = 0; q < 5; ++q) {
+      worst_mean = std::max(worst_mean, std::fabs(m1[q] - m2[q]) / (1 + std::fabs(m2[q])));
+      worst_var = std::max(worst_var, std::fabs(v1[q] - v2[q]) / (1e-12 + std::fabs(v2[q])));
+      smallest_var = std::min(smallest_var, v2[q]);
+    }
+  }
+  std::vector<double> zt(300), a(300), b(300);
+  for (int j = 0; j < 300; ++j) zt[j] = 0.13 * j;
+  const double x = 0, iv = 1;
+  r2d::gp::use_simd(true);
+  r2d::gp::kernel_values(&x, zt.data(), 300, 1, &iv, 0.3, 1.7, a.data());
+  r2d::gp::use_simd(false);
+  r2d::gp::kernel_values(&x, zt.data(), 300, 1, &iv, 0.3, 1.7, b.data());
+  r2d::gp::use_simd(simd);
+  for (int j = 0; j < 300; ++j) {
+    const double want = 1.7 * std::exp(0.3 - 0.5 * zt[j] * zt[j]);
+    EXPECT_NEAR(b[j], want, 1e-15 * want + 1e-300);
+    EXPECT_NEAR(a[j], b[j], 1e-15 * want + 1e-300);
+  }
+  std::printf(
+      "vectorised path %s; largest difference: mean %.2e, variance %.2e (relative; variances "
+      "from %.2e)\n",
+      r2d::gp::simd_available() ? "available" : "not available", worst_mean, worst_var,
+      smallest_var);
+  EXPECT_GT(smallest_var, 0.0);  // a real variance, not the clamp
+  EXPECT_LT(worst_mean, 1e-12);
+  EXPECT_LT(worst_var, 1e-9);
+}

@@ -2,11 +2,36 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 
 namespace r2d::gp {
+
+namespace {
+
+bool cpu_has_simd() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();  // this may run before the constructor that would
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+
+// Whether the AVX2 + FMA paths run (the CPU has them, and no test turned
+// them off).
+std::atomic<bool> g_simd{cpu_has_simd()};
+
+}  // namespace
+
+bool simd_available() { return cpu_has_simd(); }
+bool use_simd(bool on) {
+  const bool was = g_simd.load();
+  g_simd.store(on && cpu_has_simd());
+  return was;
+}
 
 PitcEvaluator::PitcEvaluator(const PitcPosterior& post)
     : Q_(post.params.Q),
@@ -139,8 +164,7 @@ void quadratic_forms_portable(const double* Lt, const double* d, int M, int Q, c
 void quadratic_forms(const double* Lt, const double* d, int M, int Q, const double* y,
                      double* out) {
 #if defined(__x86_64__)
-  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  if (avx2) return quadratic_forms_avx2(Lt, d, M, Q, y, out);
+  if (g_simd.load(std::memory_order_relaxed)) return quadratic_forms_avx2(Lt, d, M, Q, y, out);
 #endif
   quadratic_forms_portable(Lt, d, M, Q, y, out);
 }
@@ -149,7 +173,7 @@ void quadratic_forms(const double* Lt, const double* d, int M, int Q, const doub
 // ln 2) in its low bits, r = a - k ln 2 (in two parts), p = exp(r) by its
 // Taylor series to r^12 (|r| <= ln 2 / 2: truncation below 2e-16
 // relative). For doubles and for vectors of them.
-constexpr int64_t kExpShiftBits = 0x4338000000000000;  // the bits of 1.5 * 2^52
+constexpr uint64_t kExpShiftBits = 0x4338000000000000;  // the bits of 1.5 * 2^52
 template <class V>
 inline __attribute__((always_inline)) void clamped_exp_parts(const V& a0, V* a, V* t, V* k, V* r,
                                                              V* p) {
@@ -195,7 +219,9 @@ inline __attribute__((always_inline)) void kernel_values_any(const double* x, co
   }
   // Four at a time in vector types (the compiler does not vectorise the
   // bit manipulation through memcpy), the rest one by one, the same way.
-  using v4l = int64_t __attribute__((vector_size(32)));
+  // Unsigned: k may be negative, and the shift of its two's complement
+  // bits is what adds it to the exponent.
+  using v4l = uint64_t __attribute__((vector_size(32)));
   int j = 0;
   for (; j + 4 <= m; j += 4) {
     v4d a0, a, t, k, r, p;
@@ -214,7 +240,7 @@ inline __attribute__((always_inline)) void kernel_values_any(const double* x, co
     const double a0 = lc - 0.5 * out[j];
     double a, t, k, r, p;
     clamped_exp_parts(a0, &a, &t, &k, &r, &p);
-    int64_t tb, pb;
+    uint64_t tb, pb;
     std::memcpy(&tb, &t, sizeof tb);
     std::memcpy(&pb, &p, sizeof pb);
     pb += (tb - kExpShiftBits) << 52;
@@ -240,8 +266,8 @@ void kernel_values_portable(const double* x, const double* zt, int m, int D, con
 void kernel_values(const double* x, const double* zt, int m, int D, const double* iv, double lc,
                    double S, double* out) {
 #if defined(__x86_64__)
-  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  if (avx2) return kernel_values_avx2(x, zt, m, D, iv, lc, S, out);
+  if (g_simd.load(std::memory_order_relaxed))
+    return kernel_values_avx2(x, zt, m, D, iv, lc, S, out);
 #endif
   kernel_values_portable(x, zt, m, D, iv, lc, S, out);
 }

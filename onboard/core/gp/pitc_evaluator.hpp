@@ -16,6 +16,13 @@
 
 namespace r2d::gp {
 
+// The evaluator picks its AVX2 + FMA paths at start-up where the CPU has
+// them, else the portable ones (the same arithmetic, other rounding). For
+// tests: whether the CPU has them, and turning them off (or on again, if
+// available); returns the previous setting.
+bool simd_available();
+bool use_simd(bool on);
+
 // The kernel values S * exp(lc - 0.5 * sum_d (x_d - z_jd)^2 iv_d) at m
 // inducing inputs stored by dimension (zt: D x m), vectorised (exp to
 // within a few ulp of std::exp; 0 where the argument is below -708).
