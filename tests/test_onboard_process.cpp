@@ -259,3 +259,51 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
   EXPECT_GT(p.mapper().grid().cells_known(), 100u);
   EXPECT_TRUE(p.map_due(2'000'000) || cfg().map.publish_rate == 0);
 }
+
+// Declared sizes whose product overflows 32 bits - a 65 535 x 65 535 frame
+// of 2-byte pixels, 46 341 x 46 341 whose byte count wraps to 9 266, an
+// int32-max width - or whose byte count is absurd (2^31 - 1 with a short
+// payload, a negative count) are refused from the header, before anything is
+// allocated or copied, each counted as a rejection.
+TEST(OnboardProcess, DeclaredSizesWhoseProductOverflowsAreRefusedBeforeAnyAllocation) {
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, devnull());
+  p.start(1);
+  for (const auto& m : msgs) p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+  auto frame = [&](int32_t w, int32_t h, int32_t nbytes, size_t data) {
+    r2d::depth_frame_t f{};
+    f.utime = msgs.back().log_utime + 1;
+    f.width = w;
+    f.height = h;
+    f.fx = f.fy = 500;
+    f.cx = 0.5 * w;
+    f.cy = 0.5 * h;
+    f.metres_per_unit = 0.001;
+    f.nbytes = static_cast<int32_t>(data);
+    f.data.assign(data, 7);
+    std::vector<uint8_t> b(static_cast<size_t>(f.getEncodedSize()));
+    f.encode(b.data(), 0, static_cast<int>(b.size()));
+    // The declared count, whatever the data that follows.
+    for (int i = 0; i < 4; ++i)
+      b[r2d::kDepthNbytesOffset + i] =
+          static_cast<uint8_t>(static_cast<uint32_t>(nbytes) >> (24 - 8 * i));
+    return b;
+  };
+  const uint32_t wrapped = 2u * 46341u * 46341u;  // 4 294 976 562 mod 2^32
+  ASSERT_EQ(wrapped, 9266u);
+  const std::vector<std::vector<uint8_t>> bad = {
+      frame(65535, 65535, 2, 2),
+      frame(46341, 46341, static_cast<int32_t>(wrapped), wrapped),
+      frame(INT32_MAX, 2, 8, 8),
+      frame(640, 480, INT32_MAX, 16),
+      frame(65535, 65535, static_cast<int32_t>(2u * 65535u * 65535u), 16),  // negative
+  };
+  const r2d::ChannelCounters before = p.counters(r2d::kDepthChannel);
+  r2d::test::arm_alloc_counter();
+  for (const auto& b : bad) p.handle(cfg().channels.depth.c_str(), b.data(), b.size());
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  const r2d::ChannelCounters& after = p.counters(r2d::kDepthChannel);
+  EXPECT_EQ(after.received - before.received, 5);
+  EXPECT_EQ(after.accepted, before.accepted);
+  EXPECT_EQ(after.total_rejected() - before.total_rejected(), 5);
+}
