@@ -301,8 +301,9 @@ TEST(PitcEvaluator, KernelValuesMatchStdExp) {
 }
 
 // The portable path (what a CPU without AVX2 + FMA, or another processor,
-// runs) against the vectorised one: the same predictions to rounding, both
-// against the posterior; and the kernel values both ways against std::exp.
+// runs) against the vectorised one: the same predictions to rounding (the
+// test above holds the evaluator to the posterior); and the kernel values
+// both ways against std::exp.
 TEST(PitcEvaluator, PortablePathMatchesTheVectorisedOne) {
   const r2d::gp::ConvParams p = conv_params(5, 2, 8, 31);
   const r2d::gp::MoData d = mo_data(p, 200, 32);

@@ -216,7 +216,7 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
     ScopedTimer t(r2d_perf_);
     const auto t0 = std::chrono::steady_clock::now();
     if (stop()) return false;
-    mark_published();
+    mark_published(full);
     for (int hb = 0; hb < pub_b_; ++hb) {
       if (stop()) return false;
       for (int r = 0; r < pub_n_; ++r) {
@@ -425,7 +425,7 @@ void TraversabilityRegion::mark_and_run_kin_gp_ve(bool full, bool moved, int64_t
   stats_.gp_solves = rs.solves;
 }
 
-void TraversabilityRegion::mark_published() {
+void TraversabilityRegion::mark_published(bool full) {
   // The terrain descriptors, where the model takes them: one per published
   // cell, whatever the heading, recomputed where a cell in their window
   // (with its ring) was taken.
@@ -451,7 +451,7 @@ void TraversabilityRegion::mark_published() {
                           taken_sum_[static_cast<size_t>(lo_r) * S + hi_c] -
                           taken_sum_[static_cast<size_t>(hi_r) * S + lo_c] +
                           taken_sum_[static_cast<size_t>(lo_r) * S + lo_c];
-      const bool fresh = key_gx_[s0] != gx || key_gy_[s0] != gy || full_next_ || !refreshed_;
+      const bool fresh = full || key_gx_[s0] != gx || key_gy_[s0] != gy;
       if (box == 0 && !fresh) continue;
       terrain_ok_[i] = descriptors_.at_cell(snap_, gx, gy, terrain_[i].data()) ? 1 : 0;
       terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c] = 1;

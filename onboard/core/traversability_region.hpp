@@ -121,7 +121,7 @@ class TraversabilityRegion {
   void take_cells(const ElevationGrid& grid, bool full);
   void mark_dem_kin(bool full);
   void mark_and_run_kin_gp_ve(bool full, bool moved, int64_t old_gx0, int64_t old_gy0);
-  void mark_published();
+  void mark_published(bool full);
   void estimate_node(int b, int r, int c, size_t s);
   void finish_nodes(bool stale);
   void condition_on_experience();

@@ -123,31 +123,6 @@ DemKinPlan DemKin::plan(double yaw) const {
   return p;
 }
 
-void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, int64_t gx,
-                            int64_t gy, DemKinResult* out) const {
-  DemKinResult& r = *out;
-  r = DemKinResult{};
-  int known = 0, total = 0;
-  bool all = true;
-  for (int i = 0; i < kNumWheels; ++i) {
-    float best = -std::numeric_limits<float>::infinity();
-    for (const auto& [dx, dy] : plan.wheel[i]) {
-      ++total;
-      if (!grid.inside(gx + dx, gy + dy)) continue;
-      const size_t k = grid.index(gx + dx, gy + dy);
-      if (!grid.known(k)) continue;
-      ++known;
-      best = std::max(best, grid.height(k));
-    }
-    all &= std::isfinite(best);
-    r.contact_z[i] = best;
-  }
-  r.known_fraction = total ? static_cast<double>(known) / total : 0;
-  if (!all) return;
-  solve(&r);
-  r.valid = true;
-}
-
 void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
                             const int64_t* col, DemKinResult* out) const {
   DemKinResult& r = *out;

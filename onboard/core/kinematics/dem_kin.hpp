@@ -54,16 +54,14 @@ class DemKin {
              DemKinResult* out) const;
 
   // For the traversability region: the plan of a heading (allocates; at
-  // start-up), and the pose on cell (gx, gy) with it - the four angles and
+  // start-up), and the pose on a cell with it - the four angles and
   // validity as layer() gives them, without the belly clearance (the region
   // does not publish it, and without it a pose depends on its wheels' cells
-  // alone). Allocation-free.
+  // alone). Allocation-free. The grid's storage is addressed through tables
+  // around the pose's cell: the cell at offset (dx, dy) is at row[dy] +
+  // col[dx] (-1 in either: outside the grid); they must cover the plan's
+  // reach.
   DemKinPlan plan(double yaw) const;
-  void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, int64_t gx, int64_t gy,
-                      DemKinResult* out) const;
-  // The same with the grid's storage addressed through tables around the
-  // pose's cell: the cell at offset (dx, dy) is at row[dy] + col[dx] (-1 in
-  // either: outside the grid). The tables must cover the plan's reach.
   void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
                       const int64_t* col, DemKinResult* out) const;
 
