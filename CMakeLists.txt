@@ -15,10 +15,23 @@ option(R2D_WERROR "Treat compiler warnings as errors" OFF)
 option(R2D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(R2D_BUILD_TESTS "Build the test suite" ON)
 option(R2D_BUILD_JAVA "Build a Java jar of the LCM types (for lcm-spy) when a JDK is present" ON)
+option(R2D_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan; tools/fuzz.sh)" OFF)
 
 set(R2D_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(R2D_WERROR)
   list(APPEND R2D_WARNINGS -Werror)
+endif()
+
+if(R2D_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "R2D_FUZZ needs clang (CC=clang CXX=clang++; tools/fuzz.sh sets them)")
+  endif()
+  # Every library is instrumented for coverage; only the fuzz binaries link
+  # libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(R2D_SANITIZED=1)
 endif()
 
 if(R2D_SANITIZE)
@@ -61,4 +74,6 @@ add_subdirectory(trainer)
 add_subdirectory(tools)
 if(R2D_BUILD_TESTS)
   add_subdirectory(tests)
+elseif(R2D_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

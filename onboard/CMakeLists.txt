@@ -2,6 +2,7 @@
 add_library(r2d_core
   core/camera_model.cpp
   core/config.cpp
+  core/document_check.cpp
   core/file_output.cpp
   core/input_validator.cpp
   core/kinematics/curvature.cpp
@@ -37,6 +38,7 @@ target_link_libraries(r2d_core PUBLIC r2d::opencv_core Eigen3::Eigen ZLIB::ZLIB)
 # LCM adapter: decodes wire messages into core views, encodes status.
 add_library(r2d_io
   io/depth_frame_codec.cpp
+  io/log_reader.cpp
   io/log_writer.cpp
   io/message_decoder.cpp
   io/onboard_process.cpp

@@ -25,7 +25,11 @@ r2d_test(test_config test_config.cpp)
 r2d_test(test_input_validator test_input_validator.cpp)
 r2d_test(test_onboard_process test_onboard_process.cpp support/alloc_counter.cpp)
 r2d_test(test_replay test_replay.cpp)
+r2d_test(test_log_reader test_log_reader.cpp)
 r2d_test(test_live_lcm test_live_lcm.cpp)
+target_link_libraries(test_live_lcm PRIVATE r2d_gp)
+r2d_test(test_live_flood test_live_flood.cpp)
+target_link_libraries(test_live_flood PRIVATE r2d_synth)
 
 r2d_test(test_sim_contact test_sim_contact.cpp)
 target_link_libraries(test_sim_contact PRIVATE r2d_sim)
@@ -38,6 +42,18 @@ add_test(NAME sim_tiny_log
          COMMAND r2d-sim --scenario tiny --seed 3 --out ${R2D_TEST_DATA_DIR}/tiny.log
                  --config ${PROJECT_SOURCE_DIR}/config/r2d-default.yaml --threads 2 --quiet --force)
 set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT 900)
+
+# Fault injection on every writer, with the real programs (strace injects
+# SIGKILL; a private mount namespace gives a full and a read-only tmpfs).
+set(_fault_opts)
+if(R2D_SANITIZE)
+  set(_fault_opts --quick)  # one kill point per writer: the sanitized programs are slow
+endif()
+add_test(NAME fault_injection
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection.py --build ${CMAKE_BINARY_DIR}
+                 --tiny ${R2D_TEST_DATA_DIR}/tiny.log ${_fault_opts})
+set_tests_properties(fault_injection PROPERTIES FIXTURES_REQUIRED tiny_log TIMEOUT 1200
+                     SKIP_RETURN_CODE 77)
 
 add_executable(test_sim_logs test_sim_logs.cpp support/alloc_counter.cpp)
 target_compile_options(test_sim_logs PRIVATE ${R2D_WARNINGS})
@@ -90,3 +106,4 @@ r2d_test(test_study test_study.cpp)
 target_link_libraries(test_study PRIVATE r2d_trainer)
 r2d_test(test_terrain_descriptors test_terrain_descriptors.cpp)
 r2d_test(test_experience test_experience.cpp support/alloc_counter.cpp)
+add_subdirectory(fuzz)

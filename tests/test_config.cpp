@@ -203,3 +203,29 @@ TEST(Config, TraversabilityRegionMustFitAndDivide) {
   EXPECT_NE(load_error(replace(t, "ahead: 2.5 ", "ahead: 5.0 ")).find("does not fit in the map"),
             std::string::npos);
 }
+
+// OpenCV 4.6's YAML parser never returns on these (each found by fuzzing,
+// tests/fuzz/regressions/config/); the loader must refuse them before it
+// parses. A regression here hangs until ctest's timeout fails the test.
+TEST(Config, DocumentsOpenCvCannotParseAreRefusedBeforeParsing) {
+  const char* hangs[] = {"%YAML:1.0\n h: \"\"\n-\r\n-", "%YAML:1.0\n - 0\n- \n-\n",
+                         "%YAML:1.0\n h: 1\n- \n-\n", "%YAML:1.\n m:5\nc-Y-\n",
+                         "%YAML:1.0\nx: 1\n...\n- 0"};
+  for (const char* text : hangs) {
+    const std::string e = load_error(text);
+    EXPECT_NE(e.find("not in the YAML/JSON form r2d reads"), std::string::npos) << e;
+  }
+  // Binary bytes and oversized files are refused the same way.
+  EXPECT_NE(load_error(default_text() + std::string("\0#", 2)).find("not text"), std::string::npos);
+  EXPECT_NE(load_error(std::string(2 << 20, '#')).find("larger than"), std::string::npos);
+}
+
+TEST(Config, ShapeErrorsNameTheLine) {
+  const std::string base = default_text();
+  EXPECT_NE(load_error(replace(base, "rover:", "rover: &anchor")).find("line "), std::string::npos);
+  const std::string e = load_error(replace(base, "  wheel_radius: 0.06", "  wheel_radius:0.06"));
+  EXPECT_NE(e.find("line 9:"), std::string::npos) << e;  // the line of wheel_radius
+  EXPECT_NE(load_error("{\"rover\": [1, 2}").find("line 1:"), std::string::npos);
+  EXPECT_NE(load_error(std::string(40, '[')).find("not in the YAML/JSON form"), std::string::npos);
+  EXPECT_NE(load_error("{" + std::string(40, '[')).find("line 1:"), std::string::npos);
+}

@@ -7,10 +7,13 @@
 
 #include <chrono>
 #include <csignal>
+#include <filesystem>
 #include <thread>
 
 #include "core/config.hpp"
+#include "core/model/r2d_model.hpp"
 #include "support/scenario.hpp"
+#include "support/small_model.hpp"
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
 
@@ -95,4 +98,56 @@ TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
   // Each rejection reason was logged once, not once per message.
   const std::string said = r2d::test::read_file(dir + "/onboard.txt");
   EXPECT_NE(said.find("rejected R2D_DEPTH message: decode_failed"), std::string::npos) << said;
+}
+
+// A model directory replaced on disk (as r2d-train fit --force does: one
+// atomic exchange) while r2d-onboard runs: the process keeps the model it
+// loaded until it is restarted, and then loads the new one.
+TEST(LiveLcm, ModelDirectoryReplacedWhileRunningKeepsTheLoadedModel) {
+  const std::string dir = r2d::test::make_temp_dir("live-model");
+  const std::string config = r2d::test::write_test_config(dir, 0.2);
+  const r2d::Config cfg = r2d::load_config(config);
+  const std::string model = dir + "/model";
+  r2d::R2dModel a = r2d::test::small_model(1, cfg, 12, r2d::R2dInputSet::kPaper, true);
+  r2d::write_r2d_model(model, &a, cfg, false);
+  const std::string id_a = r2d::load_r2d_model(model, cfg).id;
+  const std::string url = test_url(), recorded = dir + "/status.log";
+
+  Subprocess logger({"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status,
+                     "--flush-interval=20", "-q", "-f", recorded},
+                    dir + "/logger.txt");
+  auto last_model_id = [&] {
+    const auto r = r2d::test::read_status_log(recorded, cfg.channels.status);
+    return r.empty() ? std::string("(none)") : r.back().model_id;
+  };
+  auto reports = [&] { return r2d::test::read_status_log(recorded, cfg.channels.status).size(); };
+  {
+    Subprocess onboard(
+        {R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url, "--model", model, "--quiet"},
+        dir + "/onboard.txt");
+    ASSERT_TRUE(wait_for([&] { return last_model_id() == id_a; }, 20))
+        << last_model_id() << " " << r2d::test::read_file(dir + "/onboard.txt");
+    r2d::R2dModel b = r2d::test::small_model(2, cfg, 12, r2d::R2dInputSet::kPaper, true);
+    r2d::write_r2d_model(model, &b, cfg, true);
+    ASSERT_NE(r2d::load_r2d_model(model, cfg).id, id_a);
+    // Then the directory goes away altogether for a moment.
+    std::filesystem::rename(model, model + ".away");
+    const size_t seen = reports();
+    ASSERT_TRUE(wait_for([&] { return reports() >= seen + 5; }, 10));
+    EXPECT_TRUE(onboard.running());
+    EXPECT_EQ(last_model_id(), id_a);
+    std::filesystem::rename(model + ".away", model);
+    onboard.signal(SIGTERM);
+    ASSERT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
+  }
+  // Restarted, it loads what the directory now holds.
+  const std::string id_b = r2d::load_r2d_model(model, cfg).id;
+  Subprocess again(
+      {R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url, "--model", model, "--quiet"},
+      dir + "/again.txt");
+  EXPECT_TRUE(wait_for([&] { return last_model_id() == id_b; }, 20)) << last_model_id();
+  again.signal(SIGTERM);
+  EXPECT_EQ(again.wait(10), 0);
+  logger.signal(SIGINT);
+  EXPECT_EQ(logger.wait(10), 0);
 }

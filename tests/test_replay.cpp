@@ -91,7 +91,7 @@ TEST_F(ReplayFixture, CorruptInputLogIsReported) {
   r2d::test::write_file(bad, bytes);
   EXPECT_EQ(replay(bad, dir + "/bad-out.log"), 3);
   const std::string said = r2d::test::read_file(dir + "/onboard.txt");
-  EXPECT_NE(said.find("ended early"), std::string::npos) << said;
+  EXPECT_NE(said.find("input log damaged"), std::string::npos) << said;
   // What was read is still reported.
   const auto reports = r2d::test::read_status_log(dir + "/bad-out.log", cfg.channels.status);
   ASSERT_FALSE(reports.empty());
@@ -121,4 +121,26 @@ TEST_F(ReplayFixture, ConfigurationOverTheMemoryBudgetIsRefusedWithTheNumbers) {
   EXPECT_NE(why.find("memory_budget_mb = 256"), std::string::npos) << why;
   EXPECT_NE(why.find(" MB of buffers"), std::string::npos) << why;
   EXPECT_TRUE(r2d::test::read_file(dir + "/big.log").empty());  // nothing written
+}
+
+TEST_F(ReplayFixture, TruncatedOrHostileRecordsEndTheReplayWithAReport) {
+  const std::string bytes = r2d::test::read_file(input);
+  // Cut inside the last record: everything before it is still replayed.
+  r2d::test::write_file(dir + "/cut.log", bytes.substr(0, bytes.size() - 5));
+  EXPECT_EQ(replay(dir + "/cut.log", dir + "/cut-out.log"), 3);
+  EXPECT_NE(r2d::test::read_file(dir + "/onboard.txt").find("ended early"), std::string::npos);
+  const auto reports = r2d::test::read_status_log(dir + "/cut-out.log", cfg.channels.status);
+  ASSERT_FALSE(reports.empty());
+  EXPECT_EQ(reports.back().shutting_down, 1);
+  // A record declaring 2^31 - 1 bytes (liblcm's reader crashes here) is
+  // refused without allocating it.
+  std::string hostile = bytes.substr(0, bytes.size() / 2);
+  const size_t last = hostile.rfind(std::string("\xED\xA1\xDA\x01", 4));
+  ASSERT_NE(last, std::string::npos);
+  hostile.resize(last + 24);  // sync + eventnum + timestamp + channel length
+  hostile += std::string("\x7f\xff\xff\xff", 4) + std::string(64, 'x');
+  r2d::test::write_file(dir + "/hostile.log", hostile);
+  EXPECT_EQ(replay(dir + "/hostile.log", dir + "/hostile-out.log"), 3);
+  const std::string said = r2d::test::read_file(dir + "/onboard.txt");
+  EXPECT_NE(said.find("declares"), std::string::npos) << said;
 }

@@ -1,11 +1,11 @@
 // r2d-logtool: make and inspect r2d LCM logs. See --help.
-#include <lcm/eventlog.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <r2d/chassis_t.hpp>
 #include <r2d/depth_frame_t.hpp>
 #include <r2d/elevation_map_t.hpp>
@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/config.hpp"
+#include "io/log_reader.hpp"
 #include "io/status_report.hpp"
 #include "map_accuracy.hpp"
 #include "map_export.hpp"
@@ -38,7 +39,8 @@ const char* kUsage =
     "         messages (garbage on each input channel, a NaN pose, a chassis\n"
     "         sample older than the last). Refuses to replace LOG without --force.\n"
     "summary  count the events per channel, check each r2d message decodes, and\n"
-    "         print the last status report found.\n"
+    "         print the last status report found; exit 3 if a record is damaged\n"
+    "         or the log ends inside one.\n"
     "map-accuracy  replay a simulated LOG through the elevation mapper and score\n"
     "         it against LOG.before.r2dterrain once per second: RMSE of known\n"
     "         cells ahead in view that the wheels have not reached, by range from\n"
@@ -60,14 +62,19 @@ int fail(const std::string& msg) {
 
 // Decodes a payload as T; true if it is a well-formed T.
 template <typename T>
-bool decodes_as(const lcm_eventlog_event_t* ev) {
+bool decodes_as(const r2d::LogEvent& ev) {
   T m;
-  return m.decode(ev->data, 0, ev->datalen) == ev->datalen;
+  return m.decode(ev.data, 0, static_cast<int>(ev.size)) == static_cast<int>(ev.size);
 }
 
 int summary(const r2d::Config& cfg, const std::string& path) {
-  lcm_eventlog_t* in = lcm_eventlog_create(path.c_str(), "r");
-  if (in == nullptr) return fail("cannot read " + path);
+  std::unique_ptr<r2d::LogReader> reader;
+  try {
+    reader = std::make_unique<r2d::LogReader>(path);
+  } catch (const std::runtime_error& e) {
+    return fail(e.what());
+  }
+  r2d::LogReader& in = *reader;
   struct Count {
     long long events = 0, bad = 0;
     int64_t first = 0, last = 0;
@@ -75,11 +82,12 @@ int summary(const r2d::Config& cfg, const std::string& path) {
   std::map<std::string, Count> per_channel;
   r2d::status_t last_status;
   bool have_status = false;
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
-    const std::string ch(ev->channel, static_cast<size_t>(ev->channellen));
+  r2d::LogEvent ev;
+  while (in.next(&ev)) {
+    const std::string ch(ev.channel);
     Count& c = per_channel[ch];
-    if (c.events++ == 0) c.first = ev->timestamp;
-    c.last = ev->timestamp;
+    if (c.events++ == 0) c.first = ev.timestamp;
+    c.last = ev.timestamp;
     bool ok = true;
     if (ch == cfg.channels.depth) ok = decodes_as<r2d::depth_frame_t>(ev);
     if (ch == cfg.channels.pose) ok = decodes_as<r2d::pose_t>(ev);
@@ -88,16 +96,14 @@ int summary(const r2d::Config& cfg, const std::string& path) {
     if (ch == cfg.channels.truth) ok = decodes_as<r2d::sim_truth_t>(ev);
     if (ch == cfg.channels.status) {
       r2d::status_t s;
-      ok = s.decode(ev->data, 0, ev->datalen) == ev->datalen;
+      ok = s.decode(ev.data, 0, static_cast<int>(ev.size)) == static_cast<int>(ev.size);
       if (ok) {
         last_status = s;
         have_status = true;
       }
     }
     if (!ok) ++c.bad;
-    lcm_eventlog_free_event(ev);
   }
-  lcm_eventlog_destroy(in);
   std::printf("%s\n%-22s %8s %10s %10s\n", path.c_str(), "channel", "events", "undecodable",
               "span [s]");
   for (const auto& [name, c] : per_channel) {
@@ -108,7 +114,11 @@ int summary(const r2d::Config& cfg, const std::string& path) {
     std::printf("\nlast status report (%s):\n", last_status.shutting_down ? "final" : "periodic");
     r2d::print_status_table(last_status, stdout);
   }
-  return 0;
+  if (in.skipped_bytes() > 0)
+    std::printf("\ndamaged: %lld bytes between records skipped\n",
+                static_cast<long long>(in.skipped_bytes()));
+  if (in.ended_early()) std::printf("\nended early: %s\n", in.error().c_str());
+  return in.ended_early() || in.skipped_bytes() > 0 ? 3 : 0;
 }
 
 }  // namespace

@@ -1,13 +1,12 @@
 #include "map_accuracy.hpp"
 
-#include <lcm/eventlog.h>
-
 #include <algorithm>
 #include <cmath>
 #include <r2d/pose_t.hpp>
 #include <stdexcept>
 
 #include "core/camera_model.hpp"
+#include "io/log_reader.hpp"
 #include "io/onboard_process.hpp"
 #include "sim/terrain.hpp"
 #include "sim/terrain_io.hpp"
@@ -44,8 +43,7 @@ const char* MapAccuracy::class_name(int c) {
 MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
   const sim::TerrainSnapshot before = sim::load_terrain(log + ".before.r2dterrain");
   const sim::TerrainSnapshot after = sim::load_terrain(log + ".after.r2dterrain");
-  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
-  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  LogReader in(log);
   OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr);
   const ElevationGrid& g = proc.mapper().grid();
   const sim::GridSpec& fs = before.spec;
@@ -57,12 +55,13 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
   bool have_pose = false;
   MapAccuracy out;
   const Eigen::Isometry3d cam_in_body = optical_to_body(cfg.camera);
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
-    proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen));
-    if (cfg.channels.pose == ev->channel && last_pose.decode(ev->data, 0, ev->datalen) > 0)
+  LogEvent ev;
+  while (in.next(&ev)) {
+    proc.handle(ev.channel, ev.data, ev.size);
+    if (cfg.channels.pose == ev.channel &&
+        last_pose.decode(ev.data, 0, static_cast<int>(ev.size)) > 0)
       have_pose = true;
-    const int64_t t = ev->timestamp;
-    lcm_eventlog_free_event(ev);
+    const int64_t t = ev.timestamp;
     if (!have_pose || proc.frames_fused() == 0) continue;
     if (next_eval == 0) next_eval = t;
     if (t < next_eval) continue;
@@ -148,7 +147,7 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
       }
     }
   }
-  lcm_eventlog_destroy(in);
+  if (in.ended_early()) throw std::runtime_error(in.error());
   double s2 = 0, n = 0, seen_all = 0;
   for (int b = 0; b < MapAccuracy::kBands; ++b) {
     out.rms_rigid[b] = rig[b].n ? std::sqrt(rig[b].s2 / static_cast<double>(rig[b].n)) : NAN;

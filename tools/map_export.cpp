@@ -1,7 +1,6 @@
 #include "map_export.hpp"
 
 #include <assimp/scene.h>
-#include <lcm/eventlog.h>
 #include <octomap/octomap.h>
 
 #include <assimp/Exporter.hpp>
@@ -10,10 +9,12 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
 #include "core/file_output.hpp"
+#include "io/log_reader.hpp"
 #include "io/message_decoder.hpp"
 #include "io/onboard_process.hpp"
 
@@ -96,9 +97,9 @@ void write_png(const Mosaic& m, const std::string& path, ExportReport* rep) {
   cv::line(img, cv::Point(bx, y), cv::Point(bx + px_per_m, y), cv::Scalar(0, 0, 0), 2);
   cv::putText(img, "1 m", cv::Point(bx, y - 6), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0),
               1, cv::LINE_AA);
-  const std::string tmp = temporary_path_for(path);
-  if (!cv::imwrite(tmp, img)) throw std::runtime_error("cannot write " + tmp);
-  commit_temporary(tmp, path);
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", img, png)) throw std::runtime_error("cannot encode " + path);
+  write_file_atomically(path, std::string(png.begin(), png.end()), true);
   rep->png_width = img.cols;
   rep->png_height = img.rows;
   rep->min_height = lo;
@@ -152,13 +153,13 @@ void write_mesh(const Mosaic& m, const std::string& path, ExportReport* rep) {
   std::string fmt = dot == std::string::npos ? "ply" : path.substr(dot + 1);
   for (char& ch : fmt) ch = static_cast<char>(std::tolower(ch));
   if (fmt == "ply") fmt = "plyb";  // binary PLY: a fraction of the size
+  // Into memory, then written like every other output (assimp's own file
+  // writer does not report a full disk).
   Assimp::Exporter exporter;
-  const std::string tmp = temporary_path_for(path);
-  if (exporter.Export(&scene, fmt, tmp) != AI_SUCCESS) {
-    std::remove(tmp.c_str());
+  const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, fmt);
+  if (blob == nullptr || blob->next != nullptr)
     throw std::runtime_error("cannot export mesh " + path + ": " + exporter.GetErrorString());
-  }
-  commit_temporary(tmp, path);
+  write_file_atomically(path, std::string(static_cast<const char*>(blob->data), blob->size), true);
   rep->mesh_vertices = verts.size();
   rep->mesh_faces = faces.size();
 }
@@ -169,8 +170,7 @@ ExportReport export_map(const Config& cfg, const std::string& log, const ExportO
   for (const std::string* p : {&opt.octomap, &opt.png, &opt.mesh}) {
     if (!p->empty()) refuse_to_replace(*p, opt.force);
   }
-  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
-  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  LogReader in(log);
   OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr);
   MessageDecoder decoder(cfg.max_depth_bytes());
   octomap::OcTree tree(cfg.map.resolution);
@@ -179,16 +179,19 @@ ExportReport export_map(const Config& cfg, const std::string& log, const ExportO
   std::vector<float> xyz;
   int64_t next_take = 0;
   int64_t fused_before = 0;
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
-    proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen));
+  LogEvent ev;
+  // A frame that arrives before its pose is fused when the pose comes: keep
+  // the latest frame's bytes, which are what the mapper holds back.
+  std::vector<uint8_t> last_depth;
+  while (in.next(&ev)) {
+    if (cfg.channels.depth == ev.channel) last_depth.assign(ev.data, ev.data + ev.size);
+    proc.handle(ev.channel, ev.data, ev.size);
     if (proc.frames_fused() > fused_before) {
       fused_before = proc.frames_fused();
       ++rep.frames;
       DepthFrameView f;
       if (!opt.octomap.empty() && rep.frames % opt.octomap_every == 0 &&
-          cfg.channels.depth == ev->channel &&
-          decoder.decode_depth(ev->data, static_cast<size_t>(ev->datalen), &f) ==
-              Reason::kAccepted) {
+          decoder.decode_depth(last_depth.data(), last_depth.size(), &f) == Reason::kAccepted) {
         Eigen::Vector3d cam;
         if (proc.mapper_for_export().world_points(f, opt.octomap_stride, &xyz, &cam)) {
           octomap::Pointcloud cloud;
@@ -203,21 +206,20 @@ ExportReport export_map(const Config& cfg, const std::string& log, const ExportO
         }
       }
     }
-    if (fused_before > 0 && ev->timestamp >= next_take) {
+    if (fused_before > 0 && ev.timestamp >= next_take) {
       mosaic.take(proc.mapper().grid());
-      next_take = ev->timestamp + 1'000'000;
+      next_take = ev.timestamp + 1'000'000;
     }
-    lcm_eventlog_free_event(ev);
   }
-  lcm_eventlog_destroy(in);
+  if (in.ended_early()) throw std::runtime_error(in.error());
   mosaic.take(proc.mapper().grid());
   rep.mosaic_cells = mosaic.h.size();
   if (rep.frames == 0) throw std::runtime_error(log + ": no depth frame could be mapped");
   if (!opt.octomap.empty()) {
     tree.updateInnerOccupancy();
-    const std::string tmp = temporary_path_for(opt.octomap);
-    if (!tree.writeBinary(tmp)) throw std::runtime_error("cannot write " + tmp);
-    commit_temporary(tmp, opt.octomap);
+    std::ostringstream ot;
+    if (!tree.writeBinary(ot)) throw std::runtime_error("cannot encode " + opt.octomap);
+    write_file_atomically(opt.octomap, ot.str(), true);
     rep.octomap_nodes = tree.size();
   }
   if (!opt.png.empty()) write_png(mosaic, opt.png, &rep);

@@ -1,7 +1,5 @@
 #include "map_score.hpp"
 
-#include <lcm/eventlog.h>
-
 #include <algorithm>
 #include <cmath>
 #include <r2d/sim_truth_t.hpp>
@@ -9,22 +7,23 @@
 #include <stdexcept>
 #include <vector>
 
+#include "io/log_reader.hpp"
+
 namespace r2d {
 
 namespace {
 
 template <typename T>
 std::vector<T> read_channel(const std::string& path, const std::string& channel) {
-  lcm_eventlog_t* log = lcm_eventlog_create(path.c_str(), "r");
-  if (log == nullptr) throw std::runtime_error(path + ": cannot open");
+  LogReader log(path);
   std::vector<T> out;
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
+  LogEvent ev;
+  while (log.next(&ev)) {
     T m;
-    if (channel == ev->channel && m.decode(ev->data, 0, ev->datalen) == ev->datalen)
-      out.push_back(std::move(m));
-    lcm_eventlog_free_event(ev);
+    const int len = static_cast<int>(ev.size);
+    if (channel == ev.channel && m.decode(ev.data, 0, len) == len) out.push_back(std::move(m));
   }
-  lcm_eventlog_destroy(log);
+  if (log.ended_early()) throw std::runtime_error(log.error());
   return out;
 }
 

@@ -12,7 +12,7 @@ pkgs=(
   liboctomap-dev libnlopt-cxx-dev libassimp-dev
   zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang-format python3
+  clang-format python3 strace util-linux
 )
 
 missing=()

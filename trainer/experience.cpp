@@ -1,7 +1,5 @@
 #include "experience.hpp"
 
-#include <lcm/eventlog.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/rocker_bogie.hpp"
+#include "io/log_reader.hpp"
 #include "io/onboard_process.hpp"
 
 namespace r2d {
@@ -44,23 +43,23 @@ struct Side {
 // Encoders and truth are small: read them first so each pose can be paired
 // with the samples on both sides of it.
 Side read_side_channels(const Config& cfg, const std::string& log) {
-  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
-  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  LogReader in(log);
   Side s;
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
-    if (cfg.channels.chassis == ev->channel) {
+  LogEvent ev;
+  while (in.next(&ev)) {
+    const int len = static_cast<int>(ev.size);
+    if (cfg.channels.chassis == ev.channel) {
       chassis_t c;
-      if (c.decode(ev->data, 0, ev->datalen) > 0 &&
+      if (c.decode(ev.data, 0, len) > 0 &&
           (c.valid & (chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT)) ==
               (chassis_t::VALID_BOGIE_LEFT | chassis_t::VALID_BOGIE_RIGHT) &&
           std::isfinite(c.bogie_left) && std::isfinite(c.bogie_right) &&
           (s.enc.empty() || c.utime > s.enc.back().utime)) {
         s.enc.push_back({c.utime, c.bogie_left, c.bogie_right});
       }
-    } else if (cfg.channels.truth == ev->channel) {
+    } else if (cfg.channels.truth == ev.channel) {
       sim_truth_t t;
-      if (t.decode(ev->data, 0, ev->datalen) > 0 &&
-          (s.truth.empty() || t.utime > s.truth.back().utime)) {
+      if (t.decode(ev.data, 0, len) > 0 && (s.truth.empty() || t.utime > s.truth.back().utime)) {
         Truth tr{t.utime,
                  {t.roll, t.pitch, t.bogie_left, t.bogie_right},
                  {t.rigid_roll, t.rigid_pitch, t.rigid_bogie_left, t.rigid_bogie_right},
@@ -76,9 +75,7 @@ Side read_side_channels(const Config& cfg, const std::string& log) {
         s.truth.push_back(tr);
       }
     }
-    lcm_eventlog_free_event(ev);
   }
-  lcm_eventlog_destroy(in);
   return s;
 }
 
@@ -166,8 +163,7 @@ std::vector<ExperienceRecord> collect_experience(const Config& cfg,
                                                  ExperienceStats* stats, const Progress& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const Side side = read_side_channels(cfg, log);
-  lcm_eventlog_t* in = lcm_eventlog_create(log.c_str(), "r");
-  if (in == nullptr) throw std::runtime_error("cannot read " + log);
+  LogReader in(log);
   OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr);
   RigidPredictor pred(cfg, gp);
   const auto axles = axle_centres_body(cfg.rover, Joints{});
@@ -180,13 +176,13 @@ std::vector<ExperienceRecord> collect_experience(const Config& cfg,
   std::vector<PlanarPose> history;
   long long pose_count = 0;
   int64_t first_utime = -1;
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(in)) {
-    const bool is_pose = cfg.channels.pose == ev->channel;
+  LogEvent ev;
+  while (in.next(&ev)) {
+    const bool is_pose = cfg.channels.pose == ev.channel;
     const auto before = proc.counters(kPoseChannel).accepted;
-    proc.handle(ev->channel, ev->data, static_cast<size_t>(ev->datalen));
+    proc.handle(ev.channel, ev.data, ev.size);
     const bool accepted = is_pose && proc.counters(kPoseChannel).accepted > before &&
-                          pose.decode(ev->data, 0, ev->datalen) > 0;
-    lcm_eventlog_free_event(ev);
+                          pose.decode(ev.data, 0, static_cast<int>(ev.size)) > 0;
     if (!accepted) continue;
     ++st.poses;
     if (first_utime < 0) first_utime = pose.utime;
@@ -245,7 +241,12 @@ std::vector<ExperienceRecord> collect_experience(const Config& cfg,
       progress(line);
     }
   }
-  lcm_eventlog_destroy(in);
+  // A log cut short (the logger lost power) is still worth its first part;
+  // say what was not read rather than fail or pass over it.
+  if (in.ended_early()) st.log_problem = in.error();
+  if (in.skipped_bytes() > 0)
+    st.log_problem += (st.log_problem.empty() ? "" : "; ") + std::to_string(in.skipped_bytes()) +
+                      " bytes between records skipped (a damaged record)";
   st.states = static_cast<long long>(out.size());
   st.frames_fused = proc.frames_fused();
   st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -56,6 +56,7 @@ struct ExperienceOptions {
 struct ExperienceStats {
   long long poses = 0, states = 0, no_encoders = 0, frames_fused = 0;
   double wall_s = 0;
+  std::string log_problem;  // "" when the whole log was read
 };
 
 using Progress = std::function<void(const std::string& line)>;

@@ -1,7 +1,5 @@
 #include "report.hpp"
 
-#include <lcm/eventlog.h>
-
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -13,6 +11,7 @@
 #include "core/file_output.hpp"
 #include "core/kinematics/rigid_predictor.hpp"
 #include "core/rocker_bogie.hpp"
+#include "io/log_reader.hpp"
 #include "plot.hpp"
 
 namespace r2d {
@@ -24,16 +23,15 @@ const char* const kShort[kNumAngles] = {"roll", "pitch", "bogie L", "bogie R"};
 
 template <typename T>
 std::vector<T> read_channel(const std::string& path, const std::string& channel) {
+  LogReader log(path);
   std::vector<T> out;
-  lcm_eventlog_t* log = lcm_eventlog_create(path.c_str(), "r");
-  if (log == nullptr) throw std::runtime_error("cannot read " + path);
-  while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
+  LogEvent ev;
+  while (log.next(&ev)) {
     T m;
-    if (channel == ev->channel && m.decode(ev->data, 0, ev->datalen) == ev->datalen)
-      out.push_back(m);
-    lcm_eventlog_free_event(ev);
+    const int len = static_cast<int>(ev.size);
+    if (channel == ev.channel && m.decode(ev.data, 0, len) == len) out.push_back(std::move(m));
   }
-  lcm_eventlog_destroy(log);
+  if (log.ended_early()) throw std::runtime_error(log.error());
   return out;
 }
 

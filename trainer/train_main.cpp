@@ -266,6 +266,9 @@ std::vector<r2d::ExperienceRecord> collect(const r2d::Config& cfg,
                    stage, a.logs[i].c_str(), st.poses, st.states, st.no_encoders, st.frames_fused,
                    st.wall_s);
     }
+    if (!st.log_problem.empty())
+      std::fprintf(stderr, "[%s] warning: %s: only the part before this was used: %s\n", stage,
+                   a.logs[i].c_str(), st.log_problem.c_str());
     all.insert(all.end(), recs.begin(), recs.end());
   }
   return all;

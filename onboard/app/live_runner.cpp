@@ -99,8 +99,10 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     // Short timeout: status stays on time and a signal is noticed promptly.
     lcm_handle_timeout(lcm, 50);
   }
-  // Drain what has already arrived, so the final report counts it.
-  while (lcm_handle_timeout(lcm, 0) > 0) {
+  // Drain what has already arrived, so the final report counts it; bounded,
+  // because under a flood more keeps arriving and the report must still come.
+  const int64_t drain_end = wall_utime() + 200'000;
+  while (wall_utime() < drain_end && lcm_handle_timeout(lcm, 0) > 0) {
   }
   publish_status(lcm, proc, cfg.channels.status, true);
   lcm_destroy(lcm);

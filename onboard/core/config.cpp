@@ -4,7 +4,9 @@
 #include <cstring>
 #include <fstream>
 #include <opencv2/core.hpp>
+#include <sstream>
 
+#include "document_check.hpp"
 #include "file_output.hpp"
 
 namespace r2d {
@@ -93,14 +95,26 @@ class FieldReader {
 
 }  // namespace
 
-Config load_config(const std::string& path) {
+constexpr size_t kMaxConfigBytes = 1 << 20;
+
+// The fields, each checked; load_config below turns other failures into errors.
+static Config read_config(const std::string& path) {
+  std::string text;
   {
-    std::ifstream probe(path);
-    if (!probe) throw ConfigError(path, "", "cannot open file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw ConfigError(path, "", "cannot open file");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
   }
+  if (text.size() > kMaxConfigBytes)
+    throw ConfigError(path, "", "larger than " + std::to_string(kMaxConfigBytes) + " bytes");
+  if (!is_plain_text(text)) throw ConfigError(path, "", "holds bytes that are not text");
+  const std::string shape = document_problem(text);
+  if (!shape.empty()) throw ConfigError(path, "", "not in the YAML/JSON form r2d reads: " + shape);
   cv::FileStorage fs;
   try {
-    fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_AUTO);
   } catch (const cv::Exception& e) {
     throw ConfigError(path, "", std::string("not valid YAML/JSON: ") + e.what());
   }
@@ -250,6 +264,19 @@ uint64_t model_relevant_hash(const Config& c) {
   f.num(c.map.size_cells);
   f.num(c.heading_bins);
   return f.h;
+}
+
+Config load_config(const std::string& path) {
+  // OpenCV's parser and node accessors throw their own exceptions (an
+  // assertion, std::length_error) on some malformed documents (found by
+  // fuzzing): every one becomes a ConfigError naming the file.
+  try {
+    return read_config(path);
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ConfigError(path, "", std::string("malformed (") + e.what() + ")");
+  }
 }
 
 }  // namespace r2d

@@ -23,22 +23,35 @@ struct Fnv1a64 {
   }
 };
 
+// True if every byte is printable ASCII, UTF-8, tab, CR or LF. r2d's YAML
+// files are text; OpenCV 4.6's YAML parser can loop forever on some inputs
+// with NUL bytes in them (found by fuzzing), so they are refused before it
+// sees them.
+bool is_plain_text(const std::string& s);
+
 // A checksum or hash as r2d's files and messages print it: 16 hex digits.
 std::string hex64(uint64_t v);
 
 // Throws std::runtime_error("PATH exists; pass --force to replace it").
 void refuse_to_replace(const std::string& path, bool force);
-// A temporary path beside `path`, keeping its extension (writers that pick
-// the format from it still do).
+// Every writer below goes through a temporary beside its target,
+// "TARGET.partial.PID", which replaces the target by rename only once it is
+// complete and synced: a reader of TARGET sees the old file or the new one,
+// never part of one, and a glob for TARGET's extension never matches a
+// temporary. A writer killed mid-write leaves its temporary behind; the next
+// writer of the same target removes those of processes that no longer run.
 std::string temporary_path_for(const std::string& path);
-// Renames `tmp` over `path`; on failure removes `tmp` and throws.
+// Removes TARGET.partial.PID files and directories whose PID is not running.
+void remove_stale_partials(const std::string& path);
+// Syncs and renames `tmp` over `path`; on failure removes `tmp` and throws
+// std::runtime_error("cannot write PATH: why").
 void commit_temporary(const std::string& tmp, const std::string& path);
 // The whole sequence for bytes in memory.
 void write_file_atomically(const std::string& path, const std::string& bytes, bool force);
 // The same for a directory: fill(tmp) writes its files into a fresh
-// temporary directory beside `dir`, which then replaces `dir` (refused if it
-// exists, unless forced). If fill throws, the temporary is removed and any
-// old `dir` is left as it was.
+// temporary directory beside `dir`, which then takes `dir`'s place in one
+// atomic exchange (refused if it exists, unless forced). If fill throws, the
+// temporary is removed and any old `dir` is left as it was.
 void write_directory_atomically(const std::string& dir, bool force,
                                 const std::function<void(const std::string& tmp)>& fill);
 

@@ -15,7 +15,7 @@ LogWriter::LogWriter(const std::string& path, bool force) : path_(path) {
   tmp_ = temporary_path_for(path);
   log_ = lcm_eventlog_create(tmp_.c_str(), "w");
   if (log_ == nullptr)
-    throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 LogWriter::~LogWriter() {
@@ -34,7 +34,7 @@ void LogWriter::write_raw(const std::string& channel, int64_t utime, const void*
   ev.channel = const_cast<char*>(channel.c_str());
   ev.data = const_cast<void*>(data);
   if (lcm_eventlog_write_event(log_, &ev) != 0) {
-    throw std::runtime_error("writing " + tmp_ + " failed: " + std::strerror(errno));
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
   }
 }
 
@@ -44,7 +44,7 @@ void LogWriter::commit() {
   log_ = nullptr;
   if (!flushed) {
     std::remove(tmp_.c_str());
-    throw std::runtime_error("cannot finish " + path_ + ": " + std::strerror(errno));
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
   }
   commit_temporary(tmp_, path_);
 }

@@ -6,7 +6,6 @@
 // fractal relief with a shadow; model: a fitted posterior of the trained
 // models' size (R = 2 latent functions, m = 64 inducing inputs).
 #include <benchmark/benchmark.h>
-#include <lcm/eventlog.h>
 #include <unistd.h>
 
 #include <array>
@@ -19,6 +18,7 @@
 #include "core/experience/experience_recorder.hpp"
 #include "core/kinematics/rigid_predictor.hpp"
 #include "core/r2d_tte.hpp"
+#include "io/log_reader.hpp"
 #include "io/onboard_process.hpp"
 #include "io/traversability_service.hpp"
 #include "release_main.hpp"
@@ -234,15 +234,15 @@ struct InputStream {
     o.png = true;
     const std::string path = "/tmp/r2d-bench-onboard-" + std::to_string(::getpid()) + ".log";
     r2d::write_synthetic_log(cfg(), o, path, true);
-    lcm_eventlog_t* log = lcm_eventlog_create(path.c_str(), "r");
-    while (lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(log)) {
-      channel.emplace_back(ev->channel);
-      stamp.push_back(ev->timestamp);
-      const auto* d = static_cast<const uint8_t*>(ev->data);
-      bytes.emplace_back(d, d + ev->datalen);
-      lcm_eventlog_free_event(ev);
+    {
+      r2d::LogReader log(path);
+      r2d::LogEvent ev;
+      while (log.next(&ev)) {
+        channel.emplace_back(ev.channel);
+        stamp.push_back(ev.timestamp);
+        bytes.emplace_back(ev.data, ev.data + ev.size);
+      }
     }
-    lcm_eventlog_destroy(log);
     std::remove(path.c_str());
     span = stamp.back() - stamp.front() + 20'000;
   }

@@ -5,6 +5,8 @@
 #include <opencv2/core.hpp>
 #include <stdexcept>
 
+#include "core/file_output.hpp"
+
 namespace r2d::sim {
 
 namespace {
@@ -349,7 +351,8 @@ ScenarioSpec load_scenario(const std::string& path, uint64_t seed) {
 }
 
 void save_scenario(const ScenarioSpec& s, const std::string& path) {
-  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  // Built in memory and written atomically like every other output.
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   if (!fs.isOpened()) throw std::runtime_error("cannot write " + path);
   fs << "name" << s.name << "resolution" << s.resolution << "speed" << s.speed << "turn_rate"
      << s.turn_rate << "gravity" << s.gravity << "soil_softness_scale" << s.soil_softness_scale
@@ -403,6 +406,7 @@ void save_scenario(const ScenarioSpec& s, const std::string& path) {
     fs << "}";
   }
   fs << "]";
+  write_file_atomically(path, fs.releaseAndGetString(), true);
 }
 
 }  // namespace r2d::sim

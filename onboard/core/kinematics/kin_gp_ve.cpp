@@ -21,7 +21,8 @@ KinGpVeParams default_kin_gp_ve_params() {
 
 std::string check_params(const KinGpVeParams& p, int heading_bins) {
   if (p.half_cells < 0 || p.half_cells > 4) return "half_cells must be in [0, 4]";
-  if (p.half_headings < 0 || 2 * p.half_headings + 1 > heading_bins)
+  // (Written so that a huge half_headings from a file cannot overflow.)
+  if (p.half_headings < 0 || p.half_headings > (heading_bins - 1) / 2)
     return "half_headings must be >= 0 and the window no wider than the heading bins";
   if ((2 * p.half_cells + 1) * (2 * p.half_cells + 1) * (2 * p.half_headings + 1) > 243)
     return "the window may hold at most 243 samples";
@@ -88,7 +89,7 @@ void cholesky_solve_in_place(const double* l, int n, int ld, double* b) {
 }
 
 KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins)
-    : p_(p), res_(resolution), bin_(2.0 * M_PI / heading_bins), bins_(heading_bins) {
+    : p_(p), res_(resolution), bin_(2.0 * M_PI / heading_bins) {
   const std::string err = check_params(p, heading_bins);
   if (!err.empty()) throw std::invalid_argument("Kin-GP-VE parameters: " + err);
   for (int db = -p.half_headings; db <= p.half_headings; ++db) {

@@ -128,7 +128,7 @@ class KinGpVe {
 
   KinGpVeParams p_;
   double res_, bin_;
-  int bins_, n_;
+  int n_;
   std::vector<Offset> off_;
   std::array<PerAngle, kNumAngles> pa_;
   // Scratch for one query.

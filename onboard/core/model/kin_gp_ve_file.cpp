@@ -6,6 +6,7 @@
 #include <opencv2/core/persistence.hpp>
 #include <sstream>
 
+#include "core/document_check.hpp"
 #include "core/file_output.hpp"
 
 namespace r2d {
@@ -44,6 +45,12 @@ std::string verify_checksum(const std::string& path, const std::string& text) {
   const std::string body = text.substr(0, at);
   if (text.substr(at) != checksum_line(body))
     throw ModelError(path + ": checksum mismatch (the file is corrupt or was edited)");
+  // A checksum only says the file is as written, not that what wrote it was
+  // r2d: the parser still sees only documents of the form r2d writes.
+  if (!is_plain_text(body))
+    throw ModelError(path + ": holds bytes that are not text (not an r2d model file)");
+  const std::string shape = document_problem(body);
+  if (!shape.empty()) throw ModelError(path + ": not in the form r2d writes: " + shape);
   return body;
 }
 
@@ -81,7 +88,7 @@ void write_kin_gp_ve(const std::string& path, const KinGpVeFile& f, const Config
   write_file_atomically(path, format_kin_gp_ve(f, cfg), force);
 }
 
-KinGpVeFile load_kin_gp_ve(const std::string& path, const Config& cfg) {
+static KinGpVeFile read_kin_gp_ve(const std::string& path, const Config& cfg) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot be read");
   std::stringstream ss;
@@ -137,6 +144,18 @@ KinGpVeFile load_kin_gp_ve(const std::string& path, const Config& cfg) {
   f.pairs = static_cast<int>(t["pairs"]);
   f.residuals = static_cast<int>(t["residuals"]);
   return f;
+}
+
+KinGpVeFile load_kin_gp_ve(const std::string& path, const Config& cfg) {
+  // A node of the wrong kind makes OpenCV throw cv::Exception (found by
+  // fuzzing): say which file rather than let it escape.
+  try {
+    return read_kin_gp_ve(path, cfg);
+  } catch (const ModelError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ModelError(path + ": malformed (" + e.what() + ")");
+  }
 }
 
 }  // namespace r2d

@@ -260,7 +260,7 @@ std::vector<double> read_vector(const cv::FileNode& n, const std::string& path, 
 
 }  // namespace
 
-R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onboard) {
+static R2dModel read_r2d_model(const std::string& dir, const Config& cfg, bool for_onboard) {
   R2dModel m;
   m.rigid = load_kin_gp_ve(dir + "/kin_gp_ve.yaml", cfg);
   const std::string ypath = dir + "/model.yaml";
@@ -402,10 +402,17 @@ R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onbo
   m.posterior.jitter_uu = static_cast<double>(need(g, "jitter_uu"));
   const cv::FileNode t = need(root, "training");
   for (const auto& l : t["logs"]) m.training.logs.push_back(static_cast<std::string>(l));
-  m.training.states = static_cast<long long>(static_cast<double>(t["states"]));
-  m.training.unique_inputs = static_cast<long long>(static_cast<double>(t["unique_inputs"]));
-  m.training.deformed = static_cast<long long>(static_cast<double>(t["deformed"]));
-  m.training.optimised_on = static_cast<long long>(static_cast<double>(t["optimised_on"]));
+  // Counts are written as numbers; one out of range is refused, not converted
+  // (converting it would be undefined behaviour; found by fuzzing).
+  auto count = [&](const char* name) {
+    const double v = static_cast<double>(t[name]);
+    if (!(v >= 0 && v <= 9e15)) throw ModelError(ypath + ": training." + name + ": out of range");
+    return static_cast<long long>(v);
+  };
+  m.training.states = count("states");
+  m.training.unique_inputs = count("unique_inputs");
+  m.training.deformed = count("deformed");
+  m.training.optimised_on = count("optimised_on");
   m.training.lml_per_point = static_cast<double>(t["lml_per_point"]);
   m.training.fit_seconds = static_cast<double>(t["fit_seconds"]);
   m.training.restarts = static_cast<int>(t["restarts"]);
@@ -459,6 +466,17 @@ R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onbo
   }
   m.id = want;
   return m;
+}
+
+R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onboard) {
+  // As load_kin_gp_ve: OpenCV's own exceptions become a ModelError.
+  try {
+    return read_r2d_model(dir, cfg, for_onboard);
+  } catch (const ModelError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ModelError(dir + "/model.yaml: malformed (" + e.what() + ")");
+  }
 }
 
 }  // namespace r2d

@@ -1,0 +1,449 @@
+// The live process under load, over real UDP multicast (ttl=0, this host
+// only): every input channel at 10x its nominal rate with malformed,
+// oversized and torn (a fragment never sent) messages mixed in. The process
+// must stay up with flat memory and on-time status, and its counters must add
+// up to what was sent: each stream message is accepted or shows as missed
+// (the kernel's and LCM's drops leave utime gaps), each extra is rejected or
+// lost, and a torn message never arrives at all. A second test jumps the
+// streams' utime backwards and forwards and stops the process with SIGTERM
+// in the middle of the flood: the final report must still come.
+//
+// R2D_FLOOD_SECONDS shortens the flood (default 60).
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <lcm/lcm-cpp.hpp>
+#include <mutex>
+#include <r2d/status_t.hpp>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "core/config.hpp"
+#include "io/log_reader.hpp"
+#include "io/message_decoder.hpp"
+#include "support/scenario.hpp"
+#include "support/subprocess.hpp"
+#include "synth_log.hpp"
+
+using r2d::test::Subprocess;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+int test_port() { return 20000 + static_cast<int>((::getpid() + 7919) % 20000); }
+
+double flood_seconds() {
+  const char* s = std::getenv("R2D_FLOOD_SECONDS");
+  return s != nullptr ? std::atof(s) : 60.0;
+}
+
+long rss_kb(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  long v = -1;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      in >> v;
+      break;
+    }
+  }
+  return v;
+}
+
+void put_be64(std::vector<uint8_t>* b, size_t at, int64_t v) {
+  for (int i = 7; i >= 0; --i, v >>= 8) (*b)[at + static_cast<size_t>(i)] = static_cast<uint8_t>(v);
+}
+
+// Templates for each input stream, from a synthetic log of flat ground.
+struct Templates {
+  std::vector<std::vector<uint8_t>> depth, pose, chassis;
+};
+
+Templates load_templates(const r2d::Config& cfg, const std::string& dir) {
+  r2d::SynthOptions o;
+  o.duration_s = 1;
+  o.png = true;
+  const std::string log = dir + "/templates.log";
+  r2d::write_synthetic_log(cfg, o, log, true);
+  Templates t;
+  r2d::LogReader in(log);
+  r2d::LogEvent ev;
+  while (in.next(&ev)) {
+    std::vector<uint8_t> b(ev.data, ev.data + ev.size);
+    if (cfg.channels.depth == ev.channel) t.depth.push_back(b);
+    if (cfg.channels.pose == ev.channel) t.pose.push_back(b);
+    if (cfg.channels.chassis == ev.channel) t.chassis.push_back(b);
+  }
+  return t;
+}
+
+// Sends one message as LCM fragments on a raw socket, leaving one out, so
+// LCM never completes it: what a lost UDP fragment does.
+class TornSender {
+ public:
+  explicit TornSender(int port) {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    unsigned char ttl = 0, loop = 1;
+    ::setsockopt(fd_, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+    ::setsockopt(fd_, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop);
+    to_.sin_family = AF_INET;
+    to_.sin_port = htons(static_cast<uint16_t>(port));
+    ::inet_pton(AF_INET, "239.255.76.67", &to_.sin_addr);
+  }
+  ~TornSender() { ::close(fd_); }
+  void send(const std::string& channel, const std::vector<uint8_t>& data, int skip) {
+    constexpr size_t kFrag = 60000;
+    const auto n = static_cast<uint16_t>((data.size() + kFrag - 1) / kFrag);
+    ++seq_;
+    for (uint16_t k = 0; k < n; ++k) {
+      if (k == skip % n) continue;
+      std::vector<uint8_t> p(20);
+      auto be32 = [&](size_t at, uint32_t v) {
+        for (int i = 3; i >= 0; --i, v >>= 8) p[at + static_cast<size_t>(i)] = v & 0xff;
+      };
+      be32(0, 0x4c433033u);  // "LC03": a fragment of a long message
+      be32(4, seq_);
+      be32(8, static_cast<uint32_t>(data.size()));
+      be32(12, static_cast<uint32_t>(k * kFrag));
+      p[16] = static_cast<uint8_t>(k >> 8), p[17] = static_cast<uint8_t>(k);
+      p[18] = static_cast<uint8_t>(n >> 8), p[19] = static_cast<uint8_t>(n);
+      if (k == 0) p.insert(p.end(), channel.c_str(), channel.c_str() + channel.size() + 1);
+      const size_t from = k * kFrag, to = std::min(data.size(), from + kFrag);
+      p.insert(p.end(), data.begin() + static_cast<std::ptrdiff_t>(from),
+               data.begin() + static_cast<std::ptrdiff_t>(to));
+      ::sendto(fd_, p.data(), p.size(), 0, reinterpret_cast<const sockaddr*>(&to_), sizeof to_);
+    }
+  }
+
+ private:
+  int fd_;
+  sockaddr_in to_{};
+  uint32_t seq_ = 0x7000;
+};
+
+// Collects the process's status reports with their arrival times.
+class StatusListener {
+ public:
+  StatusListener(const std::string& url, const std::string& channel) : lcm_(url) {
+    lcm_.subscribe(channel, &StatusListener::on_status, this);
+    thread_ = std::thread([this] {
+      while (!stop_) lcm_.handleTimeout(50);
+    });
+  }
+  ~StatusListener() {
+    stop_ = true;
+    thread_.join();
+  }
+  std::vector<std::pair<double, r2d::status_t>> reports() {
+    std::lock_guard<std::mutex> g(mu_);
+    return reports_;
+  }
+  bool wait_for(const std::function<bool(const r2d::status_t&)>& pred, double timeout_s) {
+    const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Clock::now() < end) {
+      {
+        std::lock_guard<std::mutex> g(mu_);
+        for (const auto& r : reports_)
+          if (pred(r.second)) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+
+ private:
+  void on_status(const lcm::ReceiveBuffer*, const std::string&, const r2d::status_t* s) {
+    std::lock_guard<std::mutex> g(mu_);
+    reports_.emplace_back(std::chrono::duration<double>(Clock::now().time_since_epoch()).count(),
+                          *s);
+  }
+  lcm::LCM lcm_;
+  std::atomic<bool> stop_{false};
+  std::mutex mu_;
+  std::vector<std::pair<double, r2d::status_t>> reports_;
+  std::thread thread_;
+};
+
+enum Stream { kDepth = 0, kPose = 1, kChassis = 2 };
+
+struct Sent {
+  int64_t stream[3] = {0, 0, 0};  // messages of each valid stream, opening and closing included
+  int64_t extras[3] = {0, 0, 0};  // malformed or oversized messages, none valid
+  int64_t torn = 0;               // depth messages with a fragment left out
+};
+
+// Drives the three streams at `speedup` x nominal for `seconds`, mixing in
+// malformed messages; `jump(t)` may shift the streams' utime at wall time t.
+class Flood {
+ public:
+  Flood(const r2d::Config& cfg, const Templates& t, const std::string& url, int port)
+      : cfg_(cfg), t_(t), lcm_(url), torn_(port) {
+    const double rates[3] = {cfg.camera.rate, cfg.onboard.pose_rate, cfg.onboard.chassis_rate};
+    for (int s = 0; s < 3; ++s) period_us_[s] = std::llround(1e6 / rates[s]);
+    const std::string* ch[3] = {&cfg.channels.depth, &cfg.channels.pose, &cfg.channels.chassis};
+    for (int s = 0; s < 3; ++s) channel_[s] = *ch[s];
+    utime0_ = std::chrono::duration_cast<std::chrono::microseconds>(
+                  std::chrono::system_clock::now().time_since_epoch())
+                  .count();
+  }
+
+  // One valid message of stream s at its next slot.
+  void send_stream(int s) {
+    const auto& pool = s == kDepth ? t_.depth : s == kPose ? t_.pose : t_.chassis;
+    std::vector<uint8_t> b = pool[static_cast<size_t>(slot_[s]) % pool.size()];
+    put_be64(&b, 8, utime(s));
+    lcm_.publish(channel_[s], b.data(), static_cast<unsigned>(b.size()));
+    ++slot_[s];
+    ++sent_.stream[s];
+  }
+
+  void run(double seconds, double speedup, const std::function<void(double)>& each_tick = {}) {
+    const auto t0 = Clock::now();
+    std::mt19937 rng(7);
+    int64_t ticks = 0;
+    for (;;) {
+      const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (t >= seconds) break;
+      if (each_tick) each_tick(t);
+      for (int s = 0; s < 3; ++s) {
+        const double due = t * speedup * 1e6 / static_cast<double>(period_us_[s]);
+        while (static_cast<double>(slot_[s] - slot_start_[s]) < due) {
+          send_stream(s);
+          if (slot_[s] % 40 == 0) send_extra(s, rng);
+        }
+      }
+      if (++ticks % 500 == 0) {  // every ~0.25 s: a torn depth message, an oversized one
+        std::vector<uint8_t> b = t_.depth[0];
+        put_be64(&b, 8, utime(kDepth));
+        torn_.send(channel_[kDepth], b, static_cast<int>(ticks / 500));
+        ++sent_.torn;
+        if (ticks % 4000 == 0) send_oversized();
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    for (int s = 0; s < 3; ++s) slot_start_[s] = slot_[s];
+  }
+
+  void jump_utime(int64_t by_us) { offset_us_ += by_us; }
+  const Sent& sent() const { return sent_; }
+
+ private:
+  int64_t utime(int s) const { return utime0_ + offset_us_ + slot_[s] * period_us_[s]; }
+
+  // A message no validator may accept, of one of several kinds.
+  void send_extra(int s, std::mt19937& rng) {
+    const auto& pool = s == kDepth ? t_.depth : s == kPose ? t_.pose : t_.chassis;
+    std::vector<uint8_t> b = pool[0];
+    put_be64(&b, 8, utime(s) - period_us_[s]);  // never ahead of the stream
+    switch (rng() % 4) {
+      case 0:  // garbage
+        b.resize(16 + rng() % 400);
+        for (auto& c : b) c = static_cast<uint8_t>(rng());
+        break;
+      case 1: b.resize(b.size() / 2); break;  // truncated
+      case 2: b[0] ^= 0x5a; break;            // another type's hash
+      default: {                              // a NaN where a number must be
+        const double nan = std::nan("");
+        uint64_t bits;
+        std::memcpy(&bits, &nan, 8);
+        // depth: fx; pose: position[0]; chassis: bogie_left (valid bits set)
+        const size_t at = s == kDepth ? 24 : 16;
+        put_be64(&b, at, static_cast<int64_t>(bits));
+        if (s == kChassis) b[b.size() - 1] = 0x7;
+        break;
+      }
+    }
+    lcm_.publish(channel_[s], b.data(), static_cast<unsigned>(b.size()));
+    ++sent_.extras[s];
+  }
+
+  // A depth frame declaring more bytes than the configured maximum.
+  void send_oversized() {
+    std::vector<uint8_t> b = t_.depth[0];
+    const size_t n = static_cast<size_t>(cfg_.max_depth_bytes()) + 64;
+    b.resize(r2d::kDepthHeaderBytes + n, 0);
+    const auto nb = static_cast<uint32_t>(n);
+    for (int i = 0; i < 4; ++i)
+      b[r2d::kDepthNbytesOffset + static_cast<size_t>(i)] =
+          static_cast<uint8_t>(nb >> (8 * (3 - i)));
+    put_be64(&b, 8, utime(kDepth) - period_us_[kDepth]);
+    lcm_.publish(channel_[kDepth], b.data(), static_cast<unsigned>(b.size()));
+    ++sent_.extras[kDepth];
+  }
+
+  const r2d::Config& cfg_;
+  const Templates& t_;
+  lcm::LCM lcm_;
+  TornSender torn_;
+  std::string channel_[3];
+  int64_t period_us_[3];
+  int64_t slot_[3] = {0, 0, 0}, slot_start_[3] = {0, 0, 0};
+  int64_t utime0_ = 0, offset_us_ = 0;
+  Sent sent_;
+};
+
+struct FloodFixture : ::testing::Test {
+  void SetUp() override {
+    dir = r2d::test::make_temp_dir("flood");
+    config = r2d::test::write_test_config(dir, 1.0);
+    cfg = r2d::load_config(config);
+    templates = load_templates(cfg, dir);
+    port = test_port();
+    url = "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
+  }
+  std::string dir, config, url;
+  int port = 0;
+  r2d::Config cfg;
+  Templates templates;
+};
+
+void print_figures(const r2d::status_t& s, const Sent& sent, long rss0, long rss1,
+                   const std::vector<double>& periods) {
+  std::printf("flood figures (sent | received accepted missed | rejected by reason):\n");
+  for (int c = 0; c < 3; ++c) {
+    const r2d::channel_stats_t& k = s.channels[c];
+    std::printf("  %-12s stream %7lld extras %5lld | %8lld %8lld %7lld |", k.channel.c_str(),
+                static_cast<long long>(sent.stream[c]), static_cast<long long>(sent.extras[c]),
+                static_cast<long long>(k.received), static_cast<long long>(k.accepted),
+                static_cast<long long>(k.missed));
+    for (int r = 0; r < r2d::kNumReasons; ++r)
+      if (k.rejected[r] > 0)
+        std::printf(" %s %lld", r2d::reason_name(static_cast<r2d::Reason>(r)),
+                    static_cast<long long>(k.rejected[r]));
+    std::printf("\n");
+  }
+  double mean = 0, worst = 0;
+  for (double p : periods)
+    mean += p / static_cast<double>(periods.size()), worst = std::max(worst, p);
+  std::printf(
+      "  torn depth messages sent %lld; RSS %ld -> %ld kB; status periods %zu, mean %.3f s, "
+      "max %.3f s\n",
+      static_cast<long long>(sent.torn), rss0, rss1, periods.size(), mean, worst);
+}
+
+}  // namespace
+
+TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) {
+  Subprocess onboard({R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url, "--quiet"},
+                     dir + "/onboard.txt");
+  StatusListener status(url, cfg.channels.status);
+  ASSERT_TRUE(status.wait_for([](const r2d::status_t&) { return true; }, 20))
+      << r2d::test::read_file(dir + "/onboard.txt");
+  Flood flood(cfg, templates, url, port);
+  for (int s = 0; s < 3; ++s) flood.send_stream(s);  // opening messages, surely received
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+
+  const double seconds = flood_seconds();
+  long rss0 = -1;
+  flood.run(seconds, 10.0, [&](double t) {
+    if (rss0 < 0 && t > std::min(5.0, seconds / 4)) {
+      rss0 = rss_kb(onboard.pid());
+    }
+  });
+  const long rss1 = rss_kb(onboard.pid());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (int s = 0; s < 3; ++s) flood.send_stream(s);  // closing messages, surely received
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(onboard.running()) << r2d::test::read_file(dir + "/onboard.txt");
+  onboard.signal(SIGTERM);
+  ASSERT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
+  ASSERT_TRUE(status.wait_for([](const r2d::status_t& s) { return s.shutting_down == 1; }, 5));
+
+  const auto reports = status.reports();
+  const r2d::status_t& last = reports.back().second;
+  ASSERT_EQ(last.shutting_down, 1);
+  std::vector<double> periods;
+  for (size_t i = 1; i < reports.size(); ++i)
+    if (!reports[i].second.shutting_down)
+      periods.push_back(reports[i].first - reports[i - 1].first);
+  const Sent& sent = flood.sent();
+  print_figures(last, sent, rss0, rss1, periods);
+
+  for (int c = 0; c < 3; ++c) {
+    const r2d::channel_stats_t& k = last.channels[c];
+    SCOPED_TRACE(k.channel);
+    int64_t rejected = 0;
+    for (int r = 0; r < r2d::kNumReasons; ++r) rejected += k.rejected[r];
+    EXPECT_EQ(k.received, k.accepted + rejected);
+    // Every stream message was accepted or is counted missed.
+    // (Losses uncounted only after a gap long enough to pass for a clock jump,
+    // whose first message is then refused as one.)
+    const int64_t jumps = k.rejected[static_cast<int>(r2d::Reason::kTimeJump)];
+    if (jumps == 0) {
+      EXPECT_EQ(k.accepted + k.missed, sent.stream[c]);
+    } else {
+      EXPECT_LE(k.accepted + k.missed + jumps, sent.stream[c]);
+    }
+    // No malformed message was accepted; each one received was rejected.
+    EXPECT_LE(rejected - jumps, sent.extras[c]);
+    if (k.missed == 0) {
+      EXPECT_EQ(rejected, sent.extras[c]);
+    }
+    EXPECT_GT(k.accepted, 0);
+  }
+  EXPECT_GT(last.channels[kDepth].rejected[static_cast<int>(r2d::Reason::kTooLarge)] +
+                last.channels[kDepth].missed,
+            0);
+  // Memory stays flat: all buffers were sized at start-up.
+  ASSERT_GT(rss0, 0);
+  EXPECT_LE(rss1, rss0 + rss0 / 20 + 4096) << "RSS grew from " << rss0 << " to " << rss1 << " kB";
+  // Status keeps its 1 s period while the inputs flood in.
+  ASSERT_GE(periods.size(), static_cast<size_t>(seconds * 0.8));
+  double mean = 0, worst = 0;
+  for (double p : periods)
+    mean += p / static_cast<double>(periods.size()), worst = std::max(worst, p);
+  EXPECT_NEAR(mean, 1.0, 0.1);
+  EXPECT_LT(worst, 2.0);
+}
+
+TEST_F(FloodFixture, UtimeJumpsAndSigtermMidFloodStillGiveTheFinalReport) {
+  Subprocess onboard({R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url, "--quiet"},
+                     dir + "/onboard.txt");
+  StatusListener status(url, cfg.channels.status);
+  ASSERT_TRUE(status.wait_for([](const r2d::status_t&) { return true; }, 20));
+  Flood flood(cfg, templates, url, port);
+  const double seconds = std::min(16.0, std::max(8.0, flood_seconds() / 4));
+  bool back = false, ahead = false, term = false;
+  std::thread stopper;
+  flood.run(seconds, 10.0, [&](double t) {
+    if (!back && t > seconds * 0.25) back = true, flood.jump_utime(-20'000'000);       // 20 s back
+    if (!ahead && t > seconds * 0.5) ahead = true, flood.jump_utime(3'600'000'000LL);  // 1 h on
+    if (!term && t > seconds * 0.75) term = true, onboard.signal(SIGTERM);
+  });
+  // SIGTERM arrived while the flood was on: the process stops within its
+  // bounded drain and sends its final report.
+  EXPECT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
+  ASSERT_TRUE(status.wait_for([](const r2d::status_t& s) { return s.shutting_down == 1; }, 5))
+      << r2d::test::read_file(dir + "/onboard.txt");
+  r2d::status_t last;
+  for (const auto& r : status.reports())
+    if (r.second.shutting_down) last = r.second;
+  for (int c = 0; c < 3; ++c) {
+    const r2d::channel_stats_t& k = last.channels[c];
+    SCOPED_TRACE(k.channel);
+    int64_t rejected = 0;
+    for (int r = 0; r < r2d::kNumReasons; ++r) rejected += k.rejected[r];
+    EXPECT_EQ(k.received, k.accepted + rejected);
+    // Backwards: refused until the stream is past its last accepted utime;
+    // forwards by an hour: refused once, then re-anchored.
+    EXPECT_GT(k.rejected[static_cast<int>(r2d::Reason::kTimeBackwards)], 0);
+    EXPECT_GE(k.rejected[static_cast<int>(r2d::Reason::kTimeJump)], 1);
+    EXPECT_GT(k.accepted, 0);
+    std::printf("  %-12s received %lld accepted %lld backwards %lld jump %lld missed %lld\n",
+                k.channel.c_str(), static_cast<long long>(k.received),
+                static_cast<long long>(k.accepted),
+                static_cast<long long>(k.rejected[static_cast<int>(r2d::Reason::kTimeBackwards)]),
+                static_cast<long long>(k.rejected[static_cast<int>(r2d::Reason::kTimeJump)]),
+                static_cast<long long>(k.missed));
+  }
+}
