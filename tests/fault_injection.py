@@ -36,6 +36,14 @@ def sh(cmd, timeout=600, **kw):
                           errors="replace", timeout=timeout, **kw)
 
 
+def traced(cmd, timeout=600):
+    """cmd under strace; LeakSanitizer cannot run under ptrace, so a
+    sanitized build's leak check is off there (the other runs keep it)."""
+    env = dict(os.environ)
+    env["ASAN_OPTIONS"] = (env.get("ASAN_OPTIONS", "") + ":detect_leaks=0").lstrip(":")
+    return sh(["strace", "-f", "-qq"] + cmd, timeout=timeout, env=env)
+
+
 def digest(path):
     """Hash of a file, or of a directory's file names and contents."""
     h = hashlib.sha256()
@@ -130,8 +138,7 @@ EXT = {"replay output": ".log", "synthetic log": ".log", "simulator log": ".log"
 
 def write_writes_count(cmd, work):
     out = os.path.join(work, "count.txt")
-    r = sh(["strace", "-f", "-qq", "-c", "-U", "calls,name", "-e", "trace=write,pwrite64,writev",
-            "-o", out] + cmd)
+    r = traced(["-c", "-U", "calls,name", "-e", "trace=write,pwrite64,writev", "-o", out] + cmd)
     if r.returncode != 0:
         raise RuntimeError("counting run failed: " + r.stdout[-500:])
     n = 0
@@ -174,7 +181,7 @@ def kill_cases(w, work, table, quick):
     faults.append(("SIGKILL at the first rename", ["-e", "inject=rename,renameat2:signal=KILL:when=1"]))
     companions = [os.path.basename(out) + c for c in w.companions]
     for label, inject in faults:
-        r = sh(["strace", "-f", "-qq", "-o", "/dev/null"] + inject + w.make_cmd(out))
+        r = traced(["-o", "/dev/null"] + inject + w.make_cmd(out))
         killed = r.returncode in (-9, 137)
         now = digest(out) if os.path.exists(out) else None
         problems = []

@@ -11,6 +11,7 @@
 // R2D_FLOOD_SECONDS shortens the flood (default 60).
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <lcm/lcm.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -131,18 +132,21 @@ class TornSender {
   uint32_t seq_ = 0x7000;
 };
 
-// Collects the process's status reports with their arrival times.
+// Collects the process's status reports with their arrival times (through
+// liblcm's C API: lcm-cpp's typed handlers are not needed here).
 class StatusListener {
  public:
-  StatusListener(const std::string& url, const std::string& channel) : lcm_(url) {
-    lcm_.subscribe(channel, &StatusListener::on_status, this);
+  StatusListener(const std::string& url, const std::string& channel)
+      : lcm_(lcm_create(url.c_str())) {
+    lcm_subscribe(lcm_, channel.c_str(), &StatusListener::on_status, this);
     thread_ = std::thread([this] {
-      while (!stop_) lcm_.handleTimeout(50);
+      while (!stop_) lcm_handle_timeout(lcm_, 50);
     });
   }
   ~StatusListener() {
     stop_ = true;
     thread_.join();
+    lcm_destroy(lcm_);
   }
   std::vector<std::pair<double, r2d::status_t>> reports() {
     std::lock_guard<std::mutex> g(mu_);
@@ -162,12 +166,15 @@ class StatusListener {
   }
 
  private:
-  void on_status(const lcm::ReceiveBuffer*, const std::string&, const r2d::status_t* s) {
-    std::lock_guard<std::mutex> g(mu_);
-    reports_.emplace_back(std::chrono::duration<double>(Clock::now().time_since_epoch()).count(),
-                          *s);
+  static void on_status(const lcm_recv_buf_t* rbuf, const char*, void* user) {
+    auto* self = static_cast<StatusListener*>(user);
+    r2d::status_t s;
+    if (s.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    std::lock_guard<std::mutex> g(self->mu_);
+    self->reports_.emplace_back(
+        std::chrono::duration<double>(Clock::now().time_since_epoch()).count(), s);
   }
-  lcm::LCM lcm_;
+  lcm_t* lcm_;
   std::atomic<bool> stop_{false};
   std::mutex mu_;
   std::vector<std::pair<double, r2d::status_t>> reports_;
@@ -394,9 +401,13 @@ TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) 
   EXPECT_GT(last.channels[kDepth].rejected[static_cast<int>(r2d::Reason::kTooLarge)] +
                 last.channels[kDepth].missed,
             0);
-  // Memory stays flat: all buffers were sized at start-up.
+  // Memory stays flat: all buffers were sized at start-up. (Not under
+  // AddressSanitizer: its quarantine keeps every freed block, liblcm's
+  // per-message fragment buffers included, for a while.)
   ASSERT_GT(rss0, 0);
+#ifndef R2D_SANITIZED
   EXPECT_LE(rss1, rss0 + rss0 / 20 + 4096) << "RSS grew from " << rss0 << " to " << rss1 << " kB";
+#endif
   // Status keeps its 1 s period while the inputs flood in.
   ASSERT_GE(periods.size(), static_cast<size_t>(seconds * 0.8));
   double mean = 0, worst = 0;

@@ -52,7 +52,10 @@ run_one() {
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "$build/tests/fuzz/fuzz_$t" -max_total_time="$secs" -timeout=20 -print_final_stats=1 \
     -artifact_prefix="$findings/" "$@" "$corpus" >"$out" 2>&1 || rc=$?
-  rm -rf /dev/shm/r2d-fuzz-* 2>/dev/null || true
+  # Scratch directories of targets no longer running (not those of others).
+  for d in /dev/shm/r2d-fuzz-* /tmp/r2d-fuzz-*; do
+    if [ -d "$d" ] && ! kill -0 "${d##*-}" 2>/dev/null; then rm -rf "$d"; fi
+  done
   local execs edges
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out" | tail -1)
   edges=$(grep -o 'cov: [0-9]*' "$out" | tail -1 | cut -d' ' -f2)

@@ -17,10 +17,9 @@ std::string scratch(const std::string& name) {
   static const std::string dir = [] {
     struct stat st {};
     const std::string base = ::stat("/dev/shm", &st) == 0 ? "/dev/shm" : "/tmp";
-    const std::string d = base + "/r2d-fuzz-" + std::to_string(::getpid());
-    ::mkdir(d.c_str(), 0700);
-    return d;
+    return base + "/r2d-fuzz-" + std::to_string(::getpid());
   }();
+  ::mkdir(dir.c_str(), 0700);  // each time: something may have cleaned up
   return dir + "/" + name;
 }
 
