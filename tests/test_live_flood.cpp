@@ -314,6 +314,23 @@ struct FloodFixture : ::testing::Test {
   Templates templates;
 };
 
+int64_t total_rejected(const r2d::channel_stats_t& k) {
+  int64_t n = 0;
+  for (int r = 0; r < r2d::kNumReasons; ++r) n += k.rejected[r];
+  return n;
+}
+
+// Mean and longest of the intervals between status reports.
+struct Periods {
+  double mean = 0, worst = 0;
+  explicit Periods(const std::vector<double>& p) {
+    for (double v : p) {
+      mean += v / static_cast<double>(p.size());
+      worst = std::max(worst, v);
+    }
+  }
+};
+
 void print_figures(const r2d::status_t& s, const Sent& sent, long rss0, long rss1,
                    const std::vector<double>& periods) {
   std::printf("flood figures (sent | received accepted missed | rejected by reason):\n");
@@ -329,13 +346,11 @@ void print_figures(const r2d::status_t& s, const Sent& sent, long rss0, long rss
                     static_cast<long long>(k.rejected[r]));
     std::printf("\n");
   }
-  double mean = 0, worst = 0;
-  for (double p : periods)
-    mean += p / static_cast<double>(periods.size()), worst = std::max(worst, p);
+  const Periods per(periods);
   std::printf(
       "  torn depth messages sent %lld; RSS %ld -> %ld kB; status periods %zu, mean %.3f s, "
       "max %.3f s\n",
-      static_cast<long long>(sent.torn), rss0, rss1, periods.size(), mean, worst);
+      static_cast<long long>(sent.torn), rss0, rss1, periods.size(), per.mean, per.worst);
 }
 
 }  // namespace
@@ -379,8 +394,7 @@ TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) 
   for (int c = 0; c < 3; ++c) {
     const r2d::channel_stats_t& k = last.channels[c];
     SCOPED_TRACE(k.channel);
-    int64_t rejected = 0;
-    for (int r = 0; r < r2d::kNumReasons; ++r) rejected += k.rejected[r];
+    const int64_t rejected = total_rejected(k);
     EXPECT_EQ(k.received, k.accepted + rejected);
     // Every stream message was accepted or is counted missed.
     // (Losses uncounted only after a gap long enough to pass for a clock jump,
@@ -410,11 +424,9 @@ TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) 
 #endif
   // Status keeps its 1 s period while the inputs flood in.
   ASSERT_GE(periods.size(), static_cast<size_t>(seconds * 0.8));
-  double mean = 0, worst = 0;
-  for (double p : periods)
-    mean += p / static_cast<double>(periods.size()), worst = std::max(worst, p);
-  EXPECT_NEAR(mean, 1.0, 0.1);
-  EXPECT_LT(worst, 2.0);
+  const Periods per(periods);
+  EXPECT_NEAR(per.mean, 1.0, 0.1);
+  EXPECT_LT(per.worst, 2.0);
 }
 
 TEST_F(FloodFixture, UtimeJumpsAndSigtermMidFloodStillGiveTheFinalReport) {
@@ -442,8 +454,7 @@ TEST_F(FloodFixture, UtimeJumpsAndSigtermMidFloodStillGiveTheFinalReport) {
   for (int c = 0; c < 3; ++c) {
     const r2d::channel_stats_t& k = last.channels[c];
     SCOPED_TRACE(k.channel);
-    int64_t rejected = 0;
-    for (int r = 0; r < r2d::kNumReasons; ++r) rejected += k.rejected[r];
+    const int64_t rejected = total_rejected(k);
     EXPECT_EQ(k.received, k.accepted + rejected);
     // Backwards: refused until the stream is past its last accepted utime;
     // forwards by an hour: refused once, then re-anchored.

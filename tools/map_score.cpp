@@ -11,24 +11,6 @@
 
 namespace r2d {
 
-namespace {
-
-template <typename T>
-std::vector<T> read_channel(const std::string& path, const std::string& channel) {
-  LogReader log(path);
-  std::vector<T> out;
-  LogEvent ev;
-  while (log.next(&ev)) {
-    T m;
-    const int len = static_cast<int>(ev.size);
-    if (channel == ev.channel && m.decode(ev.data, 0, len) == len) out.push_back(std::move(m));
-  }
-  if (log.ended_early()) throw std::runtime_error(log.error());
-  return out;
-}
-
-}  // namespace
-
 MapScore score_maps(const Config& cfg, const std::string& maps_log, const std::string& truth_log) {
   const auto maps = read_channel<traversability_map_t>(maps_log, cfg.channels.traversability);
   const auto truth = read_channel<sim_truth_t>(truth_log, cfg.channels.truth);

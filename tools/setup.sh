@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every build and test dependency of r2d from Debian's packages.
+# Installs every build and test dependency of r2d from Debian's packages,
+# and any further packages named as arguments.
 # Idempotent: packages already present are left alone, and apt-get update runs
 # only when something is missing.
 set -euo pipefail
@@ -14,6 +15,8 @@ pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format python3 strace util-linux
 )
+
+pkgs+=("$@")  # extra packages a caller needs (tools/fuzz.sh: clang and its runtimes)
 
 missing=()
 for p in "${pkgs[@]}"; do

@@ -21,20 +21,6 @@ namespace {
 constexpr double kDegPerRad = 180.0 / M_PI;
 const char* const kShort[kNumAngles] = {"roll", "pitch", "bogie L", "bogie R"};
 
-template <typename T>
-std::vector<T> read_channel(const std::string& path, const std::string& channel) {
-  LogReader log(path);
-  std::vector<T> out;
-  LogEvent ev;
-  while (log.next(&ev)) {
-    T m;
-    const int len = static_cast<int>(ev.size);
-    if (channel == ev.channel && m.decode(ev.data, 0, len) == len) out.push_back(std::move(m));
-  }
-  if (log.ended_early()) throw std::runtime_error(log.error());
-  return out;
-}
-
 std::string stem_of(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   std::string s = slash == std::string::npos ? path : path.substr(slash + 1);

@@ -78,6 +78,16 @@ void sync_parent(const std::string& path) {
   }
 }
 
+// The last step of every file writer: `tmp` is complete and synced.
+void rename_into_place(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    fail_write(path, err);
+  }
+  sync_parent(path);
+}
+
 }  // namespace
 
 void commit_temporary(const std::string& tmp, const std::string& path) {
@@ -85,12 +95,11 @@ void commit_temporary(const std::string& tmp, const std::string& path) {
   const bool synced = fd >= 0 && ::fsync(fd) == 0;
   const int err = errno;
   if (fd >= 0) ::close(fd);
-  if (!synced || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int why = synced ? errno : err;
+  if (!synced) {
     std::remove(tmp.c_str());
-    fail_write(path, why);
+    fail_write(path, err);
   }
-  sync_parent(path);
+  rename_into_place(tmp, path);
 }
 
 void write_file_atomically(const std::string& path, const std::string& bytes, bool force) {
@@ -115,12 +124,7 @@ void write_file_atomically(const std::string& path, const std::string& bytes, bo
     std::remove(tmp.c_str());
     fail_write(path, err);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    fail_write(path, err);
-  }
-  sync_parent(path);
+  rename_into_place(tmp, path);
 }
 
 void write_directory_atomically(const std::string& dir, bool force,

@@ -8,7 +8,9 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace r2d {
@@ -63,5 +65,21 @@ class LogReader {
   std::vector<char> channel_;
   std::vector<uint8_t> data_;
 };
+
+// Every message of type T on `channel` that decodes whole (others are
+// skipped); throws std::runtime_error if the log cannot be read or ends early.
+template <typename T>
+std::vector<T> read_channel(const std::string& path, const std::string& channel) {
+  LogReader log(path);
+  std::vector<T> out;
+  LogEvent ev;
+  while (log.next(&ev)) {
+    T m;
+    const int len = static_cast<int>(ev.size);
+    if (channel == ev.channel && m.decode(ev.data, 0, len) == len) out.push_back(std::move(m));
+  }
+  if (log.ended_early()) throw std::runtime_error(log.error());
+  return out;
+}
 
 }  // namespace r2d

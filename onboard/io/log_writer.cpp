@@ -39,7 +39,8 @@ void LogWriter::write_raw(const std::string& channel, int64_t utime, const void*
 }
 
 void LogWriter::commit() {
-  const bool flushed = std::fflush(log_->f) == 0 && ::fsync(fileno(log_->f)) == 0;
+  // commit_temporary syncs the file before renaming it.
+  const bool flushed = std::fflush(log_->f) == 0;
   lcm_eventlog_destroy(log_);
   log_ = nullptr;
   if (!flushed) {

@@ -28,6 +28,15 @@ using r2d::fuzz::write_bytes;
 // body + a correct checksum line, as r2d's YAML writers end their files.
 std::string with_checksum(const std::string& body) { return body + r2d::checksum_line(body); }
 
+// Writes FNV-1a of the bytes before the last 8 into the last 8, as r2d's
+// binary files (posterior block, terrain) end.
+void repair_trailing_checksum(std::string* b) {
+  if (b->size() < 8) return;
+  r2d::Fnv1a64 h;
+  h.add(b->data(), b->size() - 8);
+  std::memcpy(&(*b)[b->size() - 8], &h.h, 8);
+}
+
 // Splits the input into pieces: a flag byte, then (count - 1) pieces each
 // led by a little-endian u32 length (clamped to what is left), then the rest.
 struct Pieces {
@@ -87,11 +96,7 @@ R2D_FUZZ_TARGET(kernel_file) {
 R2D_FUZZ_TARGET(model_dir) {
   Pieces p(data, size, 3);
   std::string& post = p.part[2];
-  if ((p.flags & 2) && post.size() >= 16) {
-    r2d::Fnv1a64 h;
-    h.add(post.data(), post.size() - 8);
-    std::memcpy(&post[post.size() - 8], &h.h, 8);
-  }
+  if ((p.flags & 2) && post.size() >= 16) repair_trailing_checksum(&post);
   std::string& yaml = p.part[1];
   if ((p.flags & 4) && post.size() >= 8) {
     uint64_t stored;
@@ -125,11 +130,7 @@ R2D_FUZZ_TARGET(model_dir) {
 R2D_FUZZ_TARGET(terrain_file) {
   Pieces p(data, size, 1);
   std::string& b = p.part[0];
-  if ((p.flags & 1) && b.size() >= 8) {
-    r2d::Fnv1a64 h;
-    h.add(b.data(), b.size() - 8);
-    std::memcpy(&b[b.size() - 8], &h.h, 8);
-  }
+  if (p.flags & 1) repair_trailing_checksum(&b);
   const std::string path = scratch("t.r2dterrain");
   write_bytes(path, b.data(), b.size());
   try {
