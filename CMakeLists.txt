@@ -10,6 +10,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
 
 option(R2D_WERROR "Treat compiler warnings as errors" OFF)
 option(R2D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -21,6 +22,14 @@ set(R2D_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conver
 if(R2D_WERROR)
   list(APPEND R2D_WARNINGS -Werror)
 endif()
+
+# The same arithmetic on every processor: GCC fuses a * b + c into one
+# rounding by default wherever the ISA has FMA (arm64 always does; the
+# x86-64 baseline does not), which moves results in the last bits and, in
+# exp(), by far more (tools/cross-arm64.sh found the portable evaluator and
+# its test disagreeing by 1e-13 relative on arm64). Only the evaluator's
+# explicitly AVX2 + FMA path fuses (onboard/CMakeLists.txt).
+add_compile_options(-ffp-contract=off)
 
 if(R2D_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -50,17 +59,8 @@ find_package(NLopt REQUIRED)
 find_package(assimp REQUIRED)
 find_package(Threads REQUIRED)
 
-# Debian's split OpenCV dev packages ship neither a CMake config nor a .pc
-# file (those come with the full libopencv-dev), so find the three modules
-# we use directly.
-find_path(OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(_m core imgproc imgcodecs)
-  find_library(OpenCV_${_m}_LIBRARY opencv_${_m} REQUIRED)
-  add_library(r2d_opencv_${_m} INTERFACE)
-  target_include_directories(r2d_opencv_${_m} SYSTEM INTERFACE ${OpenCV_INCLUDE_DIR})
-  target_link_libraries(r2d_opencv_${_m} INTERFACE ${OpenCV_${_m}_LIBRARY})
-  add_library(r2d::opencv_${_m} ALIAS r2d_opencv_${_m})
-endforeach()
+include(tools/packaging/r2dOpenCV.cmake)
+r2d_find_opencv(GLOBAL MODULES core imgproc imgcodecs)
 
 if(R2D_BUILD_TESTS)
   find_package(GTest REQUIRED)
@@ -72,6 +72,7 @@ add_subdirectory(lcmtypes)
 add_subdirectory(onboard)
 add_subdirectory(trainer)
 add_subdirectory(tools)
+add_subdirectory(tools/packaging)
 if(R2D_BUILD_TESTS)
   add_subdirectory(tests)
 elseif(R2D_FUZZ)

@@ -25,13 +25,19 @@ add_library(r2d_core
   core/mapping/pose_buffer.cpp
   core/reject_log.cpp
   core/rocker_bogie.cpp)
-target_include_directories(r2d_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(r2d_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/r2d>)
+set_target_properties(r2d_core PROPERTIES EXPORT_NAME core)  # installed as r2d::core
 target_compile_options(r2d_core PRIVATE ${R2D_WARNINGS})
 # The R2D-TTE evaluator's AVX2 path also uses FMA (where the CPU has both):
-# let a * b + c contract into one instruction there. The baseline x86-64
-# build has no FMA, so its portable path is unchanged.
-set_source_files_properties(core/gp/pitc_evaluator.cpp PROPERTIES COMPILE_OPTIONS
-                            -ffp-contract=fast)
+# let a * b + c contract into one instruction there (everything else is
+# built with -ffp-contract=off, top-level CMakeLists.txt). The baseline
+# x86-64 build has no FMA, so its portable path is unchanged; on other
+# processors the portable path is all there is, and stays unfused.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set_source_files_properties(core/gp/pitc_evaluator.cpp PROPERTIES COMPILE_OPTIONS
+                              -ffp-contract=fast)
+endif()
 find_package(ZLIB REQUIRED)
 target_link_libraries(r2d_core PUBLIC r2d::opencv_core Eigen3::Eigen ZLIB::ZLIB)
 
@@ -52,6 +58,7 @@ target_link_libraries(r2d_io PUBLIC r2d_core r2d_lcmtypes r2d::opencv_imgcodecs)
 add_executable(r2d-onboard app/main.cpp app/live_runner.cpp app/replay_runner.cpp)
 target_compile_options(r2d-onboard PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d-onboard PRIVATE r2d_io PkgConfig::LCM)
+target_compile_definitions(r2d-onboard PRIVATE R2D_VERSION="${PROJECT_VERSION}")
 
 # GP training engine (exact, multi-output convolution process, PITC): used
 # by the trainer and the tests; OpenMP parallelises its big products.

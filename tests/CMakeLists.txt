@@ -1,5 +1,10 @@
 include(GoogleTest)
 
+# Emulated runs (tools/cross-arm64.sh: qemu-user) are several times slower.
+set(R2D_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor on every test's time limit")
+math(EXPR R2D_TEST_TIMEOUT "120 * ${R2D_TEST_TIMEOUT_SCALE}")
+math(EXPR R2D_LONG_TEST_TIMEOUT "900 * ${R2D_TEST_TIMEOUT_SCALE}")
+
 add_library(r2d_test_support STATIC
   support/scenario.cpp
   support/status_log.cpp
@@ -16,8 +21,9 @@ function(r2d_test name)
   target_compile_definitions(${name} PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:r2d-onboard>"
                                              R2D_SIM_BIN="$<TARGET_FILE:r2d-sim>")
   add_dependencies(${name} r2d-onboard r2d-sim)
+  # Labelled by executable, so that a run can pick suites (ctest -L).
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 120)
+                       PROPERTIES TIMEOUT ${R2D_TEST_TIMEOUT} LABELS ${name})
 endfunction()
 
 r2d_test(test_lcmtypes test_lcmtypes.cpp)
@@ -25,6 +31,7 @@ r2d_test(test_config test_config.cpp)
 r2d_test(test_input_validator test_input_validator.cpp)
 r2d_test(test_onboard_process test_onboard_process.cpp support/alloc_counter.cpp)
 r2d_test(test_replay test_replay.cpp)
+target_compile_definitions(test_replay PRIVATE R2D_PROJECT_VERSION="${PROJECT_VERSION}")
 r2d_test(test_log_reader test_log_reader.cpp)
 r2d_test(test_live_lcm test_live_lcm.cpp)
 target_link_libraries(test_live_lcm PRIVATE r2d_gp)
@@ -41,7 +48,7 @@ file(MAKE_DIRECTORY ${R2D_TEST_DATA_DIR})
 add_test(NAME sim_tiny_log
          COMMAND r2d-sim --scenario tiny --seed 3 --out ${R2D_TEST_DATA_DIR}/tiny.log
                  --config ${PROJECT_SOURCE_DIR}/config/r2d-default.yaml --threads 2 --quiet --force)
-set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT 900)
+set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT ${R2D_LONG_TEST_TIMEOUT})
 
 # Fault injection on every writer, with the real programs (strace injects
 # SIGKILL; a private mount namespace gives a full and a read-only tmpfs).
@@ -65,7 +72,8 @@ target_compile_definitions(test_sim_logs PRIVATE R2D_ONBOARD_BIN="$<TARGET_FILE:
                                                  R2D_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_sim_logs r2d-onboard r2d-sim r2d-train)
 gtest_discover_tests(test_sim_logs DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                     PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED tiny_log)
+                     PROPERTIES TIMEOUT ${R2D_LONG_TEST_TIMEOUT} FIXTURES_REQUIRED tiny_log
+                                LABELS test_sim_logs)
 
 # The Java jar for lcm-spy, checked against messages encoded in C++.
 if(R2D_LCM_JAR)

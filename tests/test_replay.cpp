@@ -6,6 +6,8 @@
 #include <fstream>
 
 #include "core/config.hpp"
+#include "core/model/kin_gp_ve_file.hpp"
+#include "core/model/r2d_model.hpp"
 #include "support/scenario.hpp"
 #include "support/status_log.hpp"
 #include "support/subprocess.hpp"
@@ -104,6 +106,18 @@ TEST_F(ReplayFixture, MissingInputAndBadArgumentsFailCleanly) {
   EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--bogus"}, 10), 1);
   EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--config", dir + "/none.yaml"}, 10), 2);
   EXPECT_EQ(run_command({R2D_ONBOARD_BIN, "--help"}, 10), 0);
+}
+
+// --version names the release the build (and its packages) carry, and the
+// model formats this build reads: what an integrator checks on a rover.
+TEST_F(ReplayFixture, VersionNamesTheReleaseAndTheModelFormats) {
+  const std::string out = dir + "/version.txt";
+  ASSERT_EQ(run_command({R2D_ONBOARD_BIN, "--version"}, 10, out), 0);
+  const std::string want =
+      std::string("r2d-onboard ") + R2D_PROJECT_VERSION + " (model directory format " +
+      std::to_string(r2d::kR2dModelFormatVersion) + ", Kin-GP-VE kernel file format " +
+      std::to_string(r2d::kKinGpVeFormatVersion) + ")\n";
+  EXPECT_EQ(r2d::test::read_file(out), want);
 }
 
 TEST_F(ReplayFixture, ConfigurationOverTheMemoryBudgetIsRefusedWithTheNumbers) {

@@ -13,7 +13,7 @@ pkgs=(
   liboctomap-dev libnlopt-cxx-dev libassimp-dev
   zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang-format python3 strace util-linux
+  clang-format python3 python3-venv strace util-linux
 )
 
 pkgs+=("$@")  # extra packages a caller needs (tools/fuzz.sh: clang and its runtimes)

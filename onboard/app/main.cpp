@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/config.hpp"
+#include "core/model/kin_gp_ve_file.hpp"
 #include "core/model/r2d_model.hpp"
 #include "runners.hpp"
 
@@ -30,6 +31,7 @@ const char* kUsage =
     "  --out OUT.log        replay mode: output log (written atomically)\n"
     "  --force              replay mode: replace an existing --out\n"
     "  --quiet              no start-up, rejection or summary messages\n"
+    "  --version            the release, and the model file formats it reads\n"
     "  -h, --help           this text\n"
     "\n"
     "exit codes: 0 ok, 1 usage, 2 configuration or I/O error,\n"
@@ -55,6 +57,10 @@ int main(int argc, char** argv) {
     };
     if (a == "-h" || a == "--help") {
       std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a == "--version") {
+      std::printf("r2d-onboard %s (model directory format %d, Kin-GP-VE kernel file format %d)\n",
+                  R2D_VERSION, r2d::kR2dModelFormatVersion, r2d::kKinGpVeFormatVersion);
       return 0;
     } else if (a == "--config") {
       if (!value(&config_path)) return usage_error("--config needs a file");

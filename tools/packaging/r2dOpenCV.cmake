@@ -1,0 +1,37 @@
+# Debian's split OpenCV development packages (libopencv-core-dev, ...) ship
+# neither a CMake package nor a .pc file (those come with the whole
+# libopencv-dev), so r2d finds the modules it uses directly, as r2d::opencv_*
+# imported targets. Used by r2d's own build and by its installed CMake package.
+function(r2d_find_opencv)
+  cmake_parse_arguments(arg "GLOBAL;QUIET" "" "MODULES" ${ARGN})
+  set(_global)
+  if(arg_GLOBAL)
+    set(_global GLOBAL)
+  endif()
+  find_path(R2D_OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4)
+  if(NOT R2D_OpenCV_INCLUDE_DIR)
+    if(NOT arg_QUIET)
+      message(SEND_ERROR "r2d: OpenCV headers not found (Debian: libopencv-core-dev)")
+    endif()
+    set(R2D_OpenCV_FOUND FALSE PARENT_SCOPE)
+    return()
+  endif()
+  foreach(_m IN LISTS arg_MODULES)
+    if(TARGET r2d::opencv_${_m})
+      continue()
+    endif()
+    find_library(R2D_OpenCV_${_m}_LIBRARY opencv_${_m})
+    if(NOT R2D_OpenCV_${_m}_LIBRARY)
+      if(NOT arg_QUIET)
+        message(SEND_ERROR "r2d: libopencv_${_m} not found (Debian: libopencv-${_m}-dev)")
+      endif()
+      set(R2D_OpenCV_FOUND FALSE PARENT_SCOPE)
+      return()
+    endif()
+    add_library(r2d::opencv_${_m} INTERFACE IMPORTED ${_global})
+    set_target_properties(r2d::opencv_${_m} PROPERTIES
+      INTERFACE_INCLUDE_DIRECTORIES "${R2D_OpenCV_INCLUDE_DIR}"
+      INTERFACE_LINK_LIBRARIES "${R2D_OpenCV_${_m}_LIBRARY}")
+  endforeach()
+  set(R2D_OpenCV_FOUND TRUE PARENT_SCOPE)
+endfunction()
