@@ -4,6 +4,7 @@
 
 #include <r2d/pose_t.hpp>
 #include <r2d/status_t.hpp>
+#include <r2d/traversability_map_t.hpp>
 #include <random>
 
 #include "core/config.hpp"
@@ -258,6 +259,62 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
             1);
   EXPECT_GT(p.mapper().grid().cells_known(), 100u);
   EXPECT_TRUE(p.map_due(2'000'000) || cfg().map.publish_rate == 0);
+}
+
+// A rejected pose changes nothing: the traversability map made after a
+// non-finite pose message is byte for byte the map made without it (it
+// used to be decoded over the last accepted pose, and the next refresh
+// placed the region at the NaN's cast to a grid cell).
+TEST(OnboardProcess, RejectedPoseLeavesTheRegionWhereTheLastAcceptedPosePutIt) {
+  auto pose_bytes = [](int64_t t, double x) {
+    r2d::pose_t m{};
+    m.utime = t;
+    m.orientation[0] = 1;
+    m.position[0] = x;
+    m.position[2] = 0.22;
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return b;
+  };
+  r2d::depth_frame_t f{};
+  std::vector<uint16_t> px(static_cast<size_t>(cfg().camera.width) * cfg().camera.height, 2000);
+  r2d::encode_depth_frame(cfg().camera, 1'010'000, px, false, &f);
+  std::vector<uint8_t> frame(static_cast<size_t>(f.getEncodedSize()));
+  f.encode(frame.data(), 0, static_cast<int>(frame.size()));
+  std::vector<uint8_t> bad = pose_bytes(1'030'000, 0.3);
+  {
+    r2d::pose_t m{};
+    m.decode(bad.data(), 0, static_cast<int>(bad.size()));
+    m.position[0] = std::nan("");
+    m.position[1] = std::numeric_limits<double>::infinity();
+    m.encode(bad.data(), 0, static_cast<int>(bad.size()));
+  }
+
+  auto map_after = [&](bool with_bad_pose) {
+    r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_REPLAY, devnull());
+    p.start(1'000'000);
+    auto send = [&](const std::string& ch, const std::vector<uint8_t>& b, int64_t now) {
+      p.handle(ch.c_str(), b.data(), b.size(), now);
+    };
+    send(cfg().channels.pose, pose_bytes(1'000'000, 0.0), 1'000'000);
+    send(cfg().channels.depth, frame, 1'010'000);
+    send(cfg().channels.pose, pose_bytes(1'020'000, 0.02), 1'020'000);
+    if (with_bad_pose) send(cfg().channels.pose, bad, 1'030'000);
+    EXPECT_EQ(p.frames_fused(), 1);
+    EXPECT_EQ(p.counters(r2d::kPoseChannel).rejected[static_cast<int>(r2d::Reason::kNonFinite)],
+              with_bad_pose ? 1 : 0);
+    const r2d::EncodedMessage e = p.encode_traversability(1'040'000);
+    return std::vector<uint8_t>(e.data, e.data + e.size);
+  };
+  const std::vector<uint8_t> clean = map_after(false), after_bad = map_after(true);
+  ASSERT_GT(clean.size(), 0u);
+  r2d::traversability_map_t m;
+  ASSERT_GT(m.decode(after_bad.data(), 0, static_cast<int>(after_bad.size())), 0);
+  // The region lies ahead of the last accepted pose (x = 0.02, heading +x).
+  const double half = 0.5 * cfg().traversability.region_cells * cfg().map.resolution;
+  EXPECT_NEAR(m.origin_x, 0.02 + cfg().traversability.ahead - half, 0.2);
+  EXPECT_NEAR(m.origin_y, -half, 0.2);
+  EXPECT_EQ(after_bad, clean);
 }
 
 // Declared sizes whose product overflows 32 bits - a 65 535 x 65 535 frame

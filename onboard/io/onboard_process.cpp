@@ -226,6 +226,7 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len, i
   }
   if (ch == kDepthChannel) on_depth(last_depth_);
   if (ch == kPoseChannel) {
+    last_pose_ = pose_in_;
     last_pose_rx_utime_ = now_utime > 0 ? now_utime : last_pose_.utime;
     on_pose(last_pose_);
     if (experience_) experience_->on_pose(last_pose_, mapper_.grid());
@@ -246,8 +247,7 @@ Reason OnboardProcess::ingest(int ch, const void* data, size_t len) {
   switch (ch) {
     case kDepthChannel:
       return validate(ch, decoder_.decode_depth(data, len, &last_depth_), last_depth_);
-    case kPoseChannel:
-      return validate(ch, decoder_.decode_pose(data, len, &last_pose_), last_pose_);
+    case kPoseChannel: return validate(ch, decoder_.decode_pose(data, len, &pose_in_), pose_in_);
     default: return validate(ch, decoder_.decode_chassis(data, len, &last_chassis_), last_chassis_);
   }
 }

@@ -124,9 +124,13 @@ class OnboardProcess {
   std::array<PerfCounter*, kStages> stages() {
     return {&ingest_perf_, &map_perf_, &rigid_perf_, &r2d_perf_, &query_perf_};
   }
-  DepthFrameView last_depth_{};  // the message being handled, once decoded
+  DepthFrameView last_depth_{};   // the message being handled, once decoded
+  ChassisSample last_chassis_{};  // likewise
+  // A pose message is decoded into pose_in_ and becomes last_pose_ only once
+  // accepted: refreshes read last_pose_ at any time, so a rejected (NaN)
+  // pose must never reach it.
+  PoseSample pose_in_{};
   PoseSample last_pose_{};
-  ChassisSample last_chassis_{};
   ElevationMapper mapper_;
   std::unique_ptr<RoverExperience> experience_;
   // front_ answers queries and reports; live, the worker refreshes its own
