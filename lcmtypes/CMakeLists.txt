@@ -5,10 +5,13 @@ set(R2D_LCM_CPP_DIR ${CMAKE_CURRENT_BINARY_DIR}/cpp)
 set(R2D_LCM_CPP_DIR ${R2D_LCM_CPP_DIR} PARENT_SCOPE)  # installed by tools/packaging
 set(R2D_LCM_FILES ${R2D_LCM_FILES} PARENT_SCOPE)
 
+# What lcm-gen writes for each type (C++ here, Python below).
 set(_hpps "")
+set(_pys ${CMAKE_CURRENT_BINARY_DIR}/python/r2d/__init__.py)
 foreach(_f ${R2D_LCM_FILES})
   get_filename_component(_n ${_f} NAME_WE)
   list(APPEND _hpps ${R2D_LCM_CPP_DIR}/r2d/${_n}.hpp)
+  list(APPEND _pys ${CMAKE_CURRENT_BINARY_DIR}/python/r2d/${_n}.py)
 endforeach()
 
 add_custom_command(
@@ -35,11 +38,6 @@ target_compile_options(r2d_lcmtypes INTERFACE -fno-strict-aliasing)
 
 # Python bindings (lcm-gen -p), installed for ground-station scripts.
 set(R2D_LCM_PY_DIR ${CMAKE_CURRENT_BINARY_DIR}/python PARENT_SCOPE)
-set(_pys ${CMAKE_CURRENT_BINARY_DIR}/python/r2d/__init__.py)
-foreach(_f ${R2D_LCM_FILES})
-  get_filename_component(_n ${_f} NAME_WE)
-  list(APPEND _pys ${CMAKE_CURRENT_BINARY_DIR}/python/r2d/${_n}.py)
-endforeach()
 add_custom_command(
   OUTPUT ${_pys}
   COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/python

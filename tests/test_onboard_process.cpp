@@ -2,6 +2,8 @@
 // survival of fuzzed payloads, and no heap allocation once warmed up.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <r2d/pose_t.hpp>
 #include <r2d/status_t.hpp>
 #include <r2d/traversability_map_t.hpp>
@@ -35,6 +37,30 @@ void expect_counts(const r2d::OnboardProcess& p,
           << "channel " << c << " reason " << r2d::reason_name(static_cast<r2d::Reason>(r));
     }
   }
+}
+
+// An encoded pose_t: level, at (x, y, 0.22), heading +x.
+std::vector<uint8_t> pose_message(int64_t t, double x = 0, double y = 0) {
+  r2d::pose_t m{};
+  m.utime = t;
+  m.orientation[0] = 1;
+  m.position[0] = x;
+  m.position[1] = y;
+  m.position[2] = 0.22;
+  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+
+// An encoded raw depth frame seeing 2 m everywhere.
+std::vector<uint8_t> depth_message(int64_t t) {
+  r2d::depth_frame_t f{};
+  const auto& c = cfg().camera;
+  std::vector<uint16_t> px(static_cast<size_t>(c.width) * c.height, 2000);
+  r2d::encode_depth_frame(c, t, px, false, &f);
+  std::vector<uint8_t> b(static_cast<size_t>(f.getEncodedSize()));
+  f.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
 }
 
 }  // namespace
@@ -222,21 +248,11 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
   // held, fused when that pose comes, and a newer frame replaces a held one.
   r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, nullptr);
   auto send_pose = [&](int64_t t) {
-    r2d::pose_t m{};
-    m.utime = t;
-    m.orientation[0] = 1;
-    m.position[2] = 0.22;
-    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
-    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    const std::vector<uint8_t> b = pose_message(t);
     p.handle(cfg().channels.pose.c_str(), b.data(), b.size());
   };
   auto send_frame = [&](int64_t t) {
-    r2d::depth_frame_t f{};
-    const auto& c = cfg().camera;
-    std::vector<uint16_t> px(static_cast<size_t>(c.width) * c.height, 2000);  // 2 m everywhere
-    r2d::encode_depth_frame(c, t, px, false, &f);
-    std::vector<uint8_t> b(static_cast<size_t>(f.getEncodedSize()));
-    f.encode(b.data(), 0, static_cast<int>(b.size()));
+    const std::vector<uint8_t> b = depth_message(t);
     p.handle(cfg().channels.depth.c_str(), b.data(), b.size());
   };
   send_pose(1'000'000);
@@ -266,29 +282,9 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
 // used to be decoded over the last accepted pose, and the next refresh
 // placed the region at the NaN's cast to a grid cell).
 TEST(OnboardProcess, RejectedPoseLeavesTheRegionWhereTheLastAcceptedPosePutIt) {
-  auto pose_bytes = [](int64_t t, double x) {
-    r2d::pose_t m{};
-    m.utime = t;
-    m.orientation[0] = 1;
-    m.position[0] = x;
-    m.position[2] = 0.22;
-    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
-    m.encode(b.data(), 0, static_cast<int>(b.size()));
-    return b;
-  };
-  r2d::depth_frame_t f{};
-  std::vector<uint16_t> px(static_cast<size_t>(cfg().camera.width) * cfg().camera.height, 2000);
-  r2d::encode_depth_frame(cfg().camera, 1'010'000, px, false, &f);
-  std::vector<uint8_t> frame(static_cast<size_t>(f.getEncodedSize()));
-  f.encode(frame.data(), 0, static_cast<int>(frame.size()));
-  std::vector<uint8_t> bad = pose_bytes(1'030'000, 0.3);
-  {
-    r2d::pose_t m{};
-    m.decode(bad.data(), 0, static_cast<int>(bad.size()));
-    m.position[0] = std::nan("");
-    m.position[1] = std::numeric_limits<double>::infinity();
-    m.encode(bad.data(), 0, static_cast<int>(bad.size()));
-  }
+  const std::vector<uint8_t> frame = depth_message(1'010'000);
+  const std::vector<uint8_t> bad =
+      pose_message(1'030'000, std::nan(""), std::numeric_limits<double>::infinity());
 
   auto map_after = [&](bool with_bad_pose) {
     r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_REPLAY, devnull());
@@ -296,9 +292,9 @@ TEST(OnboardProcess, RejectedPoseLeavesTheRegionWhereTheLastAcceptedPosePutIt) {
     auto send = [&](const std::string& ch, const std::vector<uint8_t>& b, int64_t now) {
       p.handle(ch.c_str(), b.data(), b.size(), now);
     };
-    send(cfg().channels.pose, pose_bytes(1'000'000, 0.0), 1'000'000);
+    send(cfg().channels.pose, pose_message(1'000'000, 0.0), 1'000'000);
     send(cfg().channels.depth, frame, 1'010'000);
-    send(cfg().channels.pose, pose_bytes(1'020'000, 0.02), 1'020'000);
+    send(cfg().channels.pose, pose_message(1'020'000, 0.02), 1'020'000);
     if (with_bad_pose) send(cfg().channels.pose, bad, 1'030'000);
     EXPECT_EQ(p.frames_fused(), 1);
     EXPECT_EQ(p.counters(r2d::kPoseChannel).rejected[static_cast<int>(r2d::Reason::kNonFinite)],

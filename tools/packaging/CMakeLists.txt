@@ -48,12 +48,13 @@ install(DIRECTORY ${R2D_LCM_PY_DIR}/r2d DESTINATION ${R2D_PYTHON_DIR} COMPONENT 
         FILES_MATCHING PATTERN "*.py")
 if(R2D_LCM_JAR)
   install(FILES ${R2D_LCM_JAR} DESTINATION ${CMAKE_INSTALL_DATADIR}/java COMPONENT dev)
-  # The installed r2d-spy finds the jar beside it, wherever the prefix is.
-  set(R2D_LCM_JAR_EXPR "$(dirname \"$(readlink -f \"$0\")\")/../${CMAKE_INSTALL_DATADIR}/java/r2d_lcmtypes.jar")
-  set(R2D_LCM_JAR_SAVED ${R2D_LCM_JAR})
-  set(R2D_LCM_JAR ${R2D_LCM_JAR_EXPR})
-  configure_file(${PROJECT_SOURCE_DIR}/tools/r2d-spy.in ${CMAKE_CURRENT_BINARY_DIR}/r2d-spy @ONLY)
-  set(R2D_LCM_JAR ${R2D_LCM_JAR_SAVED})
+  # The installed r2d-spy finds the jar beside it, wherever the prefix is
+  # (a function: its R2D_LCM_JAR hides the build tree's).
+  function(r2d_installed_spy)
+    set(R2D_LCM_JAR "$(dirname \"$(readlink -f \"$0\")\")/../${CMAKE_INSTALL_DATADIR}/java/r2d_lcmtypes.jar")
+    configure_file(${PROJECT_SOURCE_DIR}/tools/r2d-spy.in ${CMAKE_CURRENT_BINARY_DIR}/r2d-spy @ONLY)
+  endfunction()
+  r2d_installed_spy()
   install(PROGRAMS ${CMAKE_CURRENT_BINARY_DIR}/r2d-spy DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT dev)
 endif()
 
