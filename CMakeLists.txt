@@ -57,6 +57,13 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(octomap REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(assimp REQUIRED)
+# The study's reference learner (trainer only): Debian's libxgboost-dev C API.
+# Its CMake file names only a NONE configuration, so found by path.
+find_path(XGBOOST_INCLUDE_DIR xgboost/c_api.h REQUIRED)
+find_library(XGBOOST_LIBRARY xgboost REQUIRED)
+add_library(r2d::xgboost UNKNOWN IMPORTED)
+set_target_properties(r2d::xgboost PROPERTIES IMPORTED_LOCATION "${XGBOOST_LIBRARY}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${XGBOOST_INCLUDE_DIR}")
 find_package(Threads REQUIRED)
 
 include(tools/packaging/r2dOpenCV.cmake)

@@ -112,6 +112,8 @@ r2d_test(test_traversability_service test_traversability_service.cpp support/all
 target_link_libraries(test_traversability_service PRIVATE r2d_sim r2d_gp)
 r2d_test(test_study test_study.cpp)
 target_link_libraries(test_study PRIVATE r2d_trainer)
+r2d_test(test_learners test_learners.cpp)
+target_link_libraries(test_learners PRIVATE r2d_trainer)
 r2d_test(test_terrain_descriptors test_terrain_descriptors.cpp)
 r2d_test(test_experience test_experience.cpp support/alloc_counter.cpp)
 add_subdirectory(fuzz)

@@ -39,7 +39,7 @@ bash tools/setup.sh crossbuild-essential-arm64 qemu-user mmdebstrap
 # The :arm64 packages r2d builds and tests against (as tools/setup.sh's list).
 arm64_pkgs=libc6-dev,libstdc++-12-dev,libgomp1,liblcm-dev,libglib2.0-dev,libeigen3-dev
 arm64_pkgs+=,libopencv-core-dev,libopencv-imgproc-dev,libopencv-imgcodecs-dev
-arm64_pkgs+=,liboctomap-dev,libnlopt-cxx-dev,libassimp-dev,zlib1g-dev
+arm64_pkgs+=,liboctomap-dev,libnlopt-cxx-dev,libassimp-dev,libxgboost-dev,zlib1g-dev
 arm64_pkgs+=,libgtest-dev,libgmock-dev,libbenchmark-dev
 stamp="$sysroot/.r2d-sysroot"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$arm64_pkgs" ]; then

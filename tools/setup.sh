@@ -10,7 +10,7 @@ pkgs=(
   libglib2.0-dev liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
   libeigen3-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
-  liboctomap-dev libnlopt-cxx-dev libassimp-dev
+  liboctomap-dev libnlopt-cxx-dev libassimp-dev libxgboost-dev
   zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format python3 python3-venv strace util-linux

@@ -45,6 +45,9 @@ struct ExperienceRecord {
   double seen_distance = NAN;  // m
   double seen_age = NAN;       // s
   int log_index = 0;
+  // What a planted-signal study added to `experienced` (planted_signal.hpp);
+  // zero otherwise.
+  Angles planted{};
 };
 
 struct ExperienceOptions {

@@ -16,6 +16,7 @@
 #include "core/gp/pitc_evaluator.hpp"
 #include "core/r2d_tte.hpp"
 #include "experience_replay.hpp"
+#include "pipeline.hpp"
 #include "r2d_eval.hpp"
 #include "study_result.hpp"
 
@@ -95,52 +96,11 @@ std::string study_fit_key(const TrainSpec& s) {
   // A dropped input changes the data the posterior rests on: its own fit.
   std::string key = b;
   for (const std::string& d : s.data.drop) key += "/-" + d;
+  if (s.learner == Learner::kTrees) key += "/trees/" + std::to_string(s.calibration.folds);
   return key;
 }
 
 namespace {
-
-std::vector<ExperienceRecord> collect_logs(const Config& cfg,
-                                           const std::optional<KinGpVeParams>& gp,
-                                           const std::vector<std::string>& logs, int first_index,
-                                           const StudyOptions& o, const char* stage,
-                                           const Progress& progress) {
-  std::vector<ExperienceRecord> all;
-  ExperienceOptions opt;
-  opt.stride = o.stride;
-  opt.freeze_tracks = o.freeze_tracks;
-  for (size_t i = 0; i < logs.size(); ++i) {
-    ExperienceStats st;
-    auto recs = collect_experience(cfg, gp, logs[i], first_index + static_cast<int>(i), opt, &st,
-                                   [&](const std::string& l) {
-                                     if (progress) progress(std::string("[") + stage + "] " + l);
-                                   });
-    if (progress) {
-      char b[300];
-      std::snprintf(b, sizeof b, "[%s] %s: %lld states, %lld frames fused, %.1f s", stage,
-                    logs[i].c_str(), st.states, st.frames_fused, st.wall_s);
-      progress(b);
-    }
-    all.insert(all.end(), recs.begin(), recs.end());
-  }
-  return all;
-}
-
-KinGpVeFile learn_kernel(const Config& cfg, const std::vector<std::string>& logs,
-                         const StudyOptions& o, unsigned seed, KinGpVeLearnReport* rep,
-                         const Progress& progress) {
-  const auto first = collect_logs(cfg, std::nullopt, logs, 0, o, "experience", progress);
-  KinGpVeLearnOptions lo;
-  lo.fit.seed = seed;
-  KinGpVeFile f;
-  f.params = learn_kin_gp_ve(first, lo, rep);
-  f.config_hash = model_relevant_hash(cfg);
-  f.logs = logs;
-  f.states = rep->states;
-  f.pairs = rep->pairs;
-  f.residuals = rep->residuals;
-  return f;
-}
 
 // Each method's predictions on one log's records.
 std::vector<MethodPredictions> methods_for(const std::vector<ExperienceRecord>& recs,
@@ -166,14 +126,6 @@ std::vector<MethodPredictions> methods_for(const std::vector<ExperienceRecord>& 
     }
   }
   return ms;
-}
-
-std::vector<std::vector<ExperienceRecord>> by_log(const std::vector<ExperienceRecord>& all,
-                                                  int first_index, size_t logs) {
-  std::vector<std::vector<ExperienceRecord>> out(logs);
-  for (const ExperienceRecord& r : all)
-    out[static_cast<size_t>(r.log_index - first_index)].push_back(r);
-  return out;
 }
 
 double kurtosis(const std::vector<double>& v, double* max_abs) {
@@ -310,6 +262,35 @@ ExactVsSparse exact_vs_sparse(const StudyRowResult& ref, const std::vector<Exper
   return out;
 }
 
+// How much of the planted bogie signal a row's correction took, on the
+// held-out states where it is planted: RMS(correction - planted) /
+// RMS(planted), paired on the same blocks.
+PlantScore plant_score(const std::string& log, const std::string& row,
+                       const std::vector<ExperienceRecord>& recs,
+                       const std::vector<StatePrediction>& pred, const ScoreOptions& so) {
+  PlantScore ps;
+  ps.log = log;
+  ps.row = row;
+  std::vector<double> miss, planted;
+  std::vector<int64_t> t;
+  std::vector<int> li;
+  constexpr int a = 2;  // the left bogie
+  for (size_t i = 0; i < recs.size(); ++i) {
+    if (!pred[i].valid || recs[i].planted[a] == 0) continue;
+    const double g = recs[i].planted[a];
+    miss.push_back(pred[i].r2d[a] - pred[i].kin[a] - g);
+    planted.push_back(g);
+    t.push_back(recs[i].utime);
+    li.push_back(recs[i].log_index);
+  }
+  ps.n = static_cast<long long>(miss.size());
+  if (miss.empty()) return ps;
+  const auto blocks = time_blocks(t, li, so.block_seconds);
+  ps.planted_rms = bootstrap_rms(planted, blocks, so.boot).value * kDeg;
+  ps.left = bootstrap_rms_ratio(miss, planted, blocks, so.boot);
+  return ps;
+}
+
 InputAuc input_auc(const std::string& name, const std::vector<ExperienceRecord>& recs,
                    double threshold) {
   // The extended set: the paper's inputs, then the terrain descriptors
@@ -427,6 +408,9 @@ bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* r
         at = plus + 1;
       }
       ok = !v.empty();
+    } else if (k == "learner") {
+      ok = v == "gp" || v == "trees";
+      t.learner = v == "trees" ? Learner::kTrees : Learner::kGp;
     } else if (k == "label") {
       ok = v == "paper" || v == "truth";
       t.data.label = v == "truth" ? LabelSource::kTruth : LabelSource::kPaper;
@@ -476,13 +460,29 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
   for (const std::string& l : o.train_logs) res.train.push_back(log_info(l));
   for (const std::string& l : o.eval_logs) res.eval.push_back(log_info(l));
 
-  say("[study 1/5] the Kin-GP-VE kernel from the training logs");
-  res.kernel = learn_kernel(cfg, o.train_logs, o, o.seed, &res.kernel_report, progress);
-  say("[study 2/5] experience with Kin-GP-VE: training and held-out logs");
-  const auto train = collect_logs(cfg, res.kernel.params, o.train_logs, 0, o, "train", progress);
-  const int e0 = static_cast<int>(o.train_logs.size());
-  const auto eval_all = collect_logs(cfg, res.kernel.params, o.eval_logs, e0, o, "eval", progress);
-  const auto eval = by_log(eval_all, e0, o.eval_logs.size());
+  CollectOptions co;
+  co.stride = o.stride;
+  co.freeze_tracks = o.freeze_tracks;
+  co.progress = co.warn = progress;
+  say("[study 1-2/5] the Kin-GP-VE kernel from the training logs, then experience with it: "
+      "training and held-out logs");
+  TrainingData data = prepare_training(cfg, o.train_logs, o.eval_logs, co, o.seed);
+  if (o.plant.kind != PlantKind::kNone) {
+    res.planted = planted_function(data.train, o.plant);
+    plant(res.planted, &data.train, 0);
+    for (size_t i = 0; i < data.eval.size(); ++i)
+      plant(res.planted, &data.eval[i], static_cast<unsigned>(1 + i));
+    char b[240];
+    std::snprintf(b, sizeof b,
+                  "[plant] %s: added to the experienced angles of every training and held-out "
+                  "state (%lld training states planted)",
+                  plant_name(o.plant).c_str(), res.planted.planted_states);
+    say(b);
+  }
+  res.kernel = data.kernel;
+  res.kernel_report = data.kernel_report;
+  const std::vector<ExperienceRecord>& train = data.train;
+  const std::vector<std::vector<ExperienceRecord>>& eval = data.eval;
   for (size_t i = 0; i < o.train_logs.size(); ++i) {
     res.train[i].states = std::count_if(train.begin(), train.end(), [&](const auto& r) {
       return r.log_index == static_cast<int>(i);
@@ -515,6 +515,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     orc.train.data.inputs = R2dInputSet::kOracle;
     rows.push_back(orc);
   }
+  if (o.trees) {
+    StudyRow trees{"trees", "learner=trees", o.base};
+    trees.train.learner = Learner::kTrees;
+    rows.push_back(trees);
+  }
   for (const StudyRow& r : o.rows) {
     if (!train_truth &&
         (r.train.data.inputs == R2dInputSet::kOracle || r.train.data.label == LabelSource::kTruth))
@@ -538,7 +543,7 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     const std::string key = study_fit_key(spec);
     say("[row " + rr.row.name + "] " + (rr.row.spec.empty() ? "defaults" : rr.row.spec));
     const auto it = fitted.find(key);
-    if (it != fitted.end()) {
+    if (it != fitted.end() && spec.learner == Learner::kGp) {
       // Same GP, other calibration: re-calibrate the earlier fit.
       const StudyRowResult& base = res.rows[it->second];
       rr.model = base.model;
@@ -552,14 +557,16 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
       calibrate_model(&rr.model, ds, train, spec.calibration, train_names, &rr.calibration,
                       progress);
     } else {
-      TrainedModel t = train_r2d(train, res.kernel, spec, train_names, progress);
-      rr.model = t.model;
-      rr.fit = t.fit;
-      rr.calibration = t.calibration;
-      rr.states = t.ds.states;
-      rr.unique = t.ds.unique;
-      rr.deformed = t.ds.deformed;
-      rr.noise_floor = t.ds.noise_floor;
+      RowModel t = train_row(data, spec, progress);
+      rr.model = std::move(t.gp.model);
+      rr.fit = t.gp.fit;
+      rr.calibration = t.gp.calibration;
+      rr.states = t.gp.ds.states;
+      rr.unique = t.gp.ds.unique;
+      rr.deformed = t.gp.ds.deformed;
+      rr.noise_floor = t.gp.ds.noise_floor;
+      rr.trees = t.trees;
+      rr.tree_report = t.tree_report;
       fitted.emplace(key, k);
     }
     rr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
@@ -616,9 +623,12 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
         say(b);
         continue;
       }
-      R2dTte tte(rr.model);
-      preds.push_back(predict_states(eval[li], &tte, res.kernel.params));
+      preds.push_back(predict_row(rr.model, rr.trees.get(), eval[li], res.kernel.params));
     }
+    if (o.plant.kind == PlantKind::kBogie)
+      for (size_t k = 0; k < res.rows.size(); ++k)
+        res.plant_scores.push_back(
+            plant_score(o.eval_logs[li], res.rows[k].row.name, eval[li], preds[k], so));
     std::vector<uint8_t> valid;
     const auto methods = methods_for(eval[li], preds, names, &valid);
     res.scores.push_back(score_log(o.eval_logs[li], eval[li], valid, methods, so));
@@ -663,22 +673,17 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     sr.label = set.label;
     sr.train_logs = set.train;
     sr.eval_logs = set.eval;
-    KinGpVeLearnReport kr;
-    const KinGpVeFile kf = learn_kernel(cfg, set.train, o, o.seed, &kr, progress);
-    const auto st = collect_logs(cfg, kf.params, set.train, 0, o, "train", progress);
-    const int s0 = static_cast<int>(set.train.size());
-    const auto se = by_log(collect_logs(cfg, kf.params, set.eval, s0, o, "eval", progress), s0,
-                           set.eval.size());
+    const TrainingData sd = prepare_training(cfg, set.train, set.eval, co, o.seed);
     TrainSpec spec = o.base;
     spec.fit.threads = o.threads;
     spec.calibration.threads = o.threads;
-    TrainedModel t = train_r2d(st, kf, spec, set.train, progress);
-    R2dTte tte(t.model);
-    for (size_t li = 0; li < se.size(); ++li) {
-      std::vector<std::vector<StatePrediction>> preds{predict_states(se[li], &tte, kf.params)};
+    const RowModel t = train_row(sd, spec, progress);
+    for (size_t li = 0; li < sd.eval.size(); ++li) {
+      std::vector<std::vector<StatePrediction>> preds{
+          predict_row(t.gp.model, t.trees.get(), sd.eval[li], sd.kernel.params)};
       std::vector<uint8_t> valid;
-      const auto methods = methods_for(se[li], preds, {"paper"}, &valid);
-      sr.scores.push_back(score_log(set.eval[li], se[li], valid, methods, so));
+      const auto methods = methods_for(sd.eval[li], preds, {"paper"}, &valid);
+      sr.scores.push_back(score_log(set.eval[li], sd.eval[li], valid, methods, so));
     }
     res.sensitivity.push_back(sr);
   }

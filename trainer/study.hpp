@@ -15,6 +15,7 @@
 #include "core/config.hpp"
 #include "core/experience/experience_memory.hpp"
 #include "experience.hpp"
+#include "planted_signal.hpp"
 #include "train.hpp"
 
 namespace r2d {
@@ -30,7 +31,8 @@ struct StudyRow {
 // inputs (paper|oracle), scaling (robust|std), calibration (on|off),
 // fallback (on|off), label (paper|truth), linear (on|off: the linear mean),
 // objective (pitc|exact: the likelihood the hyperparameters maximise),
-// shrink (robust|pooled: the shares every fold supports, or the pooled fit).
+// shrink (robust|pooled: the shares every fold supports, or the pooled fit),
+// learner (gp|trees: the reference learner on the same rows and folds).
 // False with a message on error.
 // The fit-relevant part of a row: rows with the same key share one GP fit
 // (they differ only in calibration).
@@ -53,6 +55,10 @@ struct StudyOptions {
   std::string config_path, out_dir;
   std::string command_line;  // recorded verbatim
   bool quick = false, force = false, oracle = true;
+  bool trees = true;  // the reference learner's row
+  // A known signal (or pure noise) added to every training and held-out
+  // state's experienced angles (--plant): does the fit find it?
+  PlantSpec plant;
   TrainSpec base;              // the reference row
   std::vector<StudyRow> rows;  // ablations
   double block_seconds = 5;    // bootstrap block length

@@ -99,6 +99,107 @@ Criteria check(const StudyResult& r, const std::string& method) {
   return c;
 }
 
+// The reference learner against the reference row, per log x split (all
+// states, rigid, deformable) x angle: wherever the trees gain >= 10 %,
+// the share of that gain `paper` takes (>= 0.70 asked); wherever they
+// harm, whether `paper` stays <= 1.02.
+void reference_learner_section(const StudyResult& r, const std::vector<std::string>& st,
+                               std::ostringstream& md) {
+  const Target exp = Target::kExperienced;
+  bool any = false;
+  for (const StudyRowResult& rr : r.rows) any |= rr.row.name == "trees";
+  if (!any) return;
+  md << "- **Reference learner** (`trees`: gradient-boosted trees on the same rows, inputs and "
+        "folds; rounds chosen on the held-out folds, 0 = a constant): wherever `trees` gains >= "
+        "10 % on an angle and split, `paper` should take >= 70 % of that gain; wherever `trees` "
+        "harms (> 1.02), `paper` should stay <= 1.02.\n\n"
+     << "| log | split | angle | trees / Kin-GP-VE | paper / Kin-GP-VE | share of the trees' gain "
+        "taken | verdict |\n|---|---|---|---|---|---|---|\n";
+  int checked = 0, failed = 0;
+  for (size_t li = 0; li < r.scores.size(); ++li) {
+    const LogScore& s = r.scores[li];
+    for (int fam = 0; fam < 2; ++fam) {
+      for (int sp = 0; sp < (fam == 0 ? 1 : 2); ++sp) {
+        for (int a = 0; a < kNumAngles; ++a) {
+          const ScoreCell* t = find_cell(s, "trees", fam, sp, a, exp);
+          const ScoreCell* p = find_cell(s, "paper", fam, sp, a, exp);
+          if (!t || !p || t->blocks < kMinBlocks) continue;
+          const double tg = 1 - t->vs_kin.value, pg = 1 - p->vs_kin.value;
+          std::string share = "–", verdict = "–";
+          if (tg >= 0.10) {
+            share = f2(pg / tg, "%.2f");
+            verdict = pg / tg >= 0.70 ? "met" : "**not met**";
+          } else if (t->vs_kin.value > 1.02) {
+            verdict = p->vs_kin.value <= 1.02 ? "met (trees harm)" : "**not met** (trees harm)";
+          }
+          if (verdict != "–") {
+            ++checked;
+            failed += verdict.find("not met") != std::string::npos;
+          }
+          md << "| " << st[li] << " | " << (fam == 0 ? std::string("all") : split_name(fam, sp))
+             << " | " << kShort[a] << " | " << ci(t->vs_kin, "%.3f") << " | "
+             << ci(p->vs_kin, "%.3f") << " | " << share << " | " << verdict << " |\n";
+        }
+      }
+    }
+  }
+  md << "\n  " << checked << " cells where the trees gain >= 10 % or harm; "
+     << (checked == 0  ? std::string("nothing to check")
+         : failed == 0 ? std::string("**met** in all")
+                       : "not met in " + std::to_string(failed))
+     << ".\n";
+}
+
+// A planted signal: how much of it each row recovered (bogie), and that
+// nothing else moved (every unplanted angle, or every angle under noise).
+void planted_section(const StudyResult& r, const std::vector<std::string>& st,
+                     std::ostringstream& md) {
+  const PlantSpec& ps = r.planted.spec;
+  if (ps.kind == PlantKind::kNone) return;
+  const Target exp = Target::kExperienced;
+  md << "\n## Planted signal (`--plant " << plant_name(ps) << "`)\n\n";
+  if (ps.kind == PlantKind::kBogie) {
+    md << "Added to the left bogie of every training and held-out state: g = "
+       << f2(r.planted.gain * 180 / M_PI, "%.3g") << " deg x clamp((pitch - "
+       << f2(r.planted.pitch_median * 180 / M_PI, "%.3g") << " deg) / "
+       << f2(r.planted.pitch_mad * 180 / M_PI, "%.3g") << " deg, 0, 1) x tanh(pitch_curv / "
+       << f2(r.planted.curv_scale, "%.3g") << ") (Kin-GP-VE's pitch and its curvature; RMS "
+       << f2(ps.rms * 180 / M_PI) << " deg over the " << r.planted.planted_states
+       << " training states where it is not zero); nothing on roll, pitch or the right bogie. "
+          "Recovered = 1 - RMS(correction - g) / RMS(g) on the held-out states where g != 0 "
+          "(paired interval; >= 80 % asked).\n\n"
+       << "| log | row | states planted | planted RMS [deg] | recovered |\n|---|---|---|---|---|\n";
+    for (const PlantScore& p : r.plant_scores) {
+      const Interval rec{1 - p.left.value, 1 - p.left.hi, 1 - p.left.lo};
+      md << "| " << stem_of(p.log) << " | " << p.row << " | " << p.n << " | " << f2(p.planted_rms)
+         << " | " << (p.n ? ci(rec, "%.2f") : "–") << " |\n";
+    }
+  } else {
+    md << "Independent Gaussian noise of sigma " << f2(ps.rms * 180 / M_PI)
+       << " deg added to every angle of every training and held-out state: nothing learnable, "
+          "so every row should stay at Kin-GP-VE (ratio <= 1.01 asked).\n";
+  }
+  const double limit = ps.kind == PlantKind::kBogie ? 1.02 : 1.01;
+  md << "\nUnplanted angles, all held-out states: RMSE / RMSE(Kin-GP-VE) (<= " << f2(limit)
+     << " asked)\n\n| log | row | roll | pitch | bogie L | bogie R |\n|---|---|---|---|---|---|\n";
+  for (size_t li = 0; li < r.scores.size(); ++li) {
+    for (const StudyRowResult& rr : r.rows) {
+      if (rr.experience_horizon >= 0) continue;
+      md << "| " << st[li] << " | " << rr.row.name;
+      for (int a = 0; a < kNumAngles; ++a) {
+        const ScoreCell* x = find_cell(r.scores[li], rr.row.name, 0, 0, a, exp);
+        const bool planted = ps.kind == PlantKind::kBogie && a == 2;
+        md << " | "
+           << (!x ? std::string("–")
+               : planted
+                   ? "(planted) " + f2(x->vs_kin.value, "%.3f")
+                   : f2(x->vs_kin.value, "%.3f") + (x->vs_kin.value <= limit ? "" : " **>**"));
+      }
+      md << " |\n";
+    }
+  }
+}
+
 void csv_cells(const StudyResult& r, std::string* o) {
   *o +=
       "log,method,family,split,angle,target,n,blocks,rmse_deg,rmse_lo,rmse_hi,p95_deg,"
@@ -355,15 +456,27 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
         "held-out states. `paper` is the reference (the paper's inputs; this build's fitting, "
         "calibration on held-out folds and fallback); `oracle` also sees the simulator's truth "
         "under the wheels (sinkage of each wheel, share on loose sand and on unstable rock) and "
-        "cannot run onboard.\n\n"
+        "cannot run onboard; `trees` is the reference learner (gradient-boosted trees, XGBoost, "
+        "on the same rows, scaled inputs, weights and folds as `paper`; Kin-GP-VE's sigma; "
+        "trainer only).\n\n"
      << "| row | spec | inputs | states (deformed, paper's label) | hyperparameters at a bound | "
         "share kept, linear part: roll / pitch / L / R | GP part | fit [s] |\n"
         "|---|---|---|---|---|---|---|---|\n";
   for (const StudyRowResult& rr : r.rows) {
     md << "| " << rr.row.name << " | "
        << (rr.row.spec.empty() ? "defaults" : "`" + rr.row.spec + "`") << " | "
-       << r2d_input_set_name(rr.model.inputs) << " | " << rr.states << " (" << rr.deformed << ") | "
-       << rr.fit.pinned.size() << " of " << rr.fit.hyperparameters << " | ";
+       << r2d_input_set_name(rr.model.inputs) << " | " << rr.states << " (" << rr.deformed
+       << ") | ";
+    if (rr.trees) {
+      // No hyperparameters or shares: the rounds each output's folds chose.
+      const TreeFitReport& t = rr.tree_report;
+      md << "trees | rounds chosen " << t.rounds[0] << " / " << t.rounds[1] << " / " << t.rounds[2]
+         << " / " << t.rounds[3] << ", label " << t.rounds[4] << " | held-out loss / constant's "
+         << f2(t.cv_ratio[0]) << " / " << f2(t.cv_ratio[1]) << " / " << f2(t.cv_ratio[2]) << " / "
+         << f2(t.cv_ratio[3]) << " | " << f2(rr.seconds, "%.0f") << " |\n";
+      continue;
+    }
+    md << rr.fit.pinned.size() << " of " << rr.fit.hyperparameters << " | ";
     for (int a = 0; a < kNumAngles; ++a)
       md << (a ? " / " : "")
          << (rr.model.linear.empty() ? std::string("–")
@@ -401,7 +514,7 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
   for (const std::string& s : c.deform) md << "  - " << s << "\n";
   md << "- **Gain** on deformable ground (RMSE reduction against Kin-GP-VE, 100 (1 - ratio), "
         "with its interval), next to the oracle:\n\n"
-     << "| log | angle | paper | oracle |\n|---|---|---|---|\n";
+     << "| log | angle | paper | oracle | trees |\n|---|---|---|---|---|\n";
   for (size_t li = 0; li < r.scores.size(); ++li) {
     for (int a = 1; a < kNumAngles; ++a) {
       auto red = [&](const std::string& m) {
@@ -412,9 +525,12 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
                f2(100 * (1 - x->vs_kin.lo), "%+.0f") + "]";
       };
       md << "| " << st[li] << " | " << kShort[a] << " | " << red("paper") << " | " << red("oracle")
-         << " |\n";
+         << " | " << red("trees") << " |\n";
     }
   }
+
+  reference_learner_section(r, st, md);
+  planted_section(r, st, md);
 
   // Per held-out log.
   std::vector<std::string> files;
@@ -559,7 +675,7 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
      << " unless a row says otherwise); noise in normalised output variance (floors: the "
         "localisation's attitude variance for roll and pitch, 2 % for the rest).\n\n";
   for (const StudyRowResult& rr : r.rows) {
-    if (rr.shared_fit) continue;
+    if (rr.shared_fit || rr.trees) continue;
     md << "- `" << rr.row.name << "`: " << rr.fit.pinned.size() << " of " << rr.fit.hyperparameters
        << "; lml/point " << f2(rr.fit.lml_per_point, "%.4f") << " on " << rr.fit.optimised_on
        << " states";

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 #include "kernel_learning.hpp"
 #include "study.hpp"
 #include "study_score.hpp"
+#include "tree_learner.hpp"
 
 namespace r2d {
 
@@ -34,6 +36,18 @@ struct StudyRowResult {
   // from states driven this many metres before each state.
   double experience_horizon = -1;
   size_t experience_base = 0;
+  // The reference learner's row (learner=trees): its trees, and how many
+  // rounds each output's held-out folds chose.
+  std::shared_ptr<TreeModel> trees;
+  TreeFitReport tree_report;
+};
+
+// A planted bogie signal on one held-out log: how much of it a row missed.
+struct PlantScore {
+  std::string log, row;
+  long long n = 0;         // held-out states where it is planted
+  double planted_rms = 0;  // degrees
+  Interval left;           // RMS(correction - planted) / RMS(planted); 0: all of it recovered
 };
 
 // Per input (the paper's), how well it alone ranks the simulator's
@@ -96,6 +110,8 @@ struct StudyResult {
   std::vector<KinVsDem> kin_vs_dem;
   ExactVsSparse exact;
   std::vector<SensitivityResult> sensitivity;
+  PlantedFunction planted;               // kind kNone: no --plant
+  std::vector<PlantScore> plant_scores;  // per held-out log x row (bogie plant)
   double seconds = 0;
 };
 

@@ -13,11 +13,18 @@
 #include "dataset.hpp"
 #include "experience_learning.hpp"
 #include "fit.hpp"
+#include "tree_learner.hpp"
 
 namespace r2d {
 
+// What learns the correction: the R2D-TTE GP (the product) or the study's
+// reference trees (trainer only).
+enum class Learner { kGp, kTrees };
+
 struct TrainSpec {
+  Learner learner = Learner::kGp;
   R2dFitOptions fit;
+  TreeOptions trees;
   DatasetOptions data;
   CalibrationOptions calibration;
   // The rover's experience layer (the configuration's), for the shares of

@@ -16,6 +16,7 @@
 #include "experience.hpp"
 #include "fit.hpp"
 #include "kernel_learning.hpp"
+#include "pipeline.hpp"
 #include "r2d_eval.hpp"
 #include "report.hpp"
 #include "rigid_eval.hpp"
@@ -55,14 +56,19 @@ const char* kUsage =
     "              --train LOG... --eval LOG... --config C --out DIR [--quick] [--force]\n"
     "              [--row NAME:key=value,...]... [--sensitivity LABEL:TRAIN,..:EVAL,..]...\n"
     "              [--block-seconds S] [--replicates B] [--exact-subset N] [--no-oracle]\n"
+    "              [--no-trees] [--plant bogie[:RMS_DEG]|noise[:SIGMA_DEG]]\n"
     "              [fit options: the reference row]\n"
     "              row keys: latent inducing opt-points opt-spacing min-length restarts\n"
     "              max-evals folds inputs=paper|extended|oracle scaling=robust|std\n"
     "              calibration=on|off fallback=on|off label=paper|truth\n"
     "              linear=on|off objective=pitc|exact shrink=robust|pooled\n"
     "              drop=NAME+NAME (inputs held constant: an ablation)\n"
+    "              learner=gp|trees (trees: the reference learner, trainer only)\n"
     "              rows always run: paper, extended, extended+experience@H for each\n"
-    "              horizon H, oracle (unless --no-oracle)\n"
+    "              horizon H, oracle (unless --no-oracle), trees (unless --no-trees)\n"
+    "              --plant: a known left-bogie signal of pitch and its curvature\n"
+    "              (default RMS 2 deg where planted), or pure noise (default 1 deg),\n"
+    "              added to every training and held-out state: does the fit find it?\n"
     "  sweep       fit on --log for each N in --latent LIST and evaluate on --eval-log\n"
     "              --log LOG --eval-log LOG --config C --latent 1,2,3 [fit options]\n"
     "  report      eval tables, PNG figures and a Markdown summary for held-out logs;\n"
@@ -91,7 +97,8 @@ const char* kUsage =
 struct Args {
   std::string command, config, out, kernel, model, eval_log;
   std::vector<std::string> logs, onboard_logs, train_logs, eval_logs, rows, sensitivity;
-  bool quick = false, oracle = true;
+  bool quick = false, oracle = true, trees = true;
+  std::string plant;
   double block_seconds = 5;
   int replicates = 1000, exact_subset = 3000;
   std::string command_line;
@@ -139,6 +146,10 @@ Args parse(int argc, char** argv) {
       a.quick = true;
     } else if (o == "--no-oracle") {
       a.oracle = false;
+    } else if (o == "--no-trees") {
+      a.trees = false;
+    } else if (o == "--plant") {
+      a.plant = value();
     } else if (o == "--block-seconds") {
       a.block_seconds = std::atof(value().c_str());
       if (!(a.block_seconds >= 0.02 && a.block_seconds <= 3600))
@@ -245,46 +256,20 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
+r2d::CollectOptions collect_options(const Args& a) {
+  r2d::CollectOptions o;
+  o.stride = a.stride;
+  o.freeze_tracks = a.freeze;
+  if (!a.quiet)
+    o.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  o.warn = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  return o;
+}
+
 std::vector<r2d::ExperienceRecord> collect(const r2d::Config& cfg,
                                            const std::optional<r2d::KinGpVeParams>& gp,
                                            const Args& a, const char* stage) {
-  std::vector<r2d::ExperienceRecord> all;
-  r2d::ExperienceOptions opt;
-  opt.stride = a.stride;
-  opt.freeze_tracks = a.freeze;
-  for (size_t i = 0; i < a.logs.size(); ++i) {
-    r2d::ExperienceStats st;
-    auto recs = r2d::collect_experience(cfg, gp, a.logs[i], static_cast<int>(i), opt, &st,
-                                        [&](const std::string& line) {
-                                          if (!a.quiet)
-                                            std::fprintf(stderr, "[%s] %s\n", stage, line.c_str());
-                                        });
-    if (!a.quiet) {
-      std::fprintf(stderr,
-                   "[%s] %s: %lld poses, %lld states, %lld without encoders, %lld frames fused, "
-                   "%.1f s\n",
-                   stage, a.logs[i].c_str(), st.poses, st.states, st.no_encoders, st.frames_fused,
-                   st.wall_s);
-    }
-    if (!st.log_problem.empty())
-      std::fprintf(stderr, "[%s] warning: %s: only the part before this was used: %s\n", stage,
-                   a.logs[i].c_str(), st.log_problem.c_str());
-    all.insert(all.end(), recs.begin(), recs.end());
-  }
-  return all;
-}
-
-r2d::KinGpVeFile kernel_file(const r2d::Config& cfg, const r2d::KinGpVeParams& p,
-                             const r2d::KinGpVeLearnReport& rep,
-                             const std::vector<std::string>& logs) {
-  r2d::KinGpVeFile f;
-  f.params = p;
-  f.config_hash = r2d::model_relevant_hash(cfg);
-  f.logs = logs;
-  f.states = rep.states;
-  f.pairs = rep.pairs;
-  f.residuals = rep.residuals;
-  return f;
+  return r2d::collect_logs(cfg, gp, a.logs, 0, collect_options(a), stage);
 }
 
 int cmd_kernel(const Args& a) {
@@ -292,12 +277,11 @@ int cmd_kernel(const Args& a) {
   r2d::refuse_to_replace(a.out, a.force);
   const r2d::Config cfg = r2d::load_config(a.config);
   const auto t0 = std::chrono::steady_clock::now();
-  const auto recs = collect(cfg, std::nullopt, a, "experience");
-  r2d::KinGpVeLearnOptions lo;
-  lo.fit.seed = a.seed;
   r2d::KinGpVeLearnReport rep;
-  const r2d::KinGpVeParams p = r2d::learn_kin_gp_ve(recs, lo, &rep);
-  r2d::write_kin_gp_ve(a.out, kernel_file(cfg, p, rep, a.logs), cfg, a.force);
+  const r2d::KinGpVeFile kf = r2d::learn_kernel(cfg, a.logs, collect_options(a), a.seed, &rep);
+  const r2d::KinGpVeParams& p = kf.params;
+  const r2d::KinGpVeLearnOptions lo;  // learn_kernel's restarts
+  r2d::write_kin_gp_ve(a.out, kf, cfg, a.force);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("Kin-GP-VE kernel from %lld states, %lld pairs, %lld DEM-Kin residuals (%.1f s)\n",
               rep.states, rep.pairs, rep.residuals, secs);
@@ -329,28 +313,15 @@ struct Trained {
   double kernel_seconds = 0, experience_seconds = 0;
 };
 
-// Kin-GP-VE kernel, then experience with it, then the multi-output GP and
-// its calibration.
+// The training pipeline on --log: the Kin-GP-VE kernel, experience with it,
+// then the multi-output GP and its calibration.
 Trained train(const r2d::Config& cfg, const Args& a, const r2d::R2dFitOptions& fo) {
-  Trained t;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto secs = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
   auto say = [&](const std::string& s) {
     if (!a.quiet) std::fprintf(stderr, "%s\n", s.c_str());
   };
-  say("[stage 1/4] experience and DEM-Kin, for the Kin-GP-VE kernel");
-  const auto first = collect(cfg, std::nullopt, a, "experience");
-  r2d::KinGpVeLearnOptions lo;
-  lo.fit.seed = a.seed;
-  r2d::KinGpVeLearnReport krep;
-  const r2d::KinGpVeParams kp = r2d::learn_kin_gp_ve(first, lo, &krep);
-  const r2d::KinGpVeFile kf = kernel_file(cfg, kp, krep, a.logs);
-  t.kernel_seconds = secs();
-  say("[stage 2/4] experience with Kin-GP-VE and curvature features");
-  const auto recs = collect(cfg, kp, a, "features");
-  t.experience_seconds = secs() - t.kernel_seconds;
+  say("[stage 1/4] experience and DEM-Kin, for the Kin-GP-VE kernel; [stage 2/4] experience with "
+      "Kin-GP-VE and curvature features");
+  const r2d::TrainingData d = r2d::prepare_training(cfg, a.logs, {}, collect_options(a), a.seed);
   say("[stage 3/4] dataset; [stage 4/4] multi-output GP (PITC, NLopt) and its calibration");
   r2d::TrainSpec spec;
   spec.fit = fo;
@@ -362,8 +333,10 @@ Trained train(const r2d::Config& cfg, const Args& a, const r2d::R2dFitOptions& f
   spec.calibration.threads = fo.threads;
   spec.experience = r2d::experience_spec(cfg);
   spec.layer_side = cfg.map.size_cells * cfg.map.resolution;
-  t.t =
-      r2d::train_r2d(recs, kf, spec, a.logs, a.quiet ? r2d::FitProgress{} : r2d::FitProgress(say));
+  Trained t;
+  t.t = r2d::train_row(d, spec, a.quiet ? r2d::Progress{} : r2d::Progress(say)).gp;
+  t.kernel_seconds = d.kernel_seconds;
+  t.experience_seconds = d.features_seconds;
   return t;
 }
 
@@ -470,6 +443,12 @@ int cmd_study(const Args& a) {
   so.quick = a.quick;
   so.force = a.force;
   so.oracle = a.oracle;
+  so.trees = a.trees;
+  if (!a.plant.empty()) {
+    std::string err;
+    if (!r2d::parse_plant(a.plant, &so.plant, &err)) usage_error(err);
+    so.plant.seed = a.seed;
+  }
   so.block_seconds = a.block_seconds;
   so.replicates = a.replicates;
   so.seed = a.seed;

@@ -1,0 +1,225 @@
+// Planted signals: a known function of the R2D-TTE inputs added to the
+// experienced angles of synthetic training and held-out traverses, and the
+// learners (the R2D-TTE GP as `r2d-train fit` trains it, and the study's
+// reference trees) required to recover it where it is planted and to leave
+// every other angle at Kin-GP-VE; pure noise must leave them at Kin-GP-VE.
+// The traverses are synthetic so the truth is known exactly: Kin-GP-VE's
+// angles and curvatures follow smooth random processes in time (as along a
+// drive), the experienced angles are Kin-GP-VE's plus noise plus whatever
+// is planted.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "core/model/r2d_model.hpp"
+#include "pipeline.hpp"
+#include "planted_signal.hpp"
+#include "study.hpp"
+
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+// One synthetic traverse of `seconds` at `hz`: every input an AR(1)
+// process with a correlation time of a few seconds.
+std::vector<r2d::ExperienceRecord> traverse(int log_index, double seconds, double hz,
+                                            unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  const int n = static_cast<int>(seconds * hz);
+  const double dt = 1 / hz, tau = 3.0, a = std::exp(-dt / tau), b = std::sqrt(1 - a * a);
+  const double sd_angle[4] = {3 * kDeg, 4 * kDeg, 6 * kDeg, 6 * kDeg};
+  const double sd_curv = 0.02;
+  std::array<double, 8> z{};
+  for (double& v : z) v = g(rng);
+  std::vector<r2d::ExperienceRecord> out;
+  for (int i = 0; i < n; ++i) {
+    for (double& v : z) v = a * v + b * g(rng);
+    r2d::ExperienceRecord r;
+    r.log_index = log_index;
+    r.utime = 1'000'000'000LL + static_cast<int64_t>(i * dt * 1e6);
+    r.x = 0.1 * i * dt;  // 0.1 m/s along x
+    r.y = 0;
+    r.yaw = 0;
+    r.attitude_var = (0.3 * kDeg) * (0.3 * kDeg);
+    r.rigid.dem.valid = true;
+    r.rigid.gp.samples = 9;
+    r.rigid.curv_valid = true;
+    for (int k = 0; k < 4; ++k) {
+      r.rigid.gp.mean[k] = sd_angle[k] * z[2 * k];
+      r.rigid.gp.var[k] = (0.5 * kDeg) * (0.5 * kDeg);
+      r.rigid.curv[k] = sd_curv * z[2 * k + 1];
+      r.experienced[k] = r.rigid.gp.mean[k] + 0.3 * kDeg * g(rng);
+    }
+    r.rigid.dem.roll = r.rigid.gp.mean[0];
+    r.rigid.dem.pitch = r.rigid.gp.mean[1];
+    r.rigid.dem.bogie_left = r.rigid.gp.mean[2];
+    r.rigid.dem.bogie_right = r.rigid.gp.mean[3];
+    out.push_back(r);
+  }
+  return out;
+}
+
+r2d::TrainingData synthetic_data(unsigned seed) {
+  r2d::TrainingData d;
+  d.train_logs = {"synthetic-a", "synthetic-b", "synthetic-c"};
+  for (int l = 0; l < 3; ++l) {
+    auto t = traverse(l, 240, 5, seed + 10 * l);
+    d.train.insert(d.train.end(), t.begin(), t.end());
+  }
+  d.eval_logs = {"synthetic-held-out"};
+  d.eval.push_back(traverse(3, 240, 5, seed + 100));
+  for (int k = 0; k < 4; ++k) d.kernel.params.kernel[k].noise_var = (0.3 * kDeg) * (0.3 * kDeg);
+  return d;
+}
+
+r2d::TrainSpec small_spec(r2d::Learner learner) {
+  r2d::TrainSpec s;
+  s.learner = learner;
+  s.fit.inducing = 32;
+  s.fit.opt_points = 500;
+  s.fit.restarts = 1;
+  s.fit.max_evals = 60;
+  s.fit.threads = 2;
+  s.calibration.threads = 2;
+  return s;
+}
+
+struct Outcome {
+  std::array<double, 4> ratio{};  // RMSE(row) / RMSE(Kin-GP-VE), every held-out state
+  double recovered = NAN;         // of the planted left-bogie signal, where planted
+};
+
+Outcome score(const r2d::TrainingData& d, const r2d::RowModel& m) {
+  const auto& recs = d.eval[0];
+  const auto pred = r2d::predict_row(m.gp.model, m.trees.get(), recs, d.kernel.params);
+  std::array<double, 4> e_row{}, e_kin{};
+  double miss = 0, planted = 0;
+  long long n = 0, np = 0;
+  for (size_t i = 0; i < recs.size(); ++i) {
+    if (!pred[i].valid) continue;
+    ++n;
+    for (int a = 0; a < 4; ++a) {
+      const double er = recs[i].experienced[a] - pred[i].r2d[a];
+      const double ek = recs[i].experienced[a] - pred[i].kin[a];
+      e_row[a] += er * er;
+      e_kin[a] += ek * ek;
+    }
+    const double g = recs[i].planted[2];
+    if (g != 0) {
+      const double c = pred[i].r2d[2] - pred[i].kin[2];
+      miss += (c - g) * (c - g);
+      planted += g * g;
+      ++np;
+    }
+  }
+  EXPECT_GT(n, 1000);
+  Outcome o;
+  for (int a = 0; a < 4; ++a) o.ratio[a] = std::sqrt(e_row[a] / e_kin[a]);
+  if (np > 0) o.recovered = 1 - std::sqrt(miss / planted);
+  return o;
+}
+
+void plant_all(r2d::TrainingData* d, const r2d::PlantSpec& s) {
+  const r2d::PlantedFunction f = r2d::planted_function(d->train, s);
+  r2d::plant(f, &d->train, 0);
+  r2d::plant(f, &d->eval[0], 1);
+}
+
+}  // namespace
+
+// The planted function itself: zero on the lower half of the training
+// pitches, its RMS where planted the one asked for, only the left bogie.
+TEST(PlantedSignal, TheFunctionHasTheAskedRmsAndTouchesOnlyTheLeftBogie) {
+  r2d::TrainingData d = synthetic_data(1);
+  const auto before = d.train;
+  r2d::PlantSpec s;
+  s.kind = r2d::PlantKind::kBogie;
+  s.rms = 2 * kDeg;
+  const r2d::PlantedFunction f = r2d::planted_function(d.train, s);
+  r2d::plant(f, &d.train, 0);
+  double ss = 0;
+  long long n = 0, zero = 0;
+  for (size_t i = 0; i < d.train.size(); ++i) {
+    for (int a : {0, 1, 3}) EXPECT_EQ(d.train[i].experienced[a], before[i].experienced[a]);
+    const double g = d.train[i].planted[2];
+    EXPECT_NEAR(d.train[i].experienced[2] - before[i].experienced[2], g, 1e-15);
+    if (g == 0) {
+      ++zero;
+      continue;
+    }
+    ss += g * g;
+    ++n;
+  }
+  EXPECT_NEAR(std::sqrt(ss / static_cast<double>(n)), 2 * kDeg, 1e-9);
+  EXPECT_EQ(n, f.planted_states);
+  // The median splits the states: about half are left alone.
+  EXPECT_NEAR(static_cast<double>(zero) / static_cast<double>(d.train.size()), 0.5, 0.02);
+  std::string err;
+  r2d::PlantSpec p;
+  EXPECT_TRUE(r2d::parse_plant("noise:0.5", &p, &err));
+  EXPECT_EQ(p.kind, r2d::PlantKind::kNoise);
+  EXPECT_NEAR(p.rms, 0.5 * kDeg, 1e-15);
+  EXPECT_FALSE(r2d::parse_plant("bogie:0", &p, &err));
+  EXPECT_FALSE(r2d::parse_plant("roll", &p, &err));
+}
+
+// A bogie signal of known RMS, planted: each learner must take >= 80 % of it
+// on held-out states and leave roll, pitch and the right bogie alone.
+class PlantedBogie : public ::testing::TestWithParam<r2d::Learner> {};
+
+TEST_P(PlantedBogie, IsRecoveredWhereItIsPlantedAndNothingElseMoves) {
+  r2d::TrainingData d = synthetic_data(2);
+  r2d::PlantSpec s;
+  s.kind = r2d::PlantKind::kBogie;
+  s.rms = 2 * kDeg;
+  plant_all(&d, s);
+  const r2d::RowModel m = r2d::train_row(d, small_spec(GetParam()), {});
+  const Outcome o = score(d, m);
+  std::printf("recovered %.3f; ratios roll %.3f pitch %.3f bogie L %.3f bogie R %.3f\n",
+              o.recovered, o.ratio[0], o.ratio[1], o.ratio[2], o.ratio[3]);
+  EXPECT_GE(o.recovered, 0.80);
+  for (int a : {0, 1, 3}) EXPECT_LE(o.ratio[a], 1.02) << "angle " << a;
+  EXPECT_LT(o.ratio[2], 0.9);
+}
+
+// Pure noise, planted: nothing to learn; each learner must stay at Kin-GP-VE.
+class PlantedNothing : public ::testing::TestWithParam<r2d::Learner> {};
+
+TEST_P(PlantedNothing, LeavesTheLearnerAtKinGpVe) {
+  r2d::TrainingData d = synthetic_data(3);
+  r2d::PlantSpec s;
+  s.kind = r2d::PlantKind::kNoise;
+  s.rms = 1 * kDeg;
+  plant_all(&d, s);
+  const r2d::RowModel m = r2d::train_row(d, small_spec(GetParam()), {});
+  const Outcome o = score(d, m);
+  std::printf("ratios roll %.3f pitch %.3f bogie L %.3f bogie R %.3f\n", o.ratio[0], o.ratio[1],
+              o.ratio[2], o.ratio[3]);
+  for (int a = 0; a < 4; ++a) EXPECT_LE(o.ratio[a], 1.01) << "angle " << a;
+}
+
+INSTANTIATE_TEST_SUITE_P(Learners, PlantedBogie,
+                         ::testing::Values(r2d::Learner::kGp, r2d::Learner::kTrees),
+                         [](const auto& i) {
+                           return std::string(i.param == r2d::Learner::kGp ? "Gp" : "Trees");
+                         });
+INSTANTIATE_TEST_SUITE_P(Learners, PlantedNothing,
+                         ::testing::Values(r2d::Learner::kGp, r2d::Learner::kTrees),
+                         [](const auto& i) {
+                           return std::string(i.param == r2d::Learner::kGp ? "Gp" : "Trees");
+                         });
+
+// The study's row key: `learner=trees` parses, and a trees row never shares
+// the GP row's fit.
+TEST(Study, TreesRowParsesAndHasItsOwnFitKey) {
+  r2d::TrainSpec base;
+  r2d::StudyRow row;
+  std::string err;
+  ASSERT_TRUE(r2d::parse_study_row("t:learner=trees", base, &row, &err)) << err;
+  EXPECT_EQ(row.train.learner, r2d::Learner::kTrees);
+  EXPECT_NE(r2d::study_fit_key(row.train), r2d::study_fit_key(base));
+  EXPECT_FALSE(r2d::parse_study_row("t:learner=forest", base, &row, &err));
+}
