@@ -335,6 +335,18 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
     if (progress) progress("[fit] " + s);
   };
   const int n = p0.size();
+  const bool too_few =
+      static_cast<long long>(n_opt) < static_cast<long long>(kStatesPerHyperparameter) * n;
+  if (too_few && progress) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "[fit] warning: %d hyperparameters optimised on %d states (%.1f per "
+                  "hyperparameter; %d asked): too few decorrelated states for this model - "
+                  "expect hyperparameters at their bounds; give more or longer logs, or fewer "
+                  "latent functions or inputs",
+                  n, n_opt, static_cast<double>(n_opt) / n, kStatesPerHyperparameter);
+    progress(b);
+  }
   std::vector<double> lb(n), ub(n);
   for (int i = 0; i < n; ++i) {
     if (i < p0.off_len()) {
@@ -425,6 +437,8 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
     report->lml_per_point = -best_f;
     report->evaluations = ob.evals;
     report->optimised_on = n_opt;
+    report->rows = N;
+    report->too_few = too_few;
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   return post;

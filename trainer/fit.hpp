@@ -59,7 +59,16 @@ struct R2dFitReport {
   double seconds = 0;
   std::vector<PinnedHyperparameter> pinned;  // at the optimum
   int hyperparameters = 0;
+  long long rows = 0;  // inputs the posterior rests on (after merging repeats)
+  // The optimisation subset has fewer than kStatesPerHyperparameter states
+  // per hyperparameter: the marginal likelihood cannot pin them all, and
+  // the ones it leaves at a bound are the symptom (warned on progress).
+  bool too_few = false;
 };
+
+// The rule the warning above applies: a subset this many times the number
+// of hyperparameters.
+constexpr int kStatesPerHyperparameter = 10;
 
 using FitProgress = std::function<void(const std::string&)>;
 

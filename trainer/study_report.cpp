@@ -678,7 +678,9 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
     if (rr.shared_fit || rr.trees) continue;
     md << "- `" << rr.row.name << "`: " << rr.fit.pinned.size() << " of " << rr.fit.hyperparameters
        << "; lml/point " << f2(rr.fit.lml_per_point, "%.4f") << " on " << rr.fit.optimised_on
-       << " states";
+       << " of " << rr.fit.rows << " states ("
+       << f2(static_cast<double>(rr.fit.optimised_on) / std::max(1, rr.fit.hyperparameters), "%.1f")
+       << " per hyperparameter" << (rr.fit.too_few ? ": **too few**" : "") << ")";
     if (!rr.fit.pinned.empty()) {
       md << ":";
       for (size_t k = 0; k < rr.fit.pinned.size(); ++k)

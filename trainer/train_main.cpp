@@ -1,4 +1,5 @@
 // r2d-train: the ground station's offline trainer.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -355,9 +356,12 @@ int cmd_fit(const Args& a) {
       t.model.id.c_str(), r2d::r2d_input_set_name(t.model.inputs), t.ds.states, t.ds.unique,
       t.ds.deformed, a.fit.latent, static_cast<int>(t.model.posterior.Z.rows()));
   std::printf(
-      "fit: lml/point %.4f on %lld inputs, %d evaluations, %.1f s (kernel %.1f s, features %.1f "
-      "s); %zu of %d hyperparameters at a bound; total %.1f s\n",
-      t.fit.lml_per_point, t.fit.optimised_on, t.fit.evaluations, t.fit.seconds, tr.kernel_seconds,
+      "fit: lml/point %.4f on %lld of %lld inputs (%.1f per hyperparameter%s), %d evaluations, "
+      "%.1f s (kernel %.1f s, features %.1f s); %zu of %d hyperparameters at a bound; total %.1f "
+      "s\n",
+      t.fit.lml_per_point, t.fit.optimised_on, t.fit.rows,
+      static_cast<double>(t.fit.optimised_on) / std::max(1, t.fit.hyperparameters),
+      t.fit.too_few ? ": too few" : "", t.fit.evaluations, t.fit.seconds, tr.kernel_seconds,
       tr.experience_seconds, t.fit.pinned.size(), t.fit.hyperparameters, secs);
   for (const auto& ph : t.fit.pinned)
     std::printf("  at its %s bound: %s = %.4g\n", ph.at_upper ? "upper" : "lower", ph.name.c_str(),
