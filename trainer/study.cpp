@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <sstream>
@@ -447,69 +448,60 @@ bool parse_sensitivity(const std::string& text, SensitivitySet* s, std::string* 
   return true;
 }
 
-void run_study(const Config& cfg, const StudyOptions& o, const Progress& progress) {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto say = [&](const std::string& s) {
-    if (progress) progress(s);
-  };
-  refuse_to_replace(o.out_dir, o.force);
-  if (o.train_logs.empty() || o.eval_logs.empty())
-    throw std::runtime_error("study: needs --train and --eval logs");
-  StudyResult res;
-  res.config_hash = hex64(model_relevant_hash(cfg));
-  for (const std::string& l : o.train_logs) res.train.push_back(log_info(l));
-  for (const std::string& l : o.eval_logs) res.eval.push_back(log_info(l));
+namespace {
 
-  CollectOptions co;
-  co.stride = o.stride;
-  co.freeze_tracks = o.freeze_tracks;
-  co.progress = co.warn = progress;
-  say("[study 1-2/5] the Kin-GP-VE kernel from the training logs, then experience with it: "
-      "training and held-out logs");
-  TrainingData data = prepare_training(cfg, o.train_logs, o.eval_logs, co, o.seed);
-  if (o.plant.kind != PlantKind::kNone) {
-    res.planted = planted_function(data.train, o.plant);
-    plant(res.planted, &data.train, 0);
-    for (size_t i = 0; i < data.eval.size(); ++i)
-      plant(res.planted, &data.eval[i], static_cast<unsigned>(1 + i));
-    char b[240];
-    std::snprintf(b, sizeof b,
-                  "[plant] %s: added to the experienced angles of every training and held-out "
-                  "state (%lld training states planted)",
-                  plant_name(o.plant).c_str(), res.planted.planted_states);
-    say(b);
-  }
-  res.kernel = data.kernel;
-  res.kernel_report = data.kernel_report;
-  const std::vector<ExperienceRecord>& train = data.train;
-  const std::vector<std::vector<ExperienceRecord>>& eval = data.eval;
-  for (size_t i = 0; i < o.train_logs.size(); ++i) {
-    res.train[i].states = std::count_if(train.begin(), train.end(), [&](const auto& r) {
+using Say = std::function<void(const std::string&)>;
+
+ScoreOptions score_options(const StudyOptions& o) {
+  ScoreOptions so;
+  so.block_seconds = o.block_seconds;
+  so.boot.replicates = o.replicates;
+  so.boot.seed = o.seed;
+  so.auc_replicates = std::max(50, o.replicates / 5);
+  return so;
+}
+
+// Each log's state count and whether it has the simulator's truth.
+void count_states(const TrainingData& d, StudyResult* res) {
+  for (size_t i = 0; i < res->train.size(); ++i) {
+    res->train[i].states = std::count_if(d.train.begin(), d.train.end(), [&](const auto& r) {
       return r.log_index == static_cast<int>(i);
     });
-    res.train[i].has_truth = std::all_of(train.begin(), train.end(), [&](const auto& r) {
+    res->train[i].has_truth = std::all_of(d.train.begin(), d.train.end(), [&](const auto& r) {
       return r.log_index != static_cast<int>(i) || r.has_truth;
     });
   }
-  for (size_t i = 0; i < eval.size(); ++i) {
-    res.eval[i].states = static_cast<long long>(eval[i].size());
-    res.eval[i].has_truth =
-        !eval[i].empty() &&
-        std::all_of(eval[i].begin(), eval[i].end(), [](const auto& r) { return r.has_truth; });
+  for (size_t i = 0; i < d.eval.size(); ++i) {
+    res->eval[i].states = static_cast<long long>(d.eval[i].size());
+    res->eval[i].has_truth =
+        !d.eval[i].empty() &&
+        std::all_of(d.eval[i].begin(), d.eval[i].end(), [](const auto& r) { return r.has_truth; });
   }
-  const bool train_truth = !train.empty() && std::all_of(train.begin(), train.end(),
-                                                         [](const auto& r) { return r.has_truth; });
-  const bool eval_truth = std::all_of(res.eval.begin(), res.eval.end(),
-                                      [](const StudyLogInfo& l) { return l.has_truth; });
+}
 
-  // The rows: the reference, the oracle (when every log has the truth), the ablations.
+// The planted signal (if asked) on every training and held-out state.
+void plant_signal(const StudyOptions& o, TrainingData* d, StudyResult* res, const Say& say) {
+  if (o.plant.kind == PlantKind::kNone) return;
+  res->planted = planted_function(d->train, o.plant);
+  plant(res->planted, &d->train, 0);
+  for (size_t i = 0; i < d->eval.size(); ++i)
+    plant(res->planted, &d->eval[i], static_cast<unsigned>(1 + i));
+  char b[240];
+  std::snprintf(b, sizeof b,
+                "[plant] %s: added to the experienced angles of every training and held-out "
+                "state (%lld training states planted)",
+                plant_name(o.plant).c_str(), res->planted.planted_states);
+  say(b);
+}
+
+// The rows: the reference, the extended inputs, the oracle (when every log
+// has the truth), the reference learner, the ablations.
+std::vector<StudyRow> study_rows(const StudyOptions& o, bool train_truth, bool eval_truth) {
   std::vector<StudyRow> rows;
   rows.push_back(StudyRow{"paper", "", o.base});
-  {
-    StudyRow ext{"extended", "inputs=extended", o.base};
-    ext.train.data.inputs = R2dInputSet::kExtended;
-    rows.push_back(ext);
-  }
+  StudyRow ext{"extended", "inputs=extended", o.base};
+  ext.train.data.inputs = R2dInputSet::kExtended;
+  rows.push_back(ext);
   if (o.oracle && train_truth && eval_truth) {
     StudyRow orc{"oracle", "inputs=oracle", o.base};
     orc.train.data.inputs = R2dInputSet::kOracle;
@@ -530,8 +522,14 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
                                "' needs the simulator's truth, which a held-out log lacks");
     rows.push_back(r);
   }
-  std::vector<std::string> train_names = o.train_logs;
-  say("[study 3/5] fitting " + std::to_string(rows.size()) + " rows");
+  return rows;
+}
+
+// Every row through the training pipeline's last stage; rows whose GP is
+// the same (they differ only in calibration) re-calibrate the first fit.
+std::vector<StudyRowResult> fit_rows(const TrainingData& d, const std::vector<StudyRow>& rows,
+                                     const StudyOptions& o, const Progress& progress) {
+  std::vector<StudyRowResult> out;
   std::map<std::string, size_t> fitted;  // fit key -> row index
   for (size_t k = 0; k < rows.size(); ++k) {
     const auto tr0 = std::chrono::steady_clock::now();
@@ -541,11 +539,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
     spec.fit.threads = o.threads;
     spec.calibration.threads = o.threads;
     const std::string key = study_fit_key(spec);
-    say("[row " + rr.row.name + "] " + (rr.row.spec.empty() ? "defaults" : rr.row.spec));
+    if (progress)
+      progress("[row " + rr.row.name + "] " + (rr.row.spec.empty() ? "defaults" : rr.row.spec));
     const auto it = fitted.find(key);
     if (it != fitted.end() && spec.learner == Learner::kGp) {
-      // Same GP, other calibration: re-calibrate the earlier fit.
-      const StudyRowResult& base = res.rows[it->second];
+      const StudyRowResult& base = out[it->second];
       rr.model = base.model;
       rr.fit = base.fit;
       rr.states = base.states;
@@ -553,11 +551,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
       rr.deformed = base.deformed;
       rr.noise_floor = base.noise_floor;
       rr.shared_fit = true;
-      const R2dDataset ds = build_dataset(train, spec.data);
-      calibrate_model(&rr.model, ds, train, spec.calibration, train_names, &rr.calibration,
+      const R2dDataset ds = build_dataset(d.train, spec.data);
+      calibrate_model(&rr.model, ds, d.train, spec.calibration, d.train_logs, &rr.calibration,
                       progress);
     } else {
-      RowModel t = train_row(data, spec, progress);
+      RowModel t = train_row(d, spec, progress);
       rr.model = std::move(t.gp.model);
       rr.fit = t.gp.fit;
       rr.calibration = t.gp.calibration;
@@ -570,105 +568,111 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
       fitted.emplace(key, k);
     }
     rr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
-    res.rows.push_back(rr);
+    out.push_back(std::move(rr));
   }
+  return out;
+}
 
-  // The rover's own experience on top of the extended row, at each
-  // horizon: derived rows, no fit of their own.
-  size_t ext_row = res.rows.size();
-  for (size_t k = 0; k < res.rows.size(); ++k)
-    if (res.rows[k].row.name == "extended") ext_row = k;
-  if (ext_row < res.rows.size() && res.rows[ext_row].model.has_experience) {
-    for (double h : o.experience_horizons) {
-      StudyRowResult rr = res.rows[ext_row];
-      char name[64], spec[200];
-      const auto& sh = rr.model.experience.share;
-      std::snprintf(name, sizeof name, "extended+experience@%.1fm", h);
-      std::snprintf(spec, sizeof spec,
-                    "extended, conditioned on states driven %.1f m before; experience share "
-                    "kept %.2f / %.2f / %.2f / %.2f, label %.2f",
-                    h, sh[0], sh[1], sh[2], sh[3], sh[4]);
-      rr.row.name = name;
-      rr.row.spec = spec;
-      rr.shared_fit = true;
-      rr.seconds = 0;
-      rr.experience_horizon = h;
-      rr.experience_base = ext_row;
-      res.rows.push_back(rr);
-    }
+// The rover's own experience on top of the extended row, at each
+// horizon: derived rows, no fit of their own.
+void add_experience_rows(const StudyOptions& o, std::vector<StudyRowResult>* rows) {
+  size_t ext_row = rows->size();
+  for (size_t k = 0; k < rows->size(); ++k)
+    if ((*rows)[k].row.name == "extended") ext_row = k;
+  if (ext_row == rows->size() || !(*rows)[ext_row].model.has_experience) return;
+  for (double h : o.experience_horizons) {
+    StudyRowResult rr = (*rows)[ext_row];
+    char name[64], spec[200];
+    const auto& sh = rr.model.experience.share;
+    std::snprintf(name, sizeof name, "extended+experience@%.1fm", h);
+    std::snprintf(spec, sizeof spec,
+                  "extended, conditioned on states driven %.1f m before; experience share "
+                  "kept %.2f / %.2f / %.2f / %.2f, label %.2f",
+                  h, sh[0], sh[1], sh[2], sh[3], sh[4]);
+    rr.row.name = name;
+    rr.row.spec = spec;
+    rr.shared_fit = true;
+    rr.seconds = 0;
+    rr.experience_horizon = h;
+    rr.experience_base = ext_row;
+    rows->push_back(std::move(rr));
   }
+}
+
+// Every row's predictions on each held-out log, scored.
+void score_held_out(const Config& cfg, const TrainingData& d, const StudyOptions& o,
+                    const ScoreOptions& so, StudyResult* res, const Say& say) {
   const double side = cfg.map.size_cells * cfg.map.resolution;
-
-  say("[study 4/5] scoring on the held-out logs");
-  ScoreOptions so;
-  so.block_seconds = o.block_seconds;
-  so.boot.replicates = o.replicates;
-  so.boot.seed = o.seed;
-  so.auc_replicates = std::max(50, o.replicates / 5);
   std::vector<std::string> names;
-  for (const StudyRowResult& rr : res.rows) names.push_back(rr.row.name);
-  for (size_t li = 0; li < eval.size(); ++li) {
+  for (const StudyRowResult& rr : res->rows) names.push_back(rr.row.name);
+  for (size_t li = 0; li < d.eval.size(); ++li) {
+    const std::vector<ExperienceRecord>& recs = d.eval[li];
     std::vector<std::vector<StatePrediction>> preds;
-    for (StudyRowResult& rr : res.rows) {
-      if (rr.experience_horizon >= 0) {
-        ExperienceReplayStats es;
-        preds.push_back(replay_with_experience(eval[li], preds[rr.experience_base],
-                                               rr.model.experience, o.experience, side,
-                                               rr.experience_horizon, so.threshold, &es));
-        char b[200];
-        std::snprintf(b, sizeof b,
-                      "[experience] %s @%.1f m: %lld states taken in, %lld of %lld conditioned",
-                      o.eval_logs[li].c_str(), rr.experience_horizon, es.taken_in, es.conditioned,
-                      es.predicted);
-        say(b);
+    for (const StudyRowResult& rr : res->rows) {
+      if (rr.experience_horizon < 0) {
+        preds.push_back(predict_row(rr.model, rr.trees.get(), recs, d.kernel.params));
         continue;
       }
-      preds.push_back(predict_row(rr.model, rr.trees.get(), eval[li], res.kernel.params));
+      ExperienceReplayStats es;
+      preds.push_back(replay_with_experience(recs, preds[rr.experience_base], rr.model.experience,
+                                             o.experience, side, rr.experience_horizon,
+                                             so.threshold, &es));
+      char b[200];
+      std::snprintf(b, sizeof b,
+                    "[experience] %s @%.1f m: %lld states taken in, %lld of %lld conditioned",
+                    o.eval_logs[li].c_str(), rr.experience_horizon, es.taken_in, es.conditioned,
+                    es.predicted);
+      say(b);
     }
     if (o.plant.kind == PlantKind::kBogie)
-      for (size_t k = 0; k < res.rows.size(); ++k)
-        res.plant_scores.push_back(
-            plant_score(o.eval_logs[li], res.rows[k].row.name, eval[li], preds[k], so));
+      for (size_t k = 0; k < res->rows.size(); ++k)
+        res->plant_scores.push_back(
+            plant_score(o.eval_logs[li], res->rows[k].row.name, recs, preds[k], so));
     std::vector<uint8_t> valid;
-    const auto methods = methods_for(eval[li], preds, names, &valid);
-    res.scores.push_back(score_log(o.eval_logs[li], eval[li], valid, methods, so));
-    res.series.push_back(series_of(eval[li], preds[0], valid, so.threshold));
-    say("[score] " + o.eval_logs[li] + ": " + std::to_string(res.scores.back().scored) + " of " +
-        std::to_string(eval[li].size()) + " states scored, " +
-        std::to_string(res.scores.back().blocks) + " blocks");
+    const auto methods = methods_for(recs, preds, names, &valid);
+    res->scores.push_back(score_log(o.eval_logs[li], recs, valid, methods, so));
+    res->series.push_back(series_of(recs, preds[0], valid, so.threshold));
+    say("[score] " + o.eval_logs[li] + ": " + std::to_string(res->scores.back().scored) + " of " +
+        std::to_string(recs.size()) + " states scored, " +
+        std::to_string(res->scores.back().blocks) + " blocks");
   }
+}
 
-  say("[study 5/5] diagnosis");
+void diagnose(const TrainingData& d, const StudyOptions& o, const ScoreOptions& so,
+              bool train_truth, StudyResult* res, const Progress& progress) {
   if (train_truth)
-    res.input_auc.push_back(
-        input_auc("train: " + o.train_logs[0] + (o.train_logs.size() > 1 ? " ..." : ""), train,
+    res->input_auc.push_back(
+        input_auc("train: " + o.train_logs[0] + (o.train_logs.size() > 1 ? " ..." : ""), d.train,
                   so.threshold));
-  for (size_t li = 0; li < eval.size(); ++li) {
-    if (!res.eval[li].has_truth) continue;
-    res.input_auc.push_back(input_auc(o.eval_logs[li], eval[li], so.threshold));
-    res.kin_vs_dem.push_back(kin_vs_dem(o.eval_logs[li], eval[li], so.threshold));
+  for (size_t li = 0; li < d.eval.size(); ++li) {
+    if (!res->eval[li].has_truth) continue;
+    res->input_auc.push_back(input_auc(o.eval_logs[li], d.eval[li], so.threshold));
+    res->kin_vs_dem.push_back(kin_vs_dem(o.eval_logs[li], d.eval[li], so.threshold));
   }
-  {
-    DatasetOptions plain, robust;
-    plain.robust_scaling = false;
-    const R2dDataset a = build_dataset(train, plain), b = build_dataset(train, robust);
-    for (int d = 0; d < kR2dPaperInputs; ++d) {
-      InputTail t;
-      t.name = r2d_input_name(R2dInputSet::kPaper, d);
-      std::vector<double> va(a.data.X.rows()), vb(b.data.X.rows());
-      for (int i = 0; i < a.data.X.rows(); ++i) va[i] = a.data.X(i, d);
-      for (int i = 0; i < b.data.X.rows(); ++i) vb[i] = b.data.X(i, d);
-      t.kurtosis_plain = kurtosis(va, &t.max_plain);
-      t.kurtosis_robust = kurtosis(vb, &t.max_robust);
-      res.tails.push_back(t);
-    }
+  DatasetOptions plain, robust;
+  plain.robust_scaling = false;
+  const R2dDataset a = build_dataset(d.train, plain), b = build_dataset(d.train, robust);
+  for (int k = 0; k < kR2dPaperInputs; ++k) {
+    InputTail t;
+    t.name = r2d_input_name(R2dInputSet::kPaper, k);
+    std::vector<double> va(a.data.X.rows()), vb(b.data.X.rows());
+    for (int i = 0; i < a.data.X.rows(); ++i) va[i] = a.data.X(i, k);
+    for (int i = 0; i < b.data.X.rows(); ++i) vb[i] = b.data.X(i, k);
+    t.kurtosis_plain = kurtosis(va, &t.max_plain);
+    t.kurtosis_robust = kurtosis(vb, &t.max_robust);
+    res->tails.push_back(t);
   }
-  if (o.exact_subset > 0 && !eval.empty())
-    res.exact = exact_vs_sparse(res.rows[0], train, eval[0], o.eval_logs[0], o.exact_subset, o.seed,
-                                o.threads, progress);
+  if (o.exact_subset > 0 && !d.eval.empty())
+    res->exact = exact_vs_sparse(res->rows[0], d.train, d.eval[0], o.eval_logs[0], o.exact_subset,
+                                 o.seed, o.threads, progress);
+}
 
+// The reference row refitted and scored on each sensitivity set's logs.
+void run_sensitivity(const Config& cfg, const StudyOptions& o, const CollectOptions& co,
+                     const ScoreOptions& so, StudyResult* res, const Progress& progress) {
   for (const SensitivitySet& set : o.sensitivity) {
-    say("[sensitivity " + set.label + "] kernel, experience and the reference row");
+    if (progress)
+      progress("[sensitivity " + set.label + "] kernel, experience and the reference row");
     SensitivityResult sr;
     sr.label = set.label;
     sr.train_logs = set.train;
@@ -685,8 +689,51 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
       const auto methods = methods_for(sd.eval[li], preds, {"paper"}, &valid);
       sr.scores.push_back(score_log(set.eval[li], sd.eval[li], valid, methods, so));
     }
-    res.sensitivity.push_back(sr);
+    res->sensitivity.push_back(sr);
   }
+}
+
+}  // namespace
+
+void run_study(const Config& cfg, const StudyOptions& o, const Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Say say = [&](const std::string& s) {
+    if (progress) progress(s);
+  };
+  refuse_to_replace(o.out_dir, o.force);
+  if (o.train_logs.empty() || o.eval_logs.empty())
+    throw std::runtime_error("study: needs --train and --eval logs");
+  StudyResult res;
+  res.config_hash = hex64(model_relevant_hash(cfg));
+  for (const std::string& l : o.train_logs) res.train.push_back(log_info(l));
+  for (const std::string& l : o.eval_logs) res.eval.push_back(log_info(l));
+  CollectOptions co;
+  co.stride = o.stride;
+  co.freeze_tracks = o.freeze_tracks;
+  co.progress = co.warn = progress;
+  const ScoreOptions so = score_options(o);
+
+  say("[study 1-2/5] the Kin-GP-VE kernel from the training logs, then experience with it: "
+      "training and held-out logs");
+  TrainingData data = prepare_training(cfg, o.train_logs, o.eval_logs, co, o.seed);
+  plant_signal(o, &data, &res, say);
+  res.kernel = data.kernel;
+  res.kernel_report = data.kernel_report;
+  count_states(data, &res);
+  const bool train_truth =
+      !data.train.empty() &&
+      std::all_of(data.train.begin(), data.train.end(), [](const auto& r) { return r.has_truth; });
+  const bool eval_truth = std::all_of(res.eval.begin(), res.eval.end(),
+                                      [](const StudyLogInfo& l) { return l.has_truth; });
+  const std::vector<StudyRow> rows = study_rows(o, train_truth, eval_truth);
+  say("[study 3/5] fitting " + std::to_string(rows.size()) + " rows");
+  res.rows = fit_rows(data, rows, o, progress);
+  add_experience_rows(o, &res.rows);
+  say("[study 4/5] scoring on the held-out logs");
+  score_held_out(cfg, data, o, so, &res, say);
+  say("[study 5/5] diagnosis");
+  diagnose(data, o, so, train_truth, &res, progress);
+  run_sensitivity(cfg, o, co, so, &res, progress);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   say("[study] writing " + o.out_dir);
   write_study(res, o, cfg);
