@@ -11,7 +11,7 @@
 #include <random>
 
 #include "core/model/kin_gp_ve_file.hpp"
-#include "kernel_learning.hpp"
+#include "learn/kernel_learning.hpp"
 #include "support/default_config.hpp"
 
 namespace {

@@ -14,9 +14,9 @@
 #include <random>
 
 #include "core/model/r2d_model.hpp"
-#include "pipeline.hpp"
-#include "planted_signal.hpp"
-#include "study.hpp"
+#include "data/planted_signal.hpp"
+#include "learn/pipeline.hpp"
+#include "study/study.hpp"
 
 namespace {
 

@@ -7,13 +7,13 @@
 #include <cmath>
 #include <random>
 
-#include "bootstrap.hpp"
-#include "calibration.hpp"
-#include "experience_learning.hpp"
-#include "fit.hpp"
-#include "r2d_eval.hpp"
-#include "study.hpp"
-#include "study_score.hpp"
+#include "eval/bootstrap.hpp"
+#include "eval/r2d_eval.hpp"
+#include "learn/calibration.hpp"
+#include "learn/experience_learning.hpp"
+#include "learn/fit.hpp"
+#include "study/study.hpp"
+#include "study/study_score.hpp"
 #include "support/small_model.hpp"
 
 namespace {

@@ -1,9 +1,17 @@
-# The offline trainer (ground station): experience from logs, kernel and
-# hyperparameter fitting (NLopt), evaluation, model files.
-add_library(r2d_trainer dataset.cpp experience.cpp fit.cpp kernel_learning.cpp plot.cpp r2d_eval.cpp report.cpp
-            rigid_eval.cpp state_table.cpp calibration.cpp train.cpp bootstrap.cpp study.cpp study_report.cpp
-            study_score.cpp experience_learning.cpp experience_replay.cpp pipeline.cpp
-            planted_signal.cpp tree_learner.cpp)
+# The offline trainer (ground station), grouped by job; includes run
+# downward only: data (states read from logs, the dataset, the per-state
+# table, planted signals) -> learn (the Kin-GP-VE kernel, the R2D-TTE GP fit
+# and its calibration, the reference trees, the experience kernel, the one
+# training pipeline) -> eval (scores of one model) -> study (the held-out
+# study) and output (the report and the plots both draw with).
+add_library(r2d_trainer
+            data/log_states.cpp data/dataset.cpp data/state_table.cpp data/planted_signal.cpp
+            learn/kernel_learning.cpp learn/fit.cpp learn/calibration.cpp learn/train.cpp
+            learn/tree_learner.cpp learn/experience_learning.cpp learn/experience_replay.cpp
+            learn/pipeline.cpp
+            eval/r2d_eval.cpp eval/rigid_eval.cpp eval/bootstrap.cpp
+            study/study.cpp study/study_score.cpp study/study_report.cpp
+            output/report.cpp output/plot.cpp)
 target_include_directories(r2d_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_trainer PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d_trainer PUBLIC r2d_io r2d_gp r2d::opencv_imgproc r2d::opencv_imgcodecs PkgConfig::LCM NLopt::nlopt

@@ -1,0 +1,343 @@
+#include "learn/calibration.hpp"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+
+#include "core/r2d_tte.hpp"
+#include "eval/r2d_eval.hpp"
+
+namespace r2d {
+
+namespace {
+
+struct VarProblem {
+  const std::vector<double>* e;
+  const std::vector<std::array<double, 4>>* f;
+  const std::vector<double>* w;
+  std::array<double, 4> unit{};  // coefficient scale: each term alone explains the mean e^2
+  double wsum = 0;
+};
+
+// Mean weighted Gaussian negative log likelihood (up to constants) in the
+// log coefficients, with its gradient.
+double var_nll(unsigned n, const double* th, double* grad, void* data) {
+  const auto* P = static_cast<const VarProblem*>(data);
+  double c[4];
+  for (unsigned j = 0; j < n; ++j) c[j] = std::exp(th[j]) * P->unit[j];
+  double L = 0, g[4] = {0, 0, 0, 0};
+  for (size_t i = 0; i < P->e->size(); ++i) {
+    const auto& fi = (*P->f)[i];
+    double s2 = 0;
+    for (int j = 0; j < 4; ++j) s2 += c[j] * fi[j];
+    s2 = std::max(s2, 1e-300);
+    const double e2 = (*P->e)[i] * (*P->e)[i], w = (*P->w)[i];
+    L += w * (std::log(s2) + e2 / s2);
+    const double d = w * (1.0 / s2 - e2 / (s2 * s2));
+    for (int j = 0; j < 4; ++j) g[j] += d * c[j] * fi[j];
+  }
+  if (grad)
+    for (unsigned j = 0; j < n; ++j) grad[j] = g[j] / P->wsum;
+  return L / P->wsum;
+}
+
+double sigmoid(double t) { return 1.0 / (1.0 + std::exp(-t)); }
+
+}  // namespace
+
+std::array<double, 4> fit_variance_model(const std::vector<double>& e,
+                                         const std::vector<std::array<double, 4>>& f,
+                                         const std::vector<double>& w) {
+  VarProblem P{&e, &f, &w, {}, 0};
+  double e2 = 0;
+  std::array<double, 4> fmean{};
+  for (size_t i = 0; i < e.size(); ++i) {
+    P.wsum += w[i];
+    e2 += w[i] * e[i] * e[i];
+    for (int j = 0; j < 4; ++j) fmean[j] += w[i] * std::fabs(f[i][j]);
+  }
+  if (!(P.wsum > 0)) return {0, 0, 0, 1e-6};
+  e2 /= P.wsum;
+  for (int j = 0; j < 4; ++j) {
+    fmean[j] /= P.wsum;
+    P.unit[j] = fmean[j] > 0 ? e2 / fmean[j] : 0;
+  }
+  std::array<double, 4> best{0, 0, 0, e2};
+  double best_f = std::numeric_limits<double>::infinity();
+  // A start with every term sharing the variance, and one led by each term.
+  for (int start = -1; start < 4; ++start) {
+    double th[4];
+    for (int j = 0; j < 4; ++j) th[j] = std::log(start < 0 ? 0.25 : (j == start ? 0.9 : 0.03));
+    const double lb[4] = {-30, -30, -30, -30}, ub[4] = {5, 5, 5, 5};
+    nlopt_opt o = nlopt_create(NLOPT_LD_LBFGS, 4);
+    nlopt_set_lower_bounds(o, lb);
+    nlopt_set_upper_bounds(o, ub);
+    nlopt_set_min_objective(o, var_nll, &P);
+    nlopt_set_maxeval(o, 400);
+    nlopt_set_ftol_rel(o, 1e-10);
+    double fv = 0;
+    const nlopt_result r = nlopt_optimize(o, th, &fv);
+    nlopt_destroy(o);
+    if (r < 0 && r != NLOPT_ROUNDOFF_LIMITED) continue;
+    if (std::isfinite(fv) && fv < best_f) {
+      best_f = fv;
+      for (int j = 0; j < 4; ++j) best[j] = std::exp(th[j]) * P.unit[j];
+    }
+  }
+  return best;
+}
+
+std::array<double, 2> fit_shrinks(const std::vector<double>& r, const std::vector<double>& a,
+                                  const std::vector<double>& b, const std::vector<double>& w) {
+  double aa = 0, ab = 0, bb = 0, ra = 0, rb = 0;
+  for (size_t i = 0; i < r.size(); ++i) {
+    aa += w[i] * a[i] * a[i];
+    ab += w[i] * a[i] * b[i];
+    bb += w[i] * b[i] * b[i];
+    ra += w[i] * r[i] * a[i];
+    rb += w[i] * r[i] * b[i];
+  }
+  // Sum of squares (up to a constant) at (x, y).
+  auto sse = [&](double x, double y) {
+    return x * x * aa + 2 * x * y * ab + y * y * bb - 2 * x * ra - 2 * y * rb;
+  };
+  auto clamp01 = [](double v) { return std::clamp(std::isfinite(v) ? v : 0.0, 0.0, 1.0); };
+  std::array<double, 2> best{0, 0};
+  double best_sse = 0;  // sse(0, 0)
+  auto consider = [&](double x, double y) {
+    const double s = sse(x, y);
+    if (s < best_sse) {
+      best_sse = s;
+      best = {x, y};
+    }
+  };
+  const double det = aa * bb - ab * ab;
+  if (det > 1e-300 * (aa * bb + 1e-300)) {
+    const double x = (ra * bb - rb * ab) / det, y = (rb * aa - ra * ab) / det;
+    if (x >= 0 && x <= 1 && y >= 0 && y <= 1) consider(x, y);
+  }
+  // The box's edges: one shrink fixed at 0 or 1, the other at its best.
+  for (double x : {0.0, 1.0}) consider(x, bb > 0 ? clamp01((rb - x * ab) / bb) : 0.0);
+  for (double y : {0.0, 1.0}) consider(aa > 0 ? clamp01((ra - y * ab) / aa) : 0.0, y);
+  return best;
+}
+
+std::vector<int> assign_folds(const std::vector<ExperienceRecord>& recs, const R2dDataset& ds,
+                              int folds, std::vector<std::string>* fold_names,
+                              const std::vector<std::string>& log_names) {
+  const size_t N = ds.row_record.size();
+  std::vector<int> fold(N, 0);
+  std::set<int> logs;
+  for (size_t k : ds.row_record) logs.insert(recs[k].log_index);
+  if (fold_names) fold_names->assign(folds, "");
+  auto name_of = [&](int li) {
+    return li >= 0 && static_cast<size_t>(li) < log_names.size() ? log_names[li]
+                                                                 : "log " + std::to_string(li);
+  };
+  if (static_cast<int>(logs.size()) >= folds) {
+    const std::vector<int> order(logs.begin(), logs.end());
+    for (size_t i = 0; i < N; ++i) {
+      const int li = recs[ds.row_record[i]].log_index;
+      fold[i] = static_cast<int>(std::find(order.begin(), order.end(), li) - order.begin()) % folds;
+    }
+    if (fold_names)
+      for (size_t j = 0; j < order.size(); ++j) {
+        std::string& s = (*fold_names)[j % folds];
+        s += (s.empty() ? "" : ", ") + name_of(order[j]);
+      }
+    return fold;
+  }
+  // Contiguous time within each log.
+  for (int li : logs) {
+    int64_t t0 = std::numeric_limits<int64_t>::max(), t1 = std::numeric_limits<int64_t>::min();
+    for (size_t k : ds.row_record) {
+      if (recs[k].log_index != li) continue;
+      t0 = std::min(t0, recs[k].utime);
+      t1 = std::max(t1, recs[k].utime);
+    }
+    const double span = static_cast<double>(t1 - t0) + 1;
+    for (size_t i = 0; i < N; ++i) {
+      const ExperienceRecord& r = recs[ds.row_record[i]];
+      if (r.log_index != li) continue;
+      fold[i] =
+          std::min(folds - 1, static_cast<int>(folds * static_cast<double>(r.utime - t0) / span));
+    }
+    if (fold_names) {
+      for (int k = 0; k < folds; ++k) {
+        char b[96];
+        std::snprintf(b, sizeof b, " %.0f-%.0f s", span * 1e-6 * k / folds,
+                      span * 1e-6 * (k + 1) / folds);
+        std::string& s = (*fold_names)[k];
+        s += (s.empty() ? "" : ", ") + name_of(li) + b;
+      }
+    }
+  }
+  return fold;
+}
+
+void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
+                     const CalibrationOptions& o, const std::vector<std::string>& log_names,
+                     CalibrationReport* report, const FitProgress& progress,
+                     std::vector<R2dGpOutputs>* oof_out) {
+  if (oof_out) oof_out->clear();
+  const int N = static_cast<int>(ds.row_record.size());
+  const int Q = kR2dOutputs, lab = Q - 1;
+  std::vector<double> label(N), weight(N);
+  double base = 0, wsum = 0;
+  for (int i = 0; i < N; ++i) {
+    label[i] = ds.out_mean[lab] + ds.out_std[lab] * ds.data.Y(i, lab);
+    weight[i] = ds.data.count[i];
+    base += weight[i] * label[i];
+    wsum += weight[i];
+  }
+  base = wsum > 0 ? base / wsum : 0;
+  m->fallback = R2dFallback{};
+  m->fallback.enabled = o.fallback;
+  m->fallback.base_rate = std::clamp(base, 0.0, 1.0);
+  m->calibration = {};
+  m->training.folds = 0;
+  // The link on the two parts of the label's mean (a part that does not
+  // rank the labels gets a weight near zero).
+  auto platt = [&](const std::vector<double>& s_lin, const std::vector<double>& s_gp) {
+    const bool both = base > 0 && base < 1;
+    if (!both) {
+      // One class only: a constant probability (the base rate, kept off 0 and 1).
+      m->link_a = m->link_a_linear = 0;
+      const double b = std::clamp(base, 1e-3, 1 - 1e-3);
+      m->link_b = std::log(b / (1 - b));
+      return;
+    }
+    const auto ab = fit_logistic2(s_lin, s_gp, label, weight);
+    m->link_a_linear = ab[0];
+    m->link_a = ab[1];
+    m->link_b = ab[2];
+  };
+  std::vector<double> x(kR2dMaxInputs);
+  if (!o.calibrate || o.folds < 2 || N < 4 * o.folds) {
+    // In sample: the link on the full posterior's own training inputs.
+    R2dTte tte(*m);
+    std::vector<double> s_lin(N), s_gp(N);
+    R2dGpOutputs g;
+    for (int i = 0; i < N; ++i) {
+      record_inputs(recs[ds.row_record[i]], m->inputs, x.data());
+      tte.gp_outputs(x.data(), false, &g);
+      s_lin[i] = g.label_linear;
+      s_gp[i] = g.label;
+    }
+    platt(s_lin, s_gp);
+    return;
+  }
+  std::vector<std::string> names;
+  const std::vector<int> fold = assign_folds(recs, ds, o.folds, &names, log_names);
+  // Held-out GP outputs of every row.
+  std::vector<R2dGpOutputs> oof(N);
+  if (report) report->folds.assign(o.folds, FoldResult{});
+  for (int k = 0; k < o.folds; ++k) {
+    std::vector<int> keep, out;
+    for (int i = 0; i < N; ++i) (fold[i] == k ? out : keep).push_back(i);
+    if (out.empty() || keep.size() < 2) continue;
+    if (progress) {
+      char b[200];
+      std::snprintf(b, sizeof b,
+                    "[calibrate] fold %d/%d (%s): posterior on %zu rows, predicting %zu", k + 1,
+                    o.folds, names[k].c_str(), keep.size(), out.size());
+      progress(b);
+    }
+    R2dModel mk = *m;
+    // The linear part too is refitted without the fold.
+    if (!m->linear.empty()) mk.linear = fit_linear_mean(ds.data, keep);
+    mk.posterior = posterior_on_rows(residual_of(ds.data, mk.linear), keep, m->posterior.params,
+                                     m->posterior.Z, o.threads);
+    mk.calibration = {};
+    mk.fallback.enabled = false;
+    R2dTte tte(mk);
+    for (int i : out) {
+      record_inputs(recs[ds.row_record[i]], m->inputs, x.data());
+      tte.gp_outputs(x.data(), true, &oof[i]);
+    }
+    if (report) {
+      FoldResult& fr = report->folds[k];
+      fr.rows = static_cast<long long>(out.size());
+      fr.what = names[k];
+      std::vector<double> sc;
+      std::vector<int> lb;
+      for (int a = 0; a < kNumAngles; ++a) {
+        double sk = 0, sr = 0;
+        for (int i : out) {
+          const double r = ds.out_mean[a] + ds.out_std[a] * ds.data.Y(i, a);
+          sk += r * r;
+          const double c = oof[i].corr_linear[a] + oof[i].corr[a];
+          sr += (r - c) * (r - c);
+        }
+        fr.rmse_kin[a] = std::sqrt(sk / static_cast<double>(out.size())) * 180 / M_PI;
+        fr.rmse_r2d[a] = std::sqrt(sr / static_cast<double>(out.size())) * 180 / M_PI;
+      }
+      for (int i : out) {
+        sc.push_back(oof[i].label_linear + oof[i].label);
+        lb.push_back(label[i] > 0.5);
+      }
+      fr.auc = roc_auc(sc, lb);
+    }
+  }
+  m->training.folds = o.folds;
+  std::vector<double> s_lin(N), s_gp(N);
+  for (int i = 0; i < N; ++i) {
+    s_lin[i] = oof[i].label_linear;
+    s_gp[i] = oof[i].label;
+  }
+  platt(s_lin, s_gp);
+  std::vector<double> p(N);
+  for (int i = 0; i < N; ++i)
+    p[i] = sigmoid(m->link_a_linear * s_lin[i] + m->link_a * s_gp[i] + m->link_b);
+  for (int a = 0; a < kNumAngles; ++a) {
+    const double noise = m->rigid.params.kernel[a].noise_var;
+    std::vector<double> r(N), lin(N), gpp(N);
+    for (int i = 0; i < N; ++i) {
+      r[i] = ds.out_mean[a] + ds.out_std[a] * ds.data.Y(i, a);
+      lin[i] = oof[i].corr_linear[a];
+      gpp[i] = oof[i].corr[a];
+    }
+    R2dAngleCalibration& c = m->calibration[a];
+    std::array<double, 2> sh = fit_shrinks(r, lin, gpp, weight);
+    if (o.robust_shrink) {
+      // Keep only what held up on every fold: a part that one held-out area
+      // says does harm is not applied anywhere.
+      for (int k = 0; k < o.folds; ++k) {
+        std::vector<double> rk, lk, gk, wk;
+        for (int i = 0; i < N; ++i) {
+          if (fold[i] != k) continue;
+          rk.push_back(r[i]);
+          lk.push_back(lin[i]);
+          gk.push_back(gpp[i]);
+          wk.push_back(weight[i]);
+        }
+        if (rk.empty()) continue;
+        const auto f = fit_shrinks(rk, lk, gk, wk);
+        sh[0] = std::min(sh[0], f[0]);
+        sh[1] = std::min(sh[1], f[1]);
+      }
+    }
+    c.shrink_linear = sh[0];
+    c.shrink = sh[1];
+    std::vector<double> e(N);
+    std::vector<std::array<double, 4>> f(N);
+    for (int i = 0; i < N; ++i) {
+      e[i] = r[i] - c.shrink_linear * lin[i] - c.shrink * gpp[i];
+      const RigidFeatures& rf = recs[ds.row_record[i]].rigid;
+      f[i] = {oof[i].corr_var[a], rf.gp.var[a] + noise, p[i], 1.0};
+    }
+    const auto coef = fit_variance_model(e, f, weight);
+    c.gp = coef[0];
+    c.rigid = coef[1];
+    c.deform = coef[2];
+    c.floor = coef[3];
+    if (report) report->shrink[a] = c.shrink;
+  }
+  if (oof_out) *oof_out = std::move(oof);
+}
+
+}  // namespace r2d

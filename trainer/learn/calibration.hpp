@@ -1,0 +1,79 @@
+// What the learnt correction is worth on ground it has not seen, measured
+// on the training logs themselves: the rows are split into folds (whole
+// logs when there are enough, otherwise contiguous stretches of each log,
+// which in a traverse of several areas are mostly whole areas); each fold
+// is predicted by a posterior built without it (same hyperparameters and
+// inducing inputs as the full fit). From those held-out predictions:
+//  - the deformation link (Platt) - fitted in sample it is overconfident,
+//    since a GP's mean at its own training inputs is close to the labels;
+//  - per angle, the share of the correction's linear part and of its GP
+//    part that held up (least squares in [0, 1]^2, on every fold: the
+//    smallest share any fold supports), and a variance model
+//    var = gp * v + rigid * s_rigid^2 + deform * P(deform) + floor with
+//    non-negative terms, fitted by maximum likelihood on the held-out
+//    residuals;
+//  - the fallback's base rate.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/model/r2d_model.hpp"
+#include "core/r2d_tte.hpp"
+#include "data/dataset.hpp"
+#include "learn/fit.hpp"
+
+namespace r2d {
+
+struct CalibrationOptions {
+  int folds = 3;
+  bool calibrate = true;  // false: identity calibration, link fitted in sample
+  bool fallback = true;
+  // Each share is the smallest any fold supports (else the pooled fit over
+  // every held-out row): do no harm on ground like any of the folds.
+  bool robust_shrink = true;
+  int threads = 2;
+};
+
+// Per fold, what the held-out prediction did (degrees; ratios against
+// Kin-GP-VE, < 1 = the correction helped).
+struct FoldResult {
+  long long rows = 0;
+  std::string what;  // e.g. "train.log 0-258 s"
+  std::array<double, kNumAngles> rmse_kin{}, rmse_r2d{};
+  double auc = NAN;  // P(deform) against the training label
+};
+
+struct CalibrationReport {
+  std::vector<FoldResult> folds;
+  std::array<double, kNumAngles> shrink{};
+};
+
+// The fold of each dataset row: by log when there are at least `folds`
+// logs, otherwise by contiguous time within each log.
+std::vector<int> assign_folds(const std::vector<ExperienceRecord>& recs, const R2dDataset& ds,
+                              int folds, std::vector<std::string>* fold_names,
+                              const std::vector<std::string>& log_names);
+
+// Fills m->link_a/b, m->calibration, m->fallback (m->posterior, scaling and
+// output normalisation must be set: the full fit's).
+// oof (optional): each row's held-out GP outputs (empty without folds).
+void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
+                     const CalibrationOptions& o, const std::vector<std::string>& log_names,
+                     CalibrationReport* report, const FitProgress& progress,
+                     std::vector<R2dGpOutputs>* oof_out = nullptr);
+
+// The shares (x, y) in [0, 1]^2 of two parts of a correction that best fit
+// residuals r ~ x a + y b (weighted least squares; exposed for tests).
+std::array<double, 2> fit_shrinks(const std::vector<double>& r, const std::vector<double>& a,
+                                  const std::vector<double>& b, const std::vector<double>& w);
+
+// Maximum-likelihood non-negative variance model on residuals e with
+// features f (rows: v, s_rigid^2, p, 1) and weights w: the four
+// coefficients (exposed for tests).
+std::array<double, 4> fit_variance_model(const std::vector<double>& e,
+                                         const std::vector<std::array<double, 4>>& f,
+                                         const std::vector<double>& w);
+
+}  // namespace r2d

@@ -1,0 +1,58 @@
+#include "learn/experience_replay.hpp"
+
+#include <cmath>
+
+namespace r2d {
+
+std::vector<StatePrediction> replay_with_experience(const std::vector<ExperienceRecord>& recs,
+                                                    const std::vector<StatePrediction>& offline,
+                                                    const ExperienceKernel& kernel,
+                                                    const ExperienceSpec& spec, double side,
+                                                    double horizon, double threshold,
+                                                    ExperienceReplayStats* stats) {
+  ExperienceReplayStats st;
+  std::vector<StatePrediction> out = offline;
+  ExperienceMemory mem(kernel, spec, side);
+  // Distance along the rover's own path, in steps of at least 5 cm: summed
+  // pose by pose, the localisation's white noise (3 mm a pose against
+  // 2.4 mm of travel) would double it.
+  std::vector<double> d(recs.size(), 0.0);
+  double ax = recs.empty() ? 0 : recs[0].x, ay = recs.empty() ? 0 : recs[0].y;
+  for (size_t i = 1; i < recs.size(); ++i) {
+    const double step = std::hypot(recs[i].x - ax, recs[i].y - ay);
+    d[i] = d[i - 1];
+    if (step >= 0.05) {
+      d[i] += step;
+      ax = recs[i].x;
+      ay = recs[i].y;
+    }
+  }
+  size_t next = 0;
+  ExperienceCorrection c;
+  for (size_t s = 0; s < recs.size(); ++s) {
+    // Take in every state driven at least `horizon` before this one.
+    while (next < s && d[next] <= d[s] - horizon) {
+      const ExperienceRecord& r = recs[next];
+      const StatePrediction& p = offline[next];
+      if (p.valid) {
+        std::array<double, kExperienceOutputs> res{};
+        for (int a = 0; a < kNumAngles; ++a) res[a] = r.experienced[a] - p.r2d[a];
+        res[4] = (paper_label(r, threshold) ? 1.0 : 0.0) - p.p_deform;
+        mem.recenter(r.x, r.y);
+        st.taken_in += mem.add(r.x, r.y, r.yaw, r.utime, res);
+      }
+      ++next;
+    }
+    if (!offline[s].valid) continue;
+    ++st.predicted;
+    const ExperienceRecord& r = recs[s];
+    if (!mem.condition(r.x, r.y, r.yaw, &c)) continue;
+    ++st.conditioned;
+    StatePrediction& p = out[s];
+    apply_experience(c, p.r2d.data(), p.r2d_sd.data(), &p.p_deform);
+  }
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace r2d

@@ -1,0 +1,236 @@
+#include "learn/kernel_learning.hpp"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <unordered_map>
+
+namespace r2d {
+
+namespace {
+
+double chord2(double dyaw) {
+  const double c = 2.0 * std::sin(0.5 * dyaw);
+  return c * c;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(m), v.end());
+  return v[m];
+}
+
+}  // namespace
+
+EmpiricalCovariance empirical_covariance(const std::vector<StateSample>& s, double max_r, double dr,
+                                         int n_yaw, double min_dt) {
+  EmpiricalCovariance c;
+  c.dr = dr;
+  c.max_r = max_r;
+  c.n_r = static_cast<int>(std::ceil(max_r / dr));
+  c.n_yaw = n_yaw;
+  const size_t nb = static_cast<size_t>(c.n_r) * n_yaw;
+  c.count.assign(nb, 0);
+  c.mean_r.assign(nb, 0);
+  c.mean_chord2.assign(nb, 0);
+  for (auto& v : c.cov) v.assign(nb, 0);
+  if (s.empty()) return c;
+  for (const StateSample& p : s) {
+    for (int a = 0; a < kNumAngles; ++a) c.mean[a] += p.phi[a];
+  }
+  for (int a = 0; a < kNumAngles; ++a) c.mean[a] /= static_cast<double>(s.size());
+  for (const StateSample& p : s) {
+    for (int a = 0; a < kNumAngles; ++a)
+      c.variance[a] += (p.phi[a] - c.mean[a]) * (p.phi[a] - c.mean[a]);
+  }
+  for (int a = 0; a < kNumAngles; ++a) c.variance[a] /= static_cast<double>(s.size());
+  // A spatial hash of max_r cells: a pair within max_r sits in neighbouring cells.
+  auto key = [max_r](int g, double x, double y) {
+    const int64_t ix = static_cast<int64_t>(std::floor(x / max_r)),
+                  iy = static_cast<int64_t>(std::floor(y / max_r));
+    return (static_cast<uint64_t>(g) << 48) ^ (static_cast<uint64_t>(ix & 0xffffff) << 24) ^
+           static_cast<uint64_t>(iy & 0xffffff);
+  };
+  std::unordered_map<uint64_t, std::vector<int>> cells;
+  for (int i = 0; i < static_cast<int>(s.size()); ++i)
+    cells[key(s[i].group, s[i].x, s[i].y)].push_back(i);
+  const double bin_yaw = M_PI / n_yaw;
+  for (int i = 0; i < static_cast<int>(s.size()); ++i) {
+    const StateSample& p = s[i];
+    for (int ox = -1; ox <= 1; ++ox) {
+      for (int oy = -1; oy <= 1; ++oy) {
+        const auto it = cells.find(key(p.group, p.x + ox * max_r, p.y + oy * max_r));
+        if (it == cells.end()) continue;
+        for (int j : it->second) {
+          if (j <= i) continue;
+          const StateSample& q = s[j];
+          if (min_dt > 0 && std::fabs(p.t - q.t) < min_dt) continue;
+          const double r = std::hypot(p.x - q.x, p.y - q.y);
+          if (r >= max_r) continue;
+          const double dyaw = std::fabs(std::remainder(p.yaw - q.yaw, 2.0 * M_PI));
+          const int ir = std::min(c.n_r - 1, static_cast<int>(r / dr));
+          const int iy = std::min(n_yaw - 1, static_cast<int>(dyaw / bin_yaw));
+          const size_t b = static_cast<size_t>(ir) * n_yaw + iy;
+          ++c.count[b];
+          c.mean_r[b] += r;
+          c.mean_chord2[b] += chord2(dyaw);
+          for (int a = 0; a < kNumAngles; ++a)
+            c.cov[a][b] += (p.phi[a] - c.mean[a]) * (q.phi[a] - c.mean[a]);
+          ++c.pairs;
+        }
+      }
+    }
+  }
+  for (size_t b = 0; b < nb; ++b) {
+    if (c.count[b] == 0) continue;
+    const double n = static_cast<double>(c.count[b]);
+    c.mean_r[b] /= n;
+    c.mean_chord2[b] /= n;
+    for (int a = 0; a < kNumAngles; ++a) c.cov[a][b] /= n;
+  }
+  return c;
+}
+
+double kernel_misfit(const EmpiricalCovariance& c, int angle, const double* lp,
+                     const KernelFitOptions& o, double* grad) {
+  const double max_chord2 = chord2(o.max_fit_yaw) + 1e-12;
+  const double sv = std::exp(lp[0]), l = std::exp(lp[1]), ly = std::exp(lp[2]);
+  const double scale = 1.0 / std::max(1e-30, c.variance[angle] * c.variance[angle]);
+  double f = 0, wsum = 0, g0 = 0, g1 = 0, g2 = 0;
+  for (size_t b = 0; b < c.count.size(); ++b) {
+    if (c.count[b] == 0 || c.mean_chord2[b] > max_chord2) continue;
+    const double w = std::min(static_cast<double>(c.count[b]), o.bin_weight_cap);
+    const double r2 = c.mean_r[b] * c.mean_r[b], q2 = c.mean_chord2[b];
+    const double m = sv * std::exp(-0.5 * r2 / (l * l) - 0.5 * q2 / (ly * ly));
+    const double e = c.cov[angle][b] - m;
+    f += w * e * e;
+    wsum += w;
+    // d m / d log sv = m; d m / d log l = m r^2 / l^2; d m / d log ly = m q^2 / ly^2.
+    g0 += -2 * w * e * m;
+    g1 += -2 * w * e * m * r2 / (l * l);
+    g2 += -2 * w * e * m * q2 / (ly * ly);
+  }
+  if (wsum == 0) {
+    if (grad) grad[0] = grad[1] = grad[2] = 0;
+    return 0;
+  }
+  const double k = scale / wsum;
+  if (grad) {
+    grad[0] = g0 * k;
+    grad[1] = g1 * k;
+    grad[2] = g2 * k;
+  }
+  return f * k;
+}
+
+namespace {
+
+struct FitCtx {
+  const EmpiricalCovariance* c;
+  int angle;
+  const KernelFitOptions* o;
+  int evals = 0;
+};
+
+double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
+  auto* ctx = static_cast<FitCtx*>(data);
+  ++ctx->evals;
+  return kernel_misfit(*ctx->c, ctx->angle, x, *ctx->o, grad);
+}
+
+}  // namespace
+
+StateKernel fit_state_kernel(const EmpiricalCovariance& c, int angle, const KernelFitOptions& o,
+                             KernelFitReport* report) {
+  const double var = std::max(c.variance[angle], 1e-12);
+  const double lb[3] = {std::log(var * 1e-4), std::log(o.min_length_xy),
+                        std::log(o.min_length_yaw)};
+  const double ub[3] = {std::log(var * 4.0), std::log(o.max_length_xy), std::log(o.max_length_yaw)};
+  FitCtx ctx{&c, angle, &o};
+  std::mt19937 rng(o.seed + 7919u * static_cast<unsigned>(angle));
+  std::uniform_real_distribution<double> u(0, 1);
+  double best = std::numeric_limits<double>::infinity();
+  double best_x[3] = {std::log(var), std::log(0.3), std::log(1.0)};
+  int converged = 0;
+  for (int k = 0; k < std::max(1, o.restarts); ++k) {
+    double x[3];
+    if (k == 0) {
+      x[0] = std::log(var);
+      x[1] = std::log(0.3);
+      x[2] = std::log(1.0);
+    } else {
+      for (int i = 0; i < 3; ++i) x[i] = lb[i] + u(rng) * (ub[i] - lb[i]);
+    }
+    nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, 3);
+    nlopt_set_lower_bounds(opt, lb);
+    nlopt_set_upper_bounds(opt, ub);
+    nlopt_set_min_objective(opt, nlopt_objective, &ctx);
+    nlopt_set_xtol_rel(opt, 1e-7);
+    nlopt_set_ftol_rel(opt, 1e-12);
+    nlopt_set_maxeval(opt, 400);
+    double f = 0;
+    const nlopt_result res = nlopt_optimize(opt, x, &f);
+    nlopt_destroy(opt);
+    if (res > 0) ++converged;
+    if (res > 0 && f < best) {
+      best = f;
+      std::copy(x, x + 3, best_x);
+    }
+  }
+  if (!std::isfinite(best)) best = kernel_misfit(c, angle, best_x, o, nullptr);
+  if (report) {
+    report->objective = best;
+    report->evaluations = ctx.evals;
+    report->restarts_converged = converged;
+  }
+  StateKernel s;
+  s.mean = c.mean[angle];
+  s.signal_var = std::exp(best_x[0]);
+  s.length_xy = std::exp(best_x[1]);
+  s.length_yaw = std::exp(best_x[2]);
+  return s;
+}
+
+KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
+                              const KinGpVeLearnOptions& o, KinGpVeLearnReport* report) {
+  std::vector<StateSample> samples;
+  samples.reserve(recs.size());
+  for (const ExperienceRecord& r : recs)
+    samples.push_back({r.x, r.y, r.yaw, r.experienced, r.log_index});
+  const EmpiricalCovariance c = empirical_covariance(samples, o.max_r, o.dr, o.n_yaw);
+  KinGpVeParams p;
+  p.half_cells = o.half_cells;
+  p.half_headings = o.half_headings;
+  KinGpVeLearnReport rep;
+  rep.states = static_cast<long long>(samples.size());
+  rep.pairs = c.pairs;
+  // Residuals of DEM-Kin about experience, where the terrain held (the
+  // 0.1 rad label of the paper, on DEM-Kin): a robust spread per angle.
+  std::array<std::vector<double>, kNumAngles> res;
+  for (const ExperienceRecord& r : recs) {
+    if (!r.rigid.dem.valid) continue;
+    const Angles d = angles_of(r.rigid.dem);
+    if (max_abs_diff(d, r.experienced) > o.deformed_threshold) continue;
+    for (int a = 0; a < kNumAngles; ++a) res[a].push_back(d[a] - r.experienced[a]);
+  }
+  rep.residuals = static_cast<long long>(res[0].size());
+  for (int a = 0; a < kNumAngles; ++a) {
+    StateKernel k = fit_state_kernel(c, a, o.fit, &rep.fit[a]);
+    const double med = median(res[a]);
+    std::vector<double> dev(res[a].size());
+    for (size_t i = 0; i < dev.size(); ++i) dev[i] = std::fabs(res[a][i] - med);
+    const double sigma = 1.4826 * median(dev);
+    // A floor of 0.1 degree: no map and no encoder is better than that.
+    k.noise_var = std::max({sigma * sigma, 1e-6 * k.signal_var, std::pow(0.1 * M_PI / 180, 2)});
+    p.kernel[a] = k;
+  }
+  if (report) *report = rep;
+  return p;
+}
+
+}  // namespace r2d

@@ -1,0 +1,123 @@
+// What a study measured, between computing it (study.cpp) and writing it
+// (study_report.cpp).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/r2d_tte.hpp"
+#include "learn/kernel_learning.hpp"
+#include "learn/tree_learner.hpp"
+#include "study/study.hpp"
+#include "study/study_score.hpp"
+
+namespace r2d {
+
+struct StudyLogInfo {
+  std::string path;
+  long long bytes = 0;
+  std::string fnv1a64;  // of the whole file
+  long long states = 0;
+  bool has_truth = false;
+};
+
+struct StudyRowResult {
+  StudyRow row;
+  R2dModel model;
+  R2dFitReport fit;
+  CalibrationReport calibration;
+  long long states = 0, unique = 0, deformed = 0;
+  std::array<double, kR2dOutputs> noise_floor{};  // normalised
+  double seconds = 0;
+  bool shared_fit = false;  // re-calibrated from an earlier row's fit
+  // >= 0: a derived row, the row experience_base conditioned on experience
+  // from states driven this many metres before each state.
+  double experience_horizon = -1;
+  size_t experience_base = 0;
+  // The reference learner's row (learner=trees): its trees, and how many
+  // rounds each output's held-out folds chose.
+  std::shared_ptr<TreeModel> trees;
+  TreeFitReport tree_report;
+};
+
+// A planted bogie signal on one held-out log: how much of it a row missed.
+struct PlantScore {
+  std::string log, row;
+  long long n = 0;         // held-out states where it is planted
+  double planted_rms = 0;  // degrees
+  Interval left;           // RMS(correction - planted) / RMS(planted); 0: all of it recovered
+};
+
+// Per input (the paper's), how well it alone ranks the simulator's
+// deformation label: AUC of the value and of its magnitude.
+struct InputAuc {
+  std::string log;
+  // The extended set's inputs (the paper's first).
+  std::array<double, kR2dMaxOnboardInputs> signed_auc{}, abs_auc{};
+  long long positives = 0, negatives = 0, states = 0;
+};
+
+// Per input, the tails the GP sees under plain and under robust scaling.
+struct InputTail {
+  std::string name;
+  double kurtosis_plain = 0, max_plain = 0;    // of (x - mean) / sd
+  double kurtosis_robust = 0, max_robust = 0;  // of the robust, squashed, standardised value
+};
+
+// Kin-GP-VE against DEM-Kin on one held-out log, rigid ground (degrees).
+struct KinVsDem {
+  std::string log;
+  std::array<double, kNumAngles> rms_diff{}, dem_vs_truth_rigid{}, kin_vs_truth_rigid{};
+  long long n = 0;
+};
+
+struct ExactVsSparse {
+  bool done = false;
+  int states = 0;
+  double pitc_lml = 0, exact_lml = 0;  // per output value, same hyperparameters and subset
+  std::string eval_log;
+  std::array<double, kNumAngles> rmse_kin{}, rmse_pitc{}, rmse_exact{};  // degrees
+  double seconds = 0;
+};
+
+// One sensitivity set: other training and held-out logs (e.g. simulated
+// with another attitude error), the reference row fitted on them.
+struct SensitivityResult {
+  std::string label;
+  std::vector<std::string> train_logs, eval_logs;
+  std::vector<LogScore> scores;
+};
+
+// For the prediction figure: one log's series (reference row).
+struct SeriesData {
+  std::vector<double> t;
+  std::array<std::vector<double>, kNumAngles> exp, truth, kin, r2d, lo, hi;
+  std::vector<double> p, label;
+};
+
+struct StudyResult {
+  std::string config_hash;
+  KinGpVeFile kernel;
+  KinGpVeLearnReport kernel_report;
+  std::vector<StudyLogInfo> train, eval;
+  std::vector<StudyRowResult> rows;
+  std::vector<LogScore> scores;    // per eval log
+  std::vector<SeriesData> series;  // per eval log
+  std::vector<InputAuc> input_auc;
+  std::vector<InputTail> tails;
+  std::vector<KinVsDem> kin_vs_dem;
+  ExactVsSparse exact;
+  std::vector<SensitivityResult> sensitivity;
+  PlantedFunction planted;               // kind kNone: no --plant
+  std::vector<PlantScore> plant_scores;  // per held-out log x row (bogie plant)
+  double seconds = 0;
+};
+
+// Writes DIR (atomically; refused if it exists unless forced): study.md,
+// study.csv (every score cell), deform.csv, study.yaml (the record of the
+// command) and the PNG figures.
+void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg);
+
+}  // namespace r2d
