@@ -82,8 +82,10 @@ r2d::TrainSpec small_spec(r2d::Learner learner) {
   s.fit.opt_points = 500;
   s.fit.restarts = 1;
   s.fit.max_evals = 60;
-  s.fit.threads = 2;
-  s.calibration.threads = 2;
+  // One thread: ctest runs two suites at once, and OpenMP threads that
+  // spin-wait on a shared core slow a fit by tens of times.
+  s.fit.threads = 1;
+  s.calibration.threads = 1;
   return s;
 }
 
@@ -211,6 +213,59 @@ INSTANTIATE_TEST_SUITE_P(Learners, PlantedNothing,
                          [](const auto& i) {
                            return std::string(i.param == r2d::Learner::kGp ? "Gp" : "Trees");
                          });
+
+// The trees' classifier learns the deformation label from the dataset's
+// normalised targets (taken back to [0, 1]): where the label follows an
+// input it ranks it, and P(deform) stays a probability.
+TEST(Trees, LearnTheDeformationLabelFromTheNormalisedDataset) {
+  r2d::TrainingData d = synthetic_data(4);
+  for (auto* recs : {&d.train, &d.eval[0]})
+    for (r2d::ExperienceRecord& r : *recs)
+      if (r.rigid.curv[0] > 0.01) r.experienced[0] += 0.2;  // the paper's label: > 0.1 rad
+  const r2d::RowModel m = r2d::train_row(d, small_spec(r2d::Learner::kTrees), {});
+  const auto pred = r2d::predict_row(m.gp.model, m.trees.get(), d.eval[0], d.kernel.params);
+  double p_pos = 0, p_neg = 0;
+  long long n_pos = 0, n_neg = 0;
+  for (size_t i = 0; i < pred.size(); ++i) {
+    ASSERT_TRUE(pred[i].valid);
+    ASSERT_GE(pred[i].p_deform, 0.0);
+    ASSERT_LE(pred[i].p_deform, 1.0);
+    const bool pos = d.eval[0][i].rigid.curv[0] > 0.01;
+    (pos ? p_pos : p_neg) += pred[i].p_deform;
+    ++(pos ? n_pos : n_neg);
+  }
+  ASSERT_GT(n_pos, 50);
+  EXPECT_GT(p_pos / static_cast<double>(n_pos), 0.8);
+  EXPECT_LT(p_neg / static_cast<double>(n_neg), 0.2);
+}
+
+// A label outside [0, 1] (one rounding off, as the normalisation's round trip
+// gave on the demo's logs before it was clamped) is refused with a message
+// of our own, not XGBoost's stack trace.
+TEST(Trees, RefuseALabelOutsideZeroOne) {
+  const int n = 40, D = 2;
+  std::vector<float> X(n * D), w(n, 1.0f);
+  std::vector<std::array<double, r2d::kR2dOutputs>> y(n);
+  std::vector<int> fold(n);
+  for (int i = 0; i < n; ++i) {
+    X[i * D] = static_cast<float>(i);
+    X[i * D + 1] = static_cast<float>(i % 3);
+    y[i] = {0, 0, 0, 0, i % 2 ? 1.0 : 0.0};
+    fold[i] = i % 2;
+  }
+  y[3][r2d::kR2dOutputs - 1] = std::nextafter(1.0, 2.0);
+  r2d::TreeOptions o;
+  o.rounds = {0, 5};
+  o.threads = 1;
+  try {
+    r2d::TreeModel::fit(X, D, y, w, fold, o, nullptr);
+    FAIL() << "a label above 1 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("label"), std::string::npos) << e.what();
+  }
+  y[3][r2d::kR2dOutputs - 1] = 1.0;
+  EXPECT_NO_THROW(r2d::TreeModel::fit(X, D, y, w, fold, o, nullptr));
+}
 
 // The study's row key: `learner=trees` parses, and a trees row never shares
 // the GP row's fit.

@@ -2,7 +2,8 @@
 # The held-out study behind the README's accuracy figures, from nothing:
 # simulates the Mars yard (train; held out: validate, harsh, slope, revisit) and the
 # same routes with a smaller attitude error (0.25 and 0.5 degrees: the
-# sensitivity rows), then runs `r2d-train study` with the ablation rows.
+# sensitivity rows), then runs `r2d-train study` with the ablation rows, and
+# the planted-signal studies (a known left-bogie signal; pure noise).
 # About an hour on 2 cores (most of it simulation); logs are reused when
 # they exist. Usage: tools/study.sh [--bin DIR] [--data DIR] [--out DIR]
 set -euo pipefail
@@ -79,4 +80,13 @@ say "r2d-train study --no-freeze"
   --eval "$data/validate.log" --eval "$data/harsh.log" --eval "$data/slope.log" \
   --eval "$data/revisit.log" \
   --config "$data/train.log.config.yaml" --out "$out-nofreeze" --force --no-freeze
-say "done: $out/study.md, $out-nofreeze/study.md"
+# Does the fit find a known signal where one is planted, and nothing in
+# pure noise? (README "Study": planted signals.)
+for p in bogie noise; do
+  say "r2d-train study --plant $p"
+  "$bin/trainer/r2d-train" study --train "$data/train.log" \
+    --eval "$data/validate.log" --eval "$data/harsh.log" --eval "$data/slope.log" \
+    --config "$data/train.log.config.yaml" --out "$out-plant-$p" --force --plant "$p" \
+    --no-oracle --exact-subset 0
+done
+say "done: $out/study.md, $out-nofreeze/study.md, $out-plant-bogie/study.md, $out-plant-noise/study.md"

@@ -116,8 +116,10 @@ RowModel train_trees(const TrainingData& d, const TrainSpec& spec, const Progres
     for (int k = 0; k < D; ++k)
       X[static_cast<size_t>(i) * D + k] = static_cast<float>(t.ds.data.X(i, k));
     for (int q = 0; q < q_label; ++q) y[i][q] = t.ds.data.Y(i, q);
-    // The label back to a rate in [0, 1] (merged rows average theirs).
-    y[i][q_label] = t.ds.out_mean[q_label] + t.ds.out_std[q_label] * t.ds.data.Y(i, q_label);
+    // The label back to a rate in [0, 1] (merged rows average theirs; the
+    // round trip through the normalisation can leave it a rounding outside).
+    y[i][q_label] = std::clamp(
+        t.ds.out_mean[q_label] + t.ds.out_std[q_label] * t.ds.data.Y(i, q_label), 0.0, 1.0);
     w[i] = static_cast<float>(t.ds.data.count[i]);
   }
   std::vector<std::string> fold_names;

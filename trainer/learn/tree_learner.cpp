@@ -133,6 +133,10 @@ std::shared_ptr<TreeModel> TreeModel::fit(const std::vector<float>& X, int D,
     throw std::invalid_argument("trees: inconsistent data sizes");
   if (o.rounds.empty() || o.rounds.front() < 0 || !std::is_sorted(o.rounds.begin(), o.rounds.end()))
     throw std::invalid_argument("trees: round candidates must be non-negative and ascending");
+  for (size_t i = 0; i < n; ++i)
+    if (!(y[i][kR2dOutputs - 1] >= 0 && y[i][kR2dOutputs - 1] <= 1))
+      throw std::invalid_argument("trees: deformation label of row " + std::to_string(i) +
+                                  " is not in [0, 1]");
   const int folds = fold.empty() ? 0 : *std::max_element(fold.begin(), fold.end()) + 1;
   std::shared_ptr<TreeModel> m(new TreeModel());
   m->d_ = D;
