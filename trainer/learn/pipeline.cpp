@@ -129,17 +129,7 @@ RowModel train_trees(const TrainingData& d, const TrainSpec& spec, const Progres
   to.threads = spec.fit.threads;
   to.seed = spec.fit.seed;
   m.trees = TreeModel::fit(X, D, y, w, fold, to, &m.tree_report);
-  R2dModel& rm = t.model;
-  rm.rigid = d.kernel;
-  rm.inputs = spec.data.inputs;
-  rm.scaling = t.ds.scaling;
-  rm.out_mean = t.ds.out_mean;
-  rm.out_std = t.ds.out_std;
-  rm.deform_threshold = spec.data.threshold;
-  rm.training.logs = d.train_logs;
-  rm.training.states = t.ds.states;
-  rm.training.unique_inputs = t.ds.unique;
-  rm.training.deformed = t.ds.deformed;
+  describe_inputs(&t.model, t.ds, d.kernel, spec, d.train_logs);
   if (progress) {
     char b[320];
     const auto& r = m.tree_report;

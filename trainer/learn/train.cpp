@@ -6,6 +6,20 @@
 
 namespace r2d {
 
+void describe_inputs(R2dModel* m, const R2dDataset& ds, const KinGpVeFile& rigid,
+                     const TrainSpec& spec, const std::vector<std::string>& logs) {
+  m->rigid = rigid;
+  m->inputs = spec.data.inputs;
+  m->scaling = ds.scaling;
+  m->out_mean = ds.out_mean;
+  m->out_std = ds.out_std;
+  m->deform_threshold = spec.data.threshold;
+  m->training.logs = logs;
+  m->training.states = ds.states;
+  m->training.unique_inputs = ds.unique;
+  m->training.deformed = ds.deformed;
+}
+
 TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeFile& rigid,
                        const TrainSpec& spec, const std::vector<std::string>& logs,
                        const FitProgress& progress) {
@@ -34,12 +48,7 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
   const gp::MoData gp_data = residual_of(t.ds.data, m.linear);
   m.posterior =
       fit_r2d(gp_data, spec.fit, &t.fit, progress, floor, in_names, out_names, t.ds.row_time);
-  m.rigid = rigid;
-  m.inputs = spec.data.inputs;
-  m.scaling = t.ds.scaling;
-  m.out_mean = t.ds.out_mean;
-  m.out_std = t.ds.out_std;
-  m.deform_threshold = spec.data.threshold;
+  describe_inputs(&m, t.ds, rigid, spec, logs);
   std::vector<R2dGpOutputs> oof;
   calibrate_model(&m, t.ds, recs, spec.calibration, logs, &t.calibration, progress, &oof);
   if (!oof.empty()) {
@@ -91,10 +100,6 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
                   t.experience_shares.conditioned, sh[0], sh[1], sh[2], sh[3], sh[4]);
     say(line);
   }
-  m.training.logs = logs;
-  m.training.states = t.ds.states;
-  m.training.unique_inputs = t.ds.unique;
-  m.training.deformed = t.ds.deformed;
   m.training.optimised_on = t.fit.optimised_on;
   m.training.lml_per_point = t.fit.lml_per_point;
   m.training.fit_seconds =

@@ -43,6 +43,12 @@ struct TrainedModel {
   ExperienceShareReport experience_shares;
 };
 
+// What a model says of its inputs and data, whatever learns on them: the
+// rigid stage, the input set and its scaling, the output normalisation, the
+// label's threshold, and the training summary's logs and counts.
+void describe_inputs(R2dModel* m, const R2dDataset& ds, const KinGpVeFile& rigid,
+                     const TrainSpec& spec, const std::vector<std::string>& logs);
+
 // recs: experienced states with Kin-GP-VE features (collected with `rigid`'s
 // kernel); logs: their names (record log_index), recorded in the model.
 // Throws std::runtime_error when there is too little to fit.
