@@ -267,8 +267,8 @@ TEST(Trees, RefuseALabelOutsideZeroOne) {
   EXPECT_NO_THROW(r2d::TreeModel::fit(X, D, y, w, fold, o, nullptr));
 }
 
-// The study's row key: `learner=trees` parses, and a trees row never shares
-// the GP row's fit.
+// The study's row keys: `learner=trees` parses, and a trees row never shares
+// the GP row's fit; `noise-floor` is a fit of its own.
 TEST(Study, TreesRowParsesAndHasItsOwnFitKey) {
   r2d::TrainSpec base;
   r2d::StudyRow row;
@@ -277,4 +277,11 @@ TEST(Study, TreesRowParsesAndHasItsOwnFitKey) {
   EXPECT_EQ(row.train.learner, r2d::Learner::kTrees);
   EXPECT_NE(r2d::study_fit_key(row.train), r2d::study_fit_key(base));
   EXPECT_FALSE(r2d::parse_study_row("t:learner=forest", base, &row, &err));
+  // The noise floor is the fit's: its own key, the default's key unchanged.
+  ASSERT_TRUE(r2d::parse_study_row("n:noise-floor=0.2", base, &row, &err)) << err;
+  EXPECT_DOUBLE_EQ(row.train.data.noise_floor_share, 0.2);
+  EXPECT_NE(r2d::study_fit_key(row.train), r2d::study_fit_key(base));
+  ASSERT_TRUE(r2d::parse_study_row("n:noise-floor=0.02", base, &row, &err)) << err;
+  EXPECT_EQ(r2d::study_fit_key(row.train), r2d::study_fit_key(base));
+  EXPECT_FALSE(r2d::parse_study_row("n:noise-floor=2", base, &row, &err));
 }

@@ -156,8 +156,7 @@ R2dDataset build_dataset(const std::vector<ExperienceRecord>& recs, const Datase
   }
   const double att = ds.states ? att_var / static_cast<double>(ds.states) : 0;
   for (int q = 0; q < kR2dOutputs; ++q) {
-    const double share = 0.02;  // of the output's variance
-    double f = share;
+    double f = o.noise_floor_share;
     if (q < 2) f = std::max(f, att / (ds.out_std[q] * ds.out_std[q]));
     ds.noise_floor[q] = std::min(f, 0.9);
   }

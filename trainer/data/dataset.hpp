@@ -30,6 +30,9 @@ struct DatasetOptions {
   bool robust_scaling = true;
   LabelSource label = LabelSource::kPaper;
   double threshold = 0.1;  // rad
+  // The smallest noise variance of every output, as a share of its variance
+  // (roll and pitch: at least the localisation's attitude variance).
+  double noise_floor_share = 0.02;
   // Inputs (by name) made constant: the study's drop-one ablations.
   std::vector<std::string> drop;
 };

@@ -98,6 +98,8 @@ std::string study_fit_key(const TrainSpec& s) {
   std::string key = b;
   for (const std::string& d : s.data.drop) key += "/-" + d;
   if (s.learner == Learner::kTrees) key += "/trees/" + std::to_string(s.calibration.folds);
+  if (s.data.noise_floor_share != DatasetOptions{}.noise_floor_share)
+    key += "/noise" + std::to_string(s.data.noise_floor_share);
   return key;
 }
 
@@ -409,6 +411,8 @@ bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* r
         at = plus + 1;
       }
       ok = !v.empty();
+    } else if (k == "noise-floor") {
+      ok = to_double(v, 1e-4, 0.9, &t.data.noise_floor_share);
     } else if (k == "learner") {
       ok = v == "gp" || v == "trees";
       t.learner = v == "trees" ? Learner::kTrees : Learner::kGp;

@@ -32,7 +32,8 @@ struct StudyRow {
 // fallback (on|off), label (paper|truth), linear (on|off: the linear mean),
 // objective (pitc|exact: the likelihood the hyperparameters maximise),
 // shrink (robust|pooled: the shares every fold supports, or the pooled fit),
-// learner (gp|trees: the reference learner on the same rows and folds).
+// learner (gp|trees: the reference learner on the same rows and folds),
+// noise-floor (each output's smallest noise variance, a share of its variance).
 // False with a message on error.
 // The fit-relevant part of a row: rows with the same key share one GP fit
 // (they differ only in calibration).
