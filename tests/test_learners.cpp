@@ -239,6 +239,21 @@ TEST(Trees, LearnTheDeformationLabelFromTheNormalisedDataset) {
   EXPECT_LT(p_neg / static_cast<double>(n_neg), 0.2);
 }
 
+// A dropped input (the study's ablations) is not there for the trees: its
+// scaling leaves values of ~1e-12 whose order trees could still split on.
+TEST(Trees, DoNotSeeADroppedInput) {
+  r2d::TrainingData d = synthetic_data(5);
+  r2d::PlantSpec s;
+  s.kind = r2d::PlantKind::kBogie;
+  s.rms = 2 * kDeg;
+  plant_all(&d, s);
+  r2d::TrainSpec spec = small_spec(r2d::Learner::kTrees);
+  spec.data.drop = {"pitch", "pitch_curv"};
+  const Outcome o = score(d, r2d::train_row(d, spec, {}));
+  EXPECT_LT(o.recovered, 0.1);  // the planted inputs are gone: nothing to recover
+  EXPECT_GT(o.ratio[2], 0.97);
+}
+
 // A label outside [0, 1] (one rounding off, as the normalisation's round trip
 // gave on the demo's logs before it was clamped) is refused with a message
 // of our own, not XGBoost's stack trace.

@@ -147,7 +147,7 @@ R2dDataset build_dataset(const std::vector<ExperienceRecord>& recs, const Datase
     // the GP and the linear mean cannot use it; the model stays runnable.
     if (std::find(o.drop.begin(), o.drop.end(), r2d_input_name(o.inputs, d)) != o.drop.end()) {
       ds.scaling[d] = R2dInputScaling{};
-      ds.scaling[d].scale = 1e12;
+      ds.scaling[d].scale = kDroppedInputScale;
     }
   }
   for (int q = 0; q < kR2dOutputs; ++q) {

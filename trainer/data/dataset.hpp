@@ -37,6 +37,12 @@ struct DatasetOptions {
   std::vector<std::string> drop;
 };
 
+// A dropped input's scaling maps every value to (almost) 0: the GP and the
+// linear mean cannot use what is left, but an order-based learner (trees)
+// could, so it reads dropped inputs through this.
+constexpr double kDroppedInputScale = 1e12;
+inline bool dropped_input(const R2dInputScaling& s) { return s.scale >= kDroppedInputScale; }
+
 struct R2dDataset {
   gp::MoData data;  // inputs as the GP sees them, targets normalised
   std::vector<R2dInputScaling> scaling;

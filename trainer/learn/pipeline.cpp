@@ -92,12 +92,14 @@ TrainingData prepare_training(const Config& cfg, const std::vector<std::string>&
 
 namespace {
 
-// A record's inputs as the dataset scaled them (what the GP and the trees see).
+// A record's inputs as the dataset scaled them (what the GP and the trees
+// see; a dropped input exactly 0).
 bool scaled_inputs(const ExperienceRecord& r, R2dInputSet set,
                    const std::vector<R2dInputScaling>& scaling, float* u) {
   double x[kR2dMaxInputs];
   if (!r.rigid.dem.valid || !record_inputs(r, set, x)) return false;
-  for (size_t d = 0; d < scaling.size(); ++d) u[d] = static_cast<float>(scaling[d].to_gp(x[d]));
+  for (size_t d = 0; d < scaling.size(); ++d)
+    u[d] = dropped_input(scaling[d]) ? 0.0f : static_cast<float>(scaling[d].to_gp(x[d]));
   return true;
 }
 
@@ -114,7 +116,8 @@ RowModel train_trees(const TrainingData& d, const TrainSpec& spec, const Progres
   const int q_label = kR2dOutputs - 1;
   for (int i = 0; i < N; ++i) {
     for (int k = 0; k < D; ++k)
-      X[static_cast<size_t>(i) * D + k] = static_cast<float>(t.ds.data.X(i, k));
+      X[static_cast<size_t>(i) * D + k] =
+          dropped_input(t.ds.scaling[k]) ? 0.0f : static_cast<float>(t.ds.data.X(i, k));
     for (int q = 0; q < q_label; ++q) y[i][q] = t.ds.data.Y(i, q);
     // The label back to a rate in [0, 1] (merged rows average theirs; the
     // round trip through the normalisation can leave it a rounding outside).
