@@ -299,4 +299,36 @@ TEST(Study, TreesRowParsesAndHasItsOwnFitKey) {
   ASSERT_TRUE(r2d::parse_study_row("n:noise-floor=0.02", base, &row, &err)) << err;
   EXPECT_EQ(r2d::study_fit_key(row.train), r2d::study_fit_key(base));
   EXPECT_FALSE(r2d::parse_study_row("n:noise-floor=2", base, &row, &err));
+  ASSERT_TRUE(r2d::parse_study_row("p:length-prior=0.5", base, &row, &err)) << err;
+  EXPECT_DOUBLE_EQ(row.train.fit.length_prior_sd, 0.5);
+  EXPECT_NE(r2d::study_fit_key(row.train), r2d::study_fit_key(base));
+  EXPECT_FALSE(r2d::parse_study_row("p:length-prior=-1", base, &row, &err));
+}
+
+// The length-scale prior (MAP): on a planted signal of two of the eight
+// inputs it keeps the six others off their lower bound and still recovers
+// most of the signal.
+TEST(LengthPrior, KeepsIrrelevantInputsOffTheirBoundAndTheSignalRecovered) {
+  r2d::TrainingData d = synthetic_data(6);
+  r2d::PlantSpec s;
+  s.kind = r2d::PlantKind::kBogie;
+  s.rms = 2 * kDeg;
+  plant_all(&d, s);
+  r2d::TrainSpec plain = small_spec(r2d::Learner::kGp), prior = plain;
+  prior.fit.length_prior_sd = 0.5;
+  const r2d::RowModel a = r2d::train_row(d, plain, {}), b = r2d::train_row(d, prior, {});
+  auto at_lower = [](const r2d::R2dFitReport& f) {
+    int n = 0;
+    for (const auto& p : f.pinned) n += !p.at_upper && p.name.rfind("len", 0) == 0;
+    return n;
+  };
+  std::printf("length scales at the lower bound: %d without the prior, %d with it\n",
+              at_lower(a.gp.fit), at_lower(b.gp.fit));
+  EXPECT_LT(at_lower(b.gp.fit), at_lower(a.gp.fit));
+  const double ra = score(d, a).recovered, rb = score(d, b).recovered;
+  std::printf("recovered %.3f without the prior, %.3f with it\n", ra, rb);
+  // It pulls the relevant lengths longer too: here it costs 0.06 of the
+  // signal (0.85 -> 0.80), where on the simulator's logs it gained (README).
+  EXPECT_GE(rb, 0.75);
+  EXPECT_GE(rb, ra - 0.10);
 }

@@ -131,6 +131,7 @@ struct Objective {
   std::chrono::steady_clock::time_point last;
   gp::Log log;
   bool exact = false;
+  double prior_sd = 0, prior_mu = 0;  // on the log length scales (x), 0: none
 };
 
 gp::ConvParams params_of(const Objective& o, const double* x) {
@@ -160,7 +161,16 @@ double nlopt_f(unsigned n, const double* x, double* grad, void* data) {
     for (unsigned i = 0; i < n; ++i) grad[i] = -g[i] * scale;
     for (size_t i = 0; i < o->s0.size(); ++i) grad[p.off_S() + i] *= o->s0[i];
   }
-  const double f = -lml * scale;
+  double prior = 0;
+  if (o->prior_sd > 0) {
+    const double w = 1.0 / (o->prior_sd * o->prior_sd);
+    for (int i = p.off_len(); i < p.off_noise(); ++i) {
+      const double dx = x[i] - o->prior_mu;
+      prior += 0.5 * w * dx * dx;
+      if (grad) grad[i] += w * dx * scale;
+    }
+  }
+  const double f = (-lml + prior) * scale;
   o->best = std::min(o->best, f);
   const auto now = std::chrono::steady_clock::now();
   if (o->progress && *o->progress && now - o->last > std::chrono::seconds(2)) {
@@ -327,6 +337,8 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
   ob.progress = &progress;
   ob.restarts = opt.restarts;
   ob.exact = opt.exact_objective;
+  ob.prior_sd = opt.length_prior_sd;
+  ob.prior_mu = std::log(opt.length_prior_mean);
   if (ob.exact && static_cast<long long>(n_opt) * Q > 4000)
     throw std::runtime_error(
         "fit: the exact objective needs at most 4000 output values on the "

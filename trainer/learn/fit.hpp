@@ -43,6 +43,11 @@ struct R2dFitOptions {
   // Optimise the exact marginal likelihood on the optimisation subset
   // instead of PITC's (small subsets only); the posterior is PITC either way.
   bool exact_objective = false;
+  // A log-normal prior on every smoothing and latent length scale, centred
+  // at length_prior_mean (normalised input units) with this sd in log
+  // units, added to the marginal likelihood (MAP instead of ML-II); 0: none.
+  // Meant to let ARD leave irrelevant inputs long on few states.
+  double length_prior_sd = 0, length_prior_mean = 2.0;
 };
 
 // A hyperparameter the optimiser left at one of its bounds.

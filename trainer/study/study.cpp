@@ -98,6 +98,7 @@ std::string study_fit_key(const TrainSpec& s) {
   std::string key = b;
   for (const std::string& d : s.data.drop) key += "/-" + d;
   if (s.learner == Learner::kTrees) key += "/trees/" + std::to_string(s.calibration.folds);
+  if (s.fit.length_prior_sd > 0) key += "/prior" + std::to_string(s.fit.length_prior_sd);
   if (s.data.noise_floor_share != DatasetOptions{}.noise_floor_share)
     key += "/noise" + std::to_string(s.data.noise_floor_share);
   return key;
@@ -411,6 +412,8 @@ bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* r
         at = plus + 1;
       }
       ok = !v.empty();
+    } else if (k == "length-prior") {
+      ok = to_double(v, 0, 10, &t.fit.length_prior_sd);
     } else if (k == "noise-floor") {
       ok = to_double(v, 1e-4, 0.9, &t.data.noise_floor_share);
     } else if (k == "learner") {
