@@ -124,10 +124,20 @@ Outcome score(const r2d::TrainingData& d, const r2d::RowModel& m) {
   return o;
 }
 
-void plant_all(r2d::TrainingData* d, const r2d::PlantSpec& s) {
-  const r2d::PlantedFunction f = r2d::planted_function(d->train, s);
-  r2d::plant(f, &d->train, 0);
-  r2d::plant(f, &d->eval[0], 1);
+r2d::PlantSpec plant_spec(r2d::PlantKind kind, double rms_deg) {
+  r2d::PlantSpec s;
+  s.kind = kind;
+  s.rms = rms_deg * kDeg;
+  return s;
+}
+
+// Synthetic traverses with `kind` planted in their training and held-out states.
+r2d::TrainingData planted_data(unsigned seed, r2d::PlantKind kind, double rms_deg) {
+  r2d::TrainingData d = synthetic_data(seed);
+  const r2d::PlantedFunction f = r2d::planted_function(d.train, plant_spec(kind, rms_deg));
+  r2d::plant(f, &d.train, 0);
+  r2d::plant(f, &d.eval[0], 1);
+  return d;
 }
 
 }  // namespace
@@ -137,10 +147,8 @@ void plant_all(r2d::TrainingData* d, const r2d::PlantSpec& s) {
 TEST(PlantedSignal, TheFunctionHasTheAskedRmsAndTouchesOnlyTheLeftBogie) {
   r2d::TrainingData d = synthetic_data(1);
   const auto before = d.train;
-  r2d::PlantSpec s;
-  s.kind = r2d::PlantKind::kBogie;
-  s.rms = 2 * kDeg;
-  const r2d::PlantedFunction f = r2d::planted_function(d.train, s);
+  const r2d::PlantedFunction f =
+      r2d::planted_function(d.train, plant_spec(r2d::PlantKind::kBogie, 2));
   r2d::plant(f, &d.train, 0);
   double ss = 0;
   long long n = 0, zero = 0;
@@ -173,11 +181,7 @@ TEST(PlantedSignal, TheFunctionHasTheAskedRmsAndTouchesOnlyTheLeftBogie) {
 class PlantedBogie : public ::testing::TestWithParam<r2d::Learner> {};
 
 TEST_P(PlantedBogie, IsRecoveredWhereItIsPlantedAndNothingElseMoves) {
-  r2d::TrainingData d = synthetic_data(2);
-  r2d::PlantSpec s;
-  s.kind = r2d::PlantKind::kBogie;
-  s.rms = 2 * kDeg;
-  plant_all(&d, s);
+  const r2d::TrainingData d = planted_data(2, r2d::PlantKind::kBogie, 2);
   const r2d::RowModel m = r2d::train_row(d, small_spec(GetParam()), {});
   const Outcome o = score(d, m);
   std::printf("recovered %.3f; ratios roll %.3f pitch %.3f bogie L %.3f bogie R %.3f\n",
@@ -191,11 +195,7 @@ TEST_P(PlantedBogie, IsRecoveredWhereItIsPlantedAndNothingElseMoves) {
 class PlantedNothing : public ::testing::TestWithParam<r2d::Learner> {};
 
 TEST_P(PlantedNothing, LeavesTheLearnerAtKinGpVe) {
-  r2d::TrainingData d = synthetic_data(3);
-  r2d::PlantSpec s;
-  s.kind = r2d::PlantKind::kNoise;
-  s.rms = 1 * kDeg;
-  plant_all(&d, s);
+  const r2d::TrainingData d = planted_data(3, r2d::PlantKind::kNoise, 1);
   const r2d::RowModel m = r2d::train_row(d, small_spec(GetParam()), {});
   const Outcome o = score(d, m);
   std::printf("ratios roll %.3f pitch %.3f bogie L %.3f bogie R %.3f\n", o.ratio[0], o.ratio[1],
@@ -242,11 +242,7 @@ TEST(Trees, LearnTheDeformationLabelFromTheNormalisedDataset) {
 // A dropped input (the study's ablations) is not there for the trees: its
 // scaling leaves values of ~1e-12 whose order trees could still split on.
 TEST(Trees, DoNotSeeADroppedInput) {
-  r2d::TrainingData d = synthetic_data(5);
-  r2d::PlantSpec s;
-  s.kind = r2d::PlantKind::kBogie;
-  s.rms = 2 * kDeg;
-  plant_all(&d, s);
+  const r2d::TrainingData d = planted_data(5, r2d::PlantKind::kBogie, 2);
   r2d::TrainSpec spec = small_spec(r2d::Learner::kTrees);
   spec.data.drop = {"pitch", "pitch_curv"};
   const Outcome o = score(d, r2d::train_row(d, spec, {}));
@@ -309,11 +305,7 @@ TEST(Study, TreesRowParsesAndHasItsOwnFitKey) {
 // inputs it keeps the six others off their lower bound and still recovers
 // most of the signal.
 TEST(LengthPrior, KeepsIrrelevantInputsOffTheirBoundAndTheSignalRecovered) {
-  r2d::TrainingData d = synthetic_data(6);
-  r2d::PlantSpec s;
-  s.kind = r2d::PlantKind::kBogie;
-  s.rms = 2 * kDeg;
-  plant_all(&d, s);
+  const r2d::TrainingData d = planted_data(6, r2d::PlantKind::kBogie, 2);
   r2d::TrainSpec plain = small_spec(r2d::Learner::kGp), prior = plain;
   prior.fit.length_prior_sd = 0.5;
   const r2d::RowModel a = r2d::train_row(d, plain, {}), b = r2d::train_row(d, prior, {});
