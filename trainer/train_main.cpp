@@ -66,6 +66,7 @@ const char* kUsage =
     "              drop=NAME+NAME (inputs held constant: an ablation)\n"
     "              learner=gp|trees (trees: the reference learner, trainer only)\n"
     "              noise-floor=SHARE (smallest noise variance of each output, default 0.02)\n"
+    "              length-prior=SD (log-normal prior on the length scales, MAP; default 0)\n"
     "              rows always run: paper, extended, extended+experience@H for each\n"
     "              horizon H, oracle (unless --no-oracle), trees (unless --no-trees)\n"
     "              --plant: a known left-bogie signal of pitch and its curvature\n"
