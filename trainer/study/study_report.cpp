@@ -410,13 +410,8 @@ void figures(const StudyResult& r, const std::string& dir, size_t li, const std:
   }
 }
 
-}  // namespace
-
-void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg) {
-  (void)cfg;
-  const Target exp = Target::kExperienced, tru = Target::kTruth;
-  const std::vector<std::string> st = stems(o.eval_logs);
-  std::ostringstream md;
+// The command, what the intervals are, the logs and the Kin-GP-VE kernel.
+void header_section(const StudyResult& r, const StudyOptions& o, std::ostringstream& md) {
   const std::time_t now = std::time(nullptr);
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -452,6 +447,10 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
        << f2(k.length_xy, "%.3f") << " | " << f2(k.length_yaw, "%.3f") << " | "
        << f2(std::sqrt(k.noise_var) * 180 / M_PI) << " |\n";
   }
+}
+
+// Every row: its spec, inputs, fit and shares (the trees: their rounds).
+void rows_section(const StudyResult& r, std::ostringstream& md) {
   md << "\n## Rows\n\nEvery row is fitted on the same training states and scored on the same "
         "held-out states. `paper` is the reference (the paper's inputs; this build's fitting, "
         "calibration on held-out folds and fallback); `oracle` also sees the simulator's truth "
@@ -486,8 +485,12 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
       md << (a ? " / " : "") << f2(rr.model.calibration[a].shrink);
     md << " | " << f2(rr.seconds, "%.0f") << (rr.shared_fit ? " (fit shared)" : "") << " |\n";
   }
+}
 
-  // The criteria.
+// The criteria on the reference row, and the gain next to the oracle and the trees.
+void criteria_section(const StudyResult& r, const std::vector<std::string>& st,
+                      std::ostringstream& md) {
+  const Target exp = Target::kExperienced;
   md << "\n## Criteria (reference row `paper`, against the experienced angles)\n\n";
   const Criteria c = check(r, "paper");
   md << "- **Do no harm** (RMSE / RMSE(Kin-GP-VE) <= 1.02, upper end of its paired interval "
@@ -528,12 +531,13 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
          << " | " << red("trees") << " |\n";
     }
   }
+}
 
-  reference_learner_section(r, st, md);
-  planted_section(r, st, md);
-
-  // Per held-out log.
-  std::vector<std::string> files;
+// Per held-out log: every split and angle against experience and truth, the
+// ablations, the other splits, ground driven again, P(deform), the figures.
+void held_out_section(const StudyResult& r, const std::vector<std::string>& st,
+                      std::ostringstream& md) {
+  const Target exp = Target::kExperienced, tru = Target::kTruth;
   for (size_t li = 0; li < r.scores.size(); ++li) {
     const LogScore& s = r.scores[li];
     long long nr = 0, nd = 0;
@@ -642,8 +646,11 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
       if ((std::string(k) != "reliability" && std::string(k) != "rmse-truth") || s.has_truth)
         md << "![" << st[li] << " " << k << "](" << st[li] << "-" << k << ".png)\n";
   }
+}
 
-  // Sensitivity.
+// The reference row on the sensitivity sets.
+void sensitivity_section(const StudyResult& r, std::ostringstream& md) {
+  const Target exp = Target::kExperienced;
   if (!r.sensitivity.empty()) {
     md << "\n## Sensitivity\n\nThe reference row fitted and scored again on other logs (each set "
           "learns its own Kin-GP-VE kernel). Ratio to Kin-GP-VE [95 %] against the experienced "
@@ -667,8 +674,10 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
       }
     }
   }
+}
 
-  // Diagnosis.
+// Why the rows score as they do: bounds, folds, inputs, tails, Kin-GP-VE, PITC.
+void diagnosis_section(const StudyResult& r, const StudyOptions& o, std::ostringstream& md) {
   md << "\n## Diagnosis\n\n### Hyperparameters at their bounds\n\n"
         "Length scales are in the GP's normalised input units (bounds "
      << f2(o.base.fit.min_length) << " to " << f2(o.base.fit.max_length)
@@ -746,9 +755,26 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
       md << "| " << kShort[a] << " | " << f2(e.rmse_kin[a]) << " | " << f2(e.rmse_pitc[a]) << " | "
          << f2(e.rmse_exact[a]) << " |\n";
   }
+}
+
+}  // namespace
+
+void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg) {
+  (void)cfg;
+  const std::vector<std::string> st = stems(o.eval_logs);
+  std::ostringstream md;
+  header_section(r, o, md);
+  rows_section(r, md);
+  criteria_section(r, st, md);
+  reference_learner_section(r, st, md);
+  planted_section(r, st, md);
+  held_out_section(r, st, md);
+  sensitivity_section(r, md);
+  diagnosis_section(r, o, md);
   md << "\nEvery number above is in `study.csv` (score cells), `deform.csv` and "
         "`reliability.csv`.\n";
 
+  std::vector<std::string> files;
   std::string cells, deform, rel;
   csv_cells(r, &cells);
   csv_deform(r, &deform, &rel);
