@@ -105,7 +105,6 @@ bool scaled_inputs(const ExperienceRecord& r, R2dInputSet set,
 
 RowModel train_trees(const TrainingData& d, const TrainSpec& spec, const Progress& progress) {
   RowModel m;
-  m.spec = spec;
   TrainedModel& t = m.gp;
   t.ds = build_dataset(d.train, spec.data);
   if (t.ds.unique < 2)
@@ -152,7 +151,6 @@ RowModel train_trees(const TrainingData& d, const TrainSpec& spec, const Progres
 RowModel train_row(const TrainingData& d, const TrainSpec& spec, const Progress& progress) {
   if (spec.learner == Learner::kTrees) return train_trees(d, spec, progress);
   RowModel m;
-  m.spec = spec;
   m.gp = train_r2d(d.train, d.kernel, spec, d.train_logs, progress);
   return m;
 }

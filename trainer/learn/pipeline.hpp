@@ -61,11 +61,11 @@ TrainingData prepare_training(const Config& cfg, const std::vector<std::string>&
                               const std::vector<std::string>& eval_logs, const CollectOptions& o,
                               unsigned seed);
 
-// Stage 3: the row's learner on the training states. For the GP, `model`
+// Stage 3: the row's learner on the training states. For the GP, gp.model
 // is the R2D-TTE model (calibrated); for the trees, `trees` holds them and
-// `model` only what a prediction needs of the rigid stage.
+// gp.model only what their predictions need (inputs, their scaling, the
+// output normalisation, the rigid stage) beside the dataset in gp.ds.
 struct RowModel {
-  TrainSpec spec;
   TrainedModel gp;                   // Learner::kGp
   std::shared_ptr<TreeModel> trees;  // Learner::kTrees
   TreeFitReport tree_report;
