@@ -32,6 +32,10 @@ struct Matrix {
     if (label) check(XGDMatrixSetFloatInfo(h, "label", label->data(), n), "labels");
     if (weight) check(XGDMatrixSetFloatInfo(h, "weight", weight->data(), n), "weights");
   }
+  void set_labels(const std::vector<float>& label) {
+    check(XGDMatrixSetFloatInfo(h, "label", label.data(), static_cast<bst_ulong>(label.size())),
+          "labels");
+  }
   ~Matrix() {
     if (h) XGDMatrixFree(h);
   }
@@ -143,6 +147,34 @@ std::shared_ptr<TreeModel> TreeModel::fit(const std::vector<float>& X, int D,
   TreeFitReport rep;
   rep.rows = static_cast<long long>(n);
   const int most = o.rounds.back();
+  // The folds' inputs and weights, and all rows': one matrix each for every
+  // output (only the labels change between outputs).
+  struct Fold {
+    std::unique_ptr<Matrix> train, test;
+    std::vector<size_t> in, out;  // rows
+    std::vector<float> w_in;
+  };
+  std::vector<Fold> fs;
+  for (int f = 0; f < folds && most > 0; ++f) {
+    Fold fo;
+    std::vector<float> xi, xo;
+    for (size_t i = 0; i < n; ++i) {
+      const float* row = &X[i * static_cast<size_t>(D)];
+      if (fold[i] == f) {
+        xo.insert(xo.end(), row, row + D);
+        fo.out.push_back(i);
+      } else {
+        xi.insert(xi.end(), row, row + D);
+        fo.in.push_back(i);
+        fo.w_in.push_back(w[i]);
+      }
+    }
+    if (fo.out.empty() || fo.in.empty()) continue;
+    fo.train = std::make_unique<Matrix>(xi, D, nullptr, &fo.w_in);
+    fo.test = std::make_unique<Matrix>(xo, D, nullptr, nullptr);
+    fs.push_back(std::move(fo));
+  }
+  Matrix all(X, D, nullptr, &w);
   for (int q = 0; q < kR2dOutputs; ++q) {
     const bool logistic = q == kR2dOutputs - 1;
     std::vector<double> yq(n);
@@ -150,50 +182,31 @@ std::shared_ptr<TreeModel> TreeModel::fit(const std::vector<float>& X, int D,
     // Held-out loss of each candidate, summed over the folds; the folds'
     // boosters grow together and stop at the first candidate that is worse
     // than the best so far (the candidates roughly double).
-    struct Fold {
-      std::unique_ptr<Matrix> train, test;
-      std::unique_ptr<TreeBooster> booster;
-      std::vector<size_t> rows;  // held out
-      double base = 0;
-    };
-    std::vector<Fold> fs;
-    for (int f = 0; f < folds && most > 0; ++f) {
-      std::vector<float> xi, xo, yi, wi;
-      std::vector<size_t> out_rows;
+    std::vector<std::unique_ptr<TreeBooster>> boosters;
+    std::vector<double> base;
+    for (Fold& f : fs) {
+      std::vector<float> yi;
       std::vector<double> yin;
-      for (size_t i = 0; i < n; ++i) {
-        const float* row = &X[i * static_cast<size_t>(D)];
-        if (fold[i] == f) {
-          xo.insert(xo.end(), row, row + D);
-          out_rows.push_back(i);
-        } else {
-          xi.insert(xi.end(), row, row + D);
-          yi.push_back(static_cast<float>(yq[i]));
-          wi.push_back(w[i]);
-          yin.push_back(yq[i]);
-        }
+      for (size_t i : f.in) {
+        yi.push_back(static_cast<float>(yq[i]));
+        yin.push_back(yq[i]);
       }
-      if (out_rows.empty() || yi.empty()) continue;
-      Fold fo;
-      fo.base = base_of(yin, wi, logistic);
-      fo.train = std::make_unique<Matrix>(xi, D, &yi, &wi);
-      fo.test = std::make_unique<Matrix>(xo, D, nullptr, nullptr);
-      fo.booster = std::make_unique<TreeBooster>(*fo.train, logistic, fo.base, o, 0);
-      fo.rows = std::move(out_rows);
-      fs.push_back(std::move(fo));
+      f.train->set_labels(yi);
+      base.push_back(base_of(yin, f.w_in, logistic));
+      boosters.push_back(std::make_unique<TreeBooster>(*f.train, logistic, base.back(), o, 0));
     }
     std::vector<double> cv(o.rounds.size(), INFINITY);
     for (size_t c = 0; c < o.rounds.size() && !fs.empty(); ++c) {
       double sum = 0;
-      for (Fold& f : fs) {
+      for (size_t k = 0; k < fs.size(); ++k) {
         std::vector<float> p;
         if (o.rounds[c] > 0) {
-          f.booster->grow(*f.train, o.rounds[c]);
-          p = f.booster->predict(*f.test, o.rounds[c]);
+          boosters[k]->grow(*fs[k].train, o.rounds[c]);
+          p = boosters[k]->predict(*fs[k].test, o.rounds[c]);
         }
-        for (size_t k = 0; k < f.rows.size(); ++k) {
-          const size_t i = f.rows[k];
-          sum += w[i] * loss(yq[i], o.rounds[c] > 0 ? p[k] : f.base, logistic);
+        for (size_t j = 0; j < fs[k].out.size(); ++j) {
+          const size_t i = fs[k].out[j];
+          sum += w[i] * loss(yq[i], o.rounds[c] > 0 ? p[j] : base[k], logistic);
         }
       }
       cv[c] = sum;
@@ -208,8 +221,7 @@ std::shared_ptr<TreeModel> TreeModel::fit(const std::vector<float>& X, int D,
     m->constant_[q] = base_of(yq, w, logistic);
     m->rounds_[q] = rep.rounds[q];
     if (rep.rounds[q] > 0) {
-      std::vector<float> yf(yq.begin(), yq.end());
-      const Matrix all(X, D, &yf, &w);
+      all.set_labels(std::vector<float>(yq.begin(), yq.end()));
       m->booster_[q] =
           std::make_unique<TreeBooster>(all, logistic, m->constant_[q], o, rep.rounds[q]);
     }
