@@ -43,6 +43,18 @@ map:
   depth_noise_k: 0.0015       # depth noise sigma = k * Z^2 (m), Kinect-like
   publish_rate: 2.0           # Hz, elevation map messages; 0 = none
   publish_cells: 160          # side of the published window (160 x 0.05 = 8 m)
+  registration:               # each frame's height/tilt offset against the map, removed before fusing
+    enabled: 1
+    stride: 4                 # px, subsample of the frame for the estimate
+    iterations: 3             # Gauss-Newton steps
+    min_points: 300           # overlapping points needed to try
+    min_cell_count: 3         # observations a map cell needs to be a reference
+    max_cell_std: 0.02        # m, largest std of a reference cell
+    max_posterior_ratio: 0.5  # refuse unless the overlap cuts the pose's std to this share along every direction
+    max_offset_sigma: 4.0     # refuse offsets beyond this many pose standard deviations
+    max_range: 3.0            # m, depth beyond which points take no part in the estimate
+    tilt_gain: 0.9            # share of the estimated tilt applied
+    height_gain: 0.9          # share of the estimated height offset applied (the map's level drifts)
 headings:
   bins: 32                    # heading discretisation of 2*pi
 channels:

@@ -22,6 +22,7 @@ add_library(r2d_core
   core/mapping/depth_image.cpp
   core/mapping/elevation_grid.cpp
   core/mapping/elevation_mapper.cpp
+  core/mapping/frame_aligner.cpp
   core/mapping/pose_buffer.cpp
   core/reject_log.cpp
   core/rocker_bogie.cpp)

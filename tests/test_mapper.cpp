@@ -64,13 +64,21 @@ struct Scene {
     renderer = std::make_unique<r2d::sim::DepthRenderer>(cfg().camera, sen, 2);
     renderer->update_surface(terrain->surface());
   }
+  // Only image columns [u0, u1) keep their returns (a narrow view), when given.
   r2d::depth_frame_t frame(int64_t utime, double x, double y, double z, double yaw, uint64_t seed,
-                           bool png) const {
+                           bool png, int u0 = -1, int u1 = -1) const {
     Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
     body.linear() = r2d::body_to_world(r2d::Attitude{0, 0, yaw});
     body.translation() = Eigen::Vector3d(x, y, z);
     std::vector<uint16_t> px;
     renderer->render(body * r2d::optical_to_body(cfg().camera), seed, &px);
+    if (u0 >= 0) {
+      const int w = cfg().camera.width;
+      for (size_t i = 0; i < px.size(); ++i) {
+        const int u = static_cast<int>(i % static_cast<size_t>(w));
+        if (u < u0 || u >= u1) px[i] = 0;
+      }
+    }
     r2d::depth_frame_t f;
     r2d::encode_depth_frame(cfg().camera, utime, px, png, &f);
     return f;
@@ -334,4 +342,168 @@ TEST(ElevationGrid, FrozenCellsTakeNoMeasurementsUntilTheyLeave) {
   g.recenter(0, 0);
   EXPECT_FALSE(g.frozen(g.index(3, -2)));
   EXPECT_FALSE(g.known(g.index(3, -2)));
+}
+
+// Frame registration (FrameAligner inside the mapper). The mapper is told a
+// pose that states the localisation's usual error (2 cm, 1 degree); the
+// frames are rendered from the true pose, so the truth of each offset is
+// known exactly.
+namespace {
+
+double rough(double x, double y) {
+  return 0.03 * std::sin(1.7 * x) * std::cos(2.3 * y) + 0.02 * std::sin(4.1 * x + 1.0);
+}
+
+r2d::PoseSample stated_pose(int64_t utime, const Eigen::Isometry3d& body) {
+  const Eigen::Quaterniond q = Eigen::Quaterniond(body.linear()).normalized();
+  const Eigen::Vector3d p = body.translation();
+  return r2d::PoseSample{utime,
+                         {p.x(), p.y(), p.z()},
+                         {q.w(), q.x(), q.y(), q.z()},
+                         {0.02, 0.02, 0.02},
+                         {0.0175, 0.0175, 0.0175}};
+}
+
+Eigen::Isometry3d body_at(double x, double z, double roll, double pitch, double yaw) {
+  Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
+  b.linear() = r2d::body_to_world(r2d::Attitude{roll, pitch, yaw});
+  b.translation() = Eigen::Vector3d(x, 0, z);
+  return b;
+}
+
+r2d::Config config_with_registration(bool on) {
+  r2d::Config c = cfg();
+  c.map.registration.enabled = on;
+  return c;
+}
+
+// Drives 1 m along +x at exact poses that state the usual error, one frame
+// every 5 cm, narrowed to columns [u0, u1) when given.
+void build_map(ElevationMapper* m, const Scene& scene, double z, int u0 = -1, int u1 = -1) {
+  for (int k = 0; k < 20; ++k) {
+    const int64_t t = 1'000'000 + k * 100'000;
+    const double x = 0.05 * k;
+    m->add_pose(stated_pose(t, body_at(x, z, 0, 0, 0)));
+    ASSERT_EQ(
+        m->add_frame(view(scene.frame(t, x, 0, z, 0, static_cast<uint64_t>(k), false, u0, u1))),
+        FrameResult::kFused);
+  }
+}
+
+// The correction that takes the stated camera to the true one, as the
+// aligner parametrises it: (dz, rotation about world x, about world y).
+Eigen::Vector3d true_correction(const Eigen::Isometry3d& stated, const Eigen::Isometry3d& truth) {
+  const Eigen::Isometry3d cam = r2d::optical_to_body(cfg().camera);
+  const Eigen::Isometry3d cs = stated * cam, ct = truth * cam;
+  const Eigen::AngleAxisd err(ct.linear() * cs.linear().transpose());
+  const Eigen::Vector3d rv = err.angle() * err.axis();
+  return {ct.translation().z() - cs.translation().z(), rv.x(), rv.y()};
+}
+
+}  // namespace
+
+TEST(Registration, RecoversAnInjectedOffsetAndKeepsTheMapRight) {
+  const Scene scene(rough, true);
+  const double z = cfg().rover.wheel_radius - cfg().rover.axle_z;
+  ElevationMapper on(config_with_registration(true)), off(config_with_registration(false));
+  build_map(&on, scene, z);
+  build_map(&off, scene, z);
+  // The next frame's pose is 2.5 cm low, rolled 1 degree and pitched -1.2
+  // degrees: about what the localisation's error does to a frame.
+  const Eigen::Isometry3d truth = body_at(1.0, z, 0, 0, 0);
+  const Eigen::Isometry3d stated = body_at(1.0, z - 0.025, 0.0175, -0.021, 0);
+  const Eigen::Vector3d want = true_correction(stated, truth);
+  const int64_t t = 3'000'000;
+  for (ElevationMapper* m : {&on, &off}) m->add_pose(stated_pose(t, stated));
+  const r2d::depth_frame_t f = scene.frame(t, 1.0, 0, z, 0, 99, false);
+  r2d::FrameStats st;
+  ASSERT_EQ(on.add_frame(view(f), &st), FrameResult::kFused);
+  ASSERT_EQ(off.add_frame(view(f)), FrameResult::kFused);
+  ASSERT_TRUE(st.registration_tried);
+  ASSERT_EQ(st.alignment.verdict, r2d::AlignVerdict::kAligned);
+  EXPECT_NEAR(st.alignment.against_map[0], want[0], 0.003);
+  EXPECT_NEAR(st.alignment.against_map[1], want[1], 0.0015);  // < 0.1 degree
+  EXPECT_NEAR(st.alignment.against_map[2], want[2], 0.0015);
+  const r2d::RegistrationConfig& rc = cfg().map.registration;
+  EXPECT_DOUBLE_EQ(st.alignment.offset[0], rc.height_gain * st.alignment.against_map[0]);
+  EXPECT_DOUBLE_EQ(st.alignment.offset[1], rc.tilt_gain * st.alignment.against_map[1]);
+  // The misplaced frame, fused as it came, pulls the map away from the truth;
+  // registered, it leaves the map near it.
+  const Score s_on = score(on.grid(), rough, 1.0, 0, 1.1, 3.0);
+  const Score s_off = score(off.grid(), rough, 1.0, 0, 1.1, 3.0);
+  EXPECT_LT(s_on.rms, 0.6 * s_off.rms);
+  EXPECT_LT(s_on.rms, 0.006);
+}
+
+TEST(Registration, RefusesAnOverlapThatLeavesATiltFree) {
+  const Scene scene(rough, true);
+  const double z = cfg().rover.wheel_radius - cfg().rover.axle_z;
+  ElevationMapper m(config_with_registration(true));
+  // An empty map: nothing to register to.
+  m.add_pose(stated_pose(900'000, body_at(0, z, 0, 0, 0)));
+  r2d::FrameStats first;
+  ASSERT_EQ(m.add_frame(view(scene.frame(900'000, 0, 0, z, 0, 7, false, 312, 328)), &first),
+            FrameResult::kFused);
+  EXPECT_EQ(first.alignment.verdict, r2d::AlignVerdict::kTooFewPoints);
+  // Only a strip straight ahead known: the ground along one line pins the
+  // height and the pitch but not the roll about it.
+  build_map(&m, scene, z, 312, 328);
+  const Eigen::Isometry3d stated = body_at(1.0, z - 0.02, 0.0175, 0.01, 0);
+  const int64_t t = 3'000'000;
+  m.add_pose(stated_pose(t, stated));
+  const r2d::ElevationGrid before = m.grid();
+  r2d::FrameStats st;
+  ASSERT_EQ(m.add_frame(view(scene.frame(t, 1.0, 0, z, 0, 99, false)), &st), FrameResult::kFused);
+  EXPECT_EQ(st.alignment.verdict, r2d::AlignVerdict::kUnconstrained);
+  EXPECT_EQ(st.alignment.offset, Eigen::Vector3d::Zero());
+  EXPECT_GT(st.alignment.points, cfg().map.registration.min_points);
+  // Refused means fused exactly as without registration.
+  ElevationMapper plain(config_with_registration(false));
+  plain.add_pose(stated_pose(900'000, body_at(0, z, 0, 0, 0)));
+  ASSERT_EQ(plain.add_frame(view(scene.frame(900'000, 0, 0, z, 0, 7, false, 312, 328))),
+            FrameResult::kFused);
+  build_map(&plain, scene, z, 312, 328);
+  plain.add_pose(stated_pose(t, stated));
+  ASSERT_EQ(plain.add_frame(view(scene.frame(t, 1.0, 0, z, 0, 99, false))), FrameResult::kFused);
+  const ElevationGrid& a = m.grid();
+  const ElevationGrid& b = plain.grid();
+  int differ = 0;
+  for (size_t i = 0; i < static_cast<size_t>(a.size()) * a.size(); ++i)
+    differ += !(a.same_cell(b, i) && (!a.known(i) || a.variance(i) == b.variance(i)));
+  EXPECT_EQ(differ, 0);
+  // And it was refused for the tilt, not for want of points or bounds.
+  EXPECT_EQ(m.registration().by_verdict[static_cast<int>(r2d::AlignVerdict::kOutOfBounds)], 0);
+  EXPECT_LT(before.cells_known(), a.cells_known());
+}
+
+TEST(Registration, LeavesAMapFromExactPosesAsItWasAndRepeatsBitForBit) {
+  const Scene scene(rough, true);
+  const double z = cfg().rover.wheel_radius - cfg().rover.axle_z;
+  ElevationMapper on(config_with_registration(true)), again(config_with_registration(true)),
+      off(config_with_registration(false));
+  build_map(&on, scene, z);
+  build_map(&again, scene, z);
+  build_map(&off, scene, z);
+  const r2d::RegistrationCounters& rc = on.registration();
+  EXPECT_GT(rc.by_verdict[static_cast<int>(r2d::AlignVerdict::kAligned)], 10);
+  // The poses are right: whatever was applied is within the noise.
+  EXPECT_LT(std::fabs(rc.last_aligned.offset[0]), 0.003);
+  EXPECT_LT(std::fabs(rc.last_aligned.offset[1]), 0.001);
+  EXPECT_LT(std::fabs(rc.last_aligned.offset[2]), 0.001);
+  // Not bit for bit: the ground seen at grazing angles far ahead sits a
+  // little high in the map, so each frame is tilted up by ~0.03 degree to
+  // meet it (measured: 2-3 m RMSE 0.24 -> 0.89 mm here). Held to a third of
+  // a cell's standard deviation floor.
+  for (double r0 : {1.1, 2.0}) {
+    const Score s_on = score(on.grid(), rough, 0.95, 0, r0, r0 + 1.0);
+    const Score s_off = score(off.grid(), rough, 0.95, 0, r0, r0 + 1.0);
+    EXPECT_LT(s_on.rms, s_off.rms + 0.001) << r0;
+    EXPECT_NEAR(s_on.coverage, s_off.coverage, 0.01) << r0;
+  }
+  // Deterministic: the same inputs give the same grid, bit for bit.
+  const ElevationGrid& a = on.grid();
+  const ElevationGrid& b = again.grid();
+  for (size_t i = 0; i < static_cast<size_t>(a.size()) * a.size(); ++i) {
+    ASSERT_TRUE(a.same_cell(b, i) && (!a.known(i) || a.variance(i) == b.variance(i))) << i;
+  }
 }

@@ -674,18 +674,21 @@ double rmse_deg(const std::vector<double>& e) {
 // map's and the pose's: the same terrain and route mapped with and without
 // the localisation's slowly varying error. Without it the pose part
 // shrinks; with it the map built from the erring poses carries most of the
-// error; the model's part is the same in both.
+// error unless the frames are registered to the map; the model's part is
+// the same in all.
 TEST(SimLogs, RigidErrorSplitsIntoTheModelTheMapAndThePose) {
   ASSERT_EQ(tiny().rc, 0);
   ASSERT_FALSE(exact_pose_tiny().empty());
   const r2d::Config cfg = r2d::load_config(tiny_config());
+  r2d::Config unregistered = cfg;
+  unregistered.map.registration.enabled = false;
   struct Split {
     std::array<double, 4> total{}, model{}, map{}, pose{};
     long long n = 0;
   };
-  auto split = [&](const std::string& log) {
+  auto split = [&](const std::string& log, const r2d::Config& c) {
     const auto recs =
-        r2d::collect_experience(cfg, std::nullopt, log, 0, r2d::ExperienceOptions{}, nullptr, {});
+        r2d::collect_experience(c, std::nullopt, log, 0, r2d::ExperienceOptions{}, nullptr, {});
     Split s;
     for (const auto& r : recs) {
       if (!r.has_truth || !r.rigid.dem.valid || !r.dem_true_pose_valid) continue;
@@ -708,8 +711,10 @@ TEST(SimLogs, RigidErrorSplitsIntoTheModelTheMapAndThePose) {
     }
     return s;
   };
-  const Split noisy = split(tiny().log), exact = split(exact_pose_tiny());
+  const Split noisy = split(tiny().log, unregistered), exact = split(exact_pose_tiny(), cfg),
+              registered = split(tiny().log, cfg);
   ASSERT_GT(noisy.n, 150);
+  ASSERT_GT(registered.n, 150);
   ASSERT_GT(exact.n, 150);
   for (int a = 0; a < 4; ++a) {
     // The pose's part follows the pose's error (what is left without it is
@@ -727,6 +732,16 @@ TEST(SimLogs, RigidErrorSplitsIntoTheModelTheMapAndThePose) {
   EXPECT_GT(noisy.map[1], 2 * exact.map[1]);
   EXPECT_GT(noisy.map[3], 2 * exact.map[3]);
   EXPECT_GT(noisy.map[1], 2 * noisy.pose[1]);
+  // Registered to the map, the same frames leave pitch's and the right
+  // bogie's map part near what exact poses give.
+  std::printf("map part [deg] unregistered / registered / exact poses:");
+  for (int a = 0; a < 4; ++a)
+    std::printf(" %.2f / %.2f / %.2f", noisy.map[a], registered.map[a], exact.map[a]);
+  std::printf("\n");
+  EXPECT_LT(registered.map[1], 0.6 * noisy.map[1]);
+  EXPECT_LT(registered.map[3], 0.6 * noisy.map[3]);
+  EXPECT_LT(registered.map[1], 1.5 * exact.map[1]);
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(registered.model[a], exact.model[a], 0.15) << a;
   // A smooth wheel on 5 cm cell means against the contact solver on the
   // 1 cm surface: the left bogie's rocks (2.3 degrees) are the model's.
   EXPECT_GT(exact.model[2], 0.5 * exact.total[2]);

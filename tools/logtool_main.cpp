@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/config.hpp"
+#include "core/mapping/frame_aligner.hpp"
 #include "io/log_reader.hpp"
 #include "io/status_report.hpp"
 #include "map_accuracy.hpp"
@@ -219,12 +220,14 @@ int main(int argc, char** argv) {
     if (positional.empty()) return fail("map-accuracy needs a log file");
     try {
       const r2d::MapAccuracy a = r2d::evaluate_map_accuracy(cfg, positional);
-      std::printf("%s: %lld snapshots\n%-12s %12s %10s %12s %10s\n", positional.c_str(),
-                  a.snapshots, "range [m]", "rigid RMSE", "coverage", "all RMSE", "cells");
+      std::printf("%s: %lld snapshots\n%-12s %12s %10s %12s %10s %10s %10s\n", positional.c_str(),
+                  a.snapshots, "range [m]", "rigid RMSE", "coverage", "all RMSE", "all bias",
+                  "all shape", "cells");
       for (int b = 0; b < r2d::MapAccuracy::kBands; ++b) {
-        std::printf("%4.1f - %-5.1f %9.2f cm %9.1f%% %9.2f cm %10lld\n",
+        std::printf("%4.1f - %-5.1f %9.2f cm %9.1f%% %9.2f cm %7.2f cm %7.2f cm %10lld\n",
                     r2d::MapAccuracy::kEdges[b], r2d::MapAccuracy::kEdges[b + 1],
-                    a.rms_rigid[b] * 100, a.coverage[b] * 100, a.rms_all[b] * 100, a.cells_all[b]);
+                    a.rms_rigid[b] * 100, a.coverage[b] * 100, a.rms_all[b] * 100,
+                    a.bias_all[b] * 100, a.shape_all[b] * 100, a.cells_all[b]);
       }
       std::printf("rigid ground 0.5-3 m: RMSE %.2f cm, coverage %.1f%%\n", a.rms_rigid_05_3 * 100,
                   a.coverage_05_3 * 100);
@@ -232,6 +235,24 @@ int main(int argc, char** argv) {
       for (int k = 0; k < r2d::MapAccuracy::kClasses; ++k)
         std::printf("                 %-14s %7.2f cm %7.2f cm %10lld\n",
                     r2d::MapAccuracy::class_name(k), a.bias[k] * 100, a.rms[k] * 100, a.cells[k]);
+      std::printf("registration: %lld frames tried", a.frames_tried);
+      for (int v = 0; v < r2d::kAlignVerdicts; ++v)
+        std::printf(", %s %lld", r2d::align_verdict_name(static_cast<r2d::AlignVerdict>(v)),
+                    a.frames_by_verdict[static_cast<size_t>(v)]);
+      if (a.frames_scored > 0) {
+        std::printf(
+            "\n  camera error from the pose, RMS over %lld frames: height %.2f cm, tilt x %.3f "
+            "deg, "
+            "tilt y %.3f deg; ground 1.5 m ahead %.2f cm\n"
+            "  left after registration:                      height %.2f cm, tilt x %.3f deg, "
+            "tilt y %.3f deg; ground 1.5 m ahead %.2f cm\n",
+            a.frames_scored, a.offset_true_rms[0] * 100, a.offset_true_rms[1] * 180 / M_PI,
+            a.offset_true_rms[2] * 180 / M_PI, a.offset_true_rms[3] * 100,
+            a.offset_left_rms[0] * 100, a.offset_left_rms[1] * 180 / M_PI,
+            a.offset_left_rms[2] * 180 / M_PI, a.offset_left_rms[3] * 100);
+      } else {
+        std::printf("\n");
+      }
     } catch (const std::exception& e) {
       return fail(e.what());
     }

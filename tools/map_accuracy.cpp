@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <r2d/pose_t.hpp>
+#include <r2d/sim_truth_t.hpp>
 #include <stdexcept>
 
 #include "core/camera_model.hpp"
@@ -16,8 +18,16 @@ namespace r2d {
 namespace {
 
 struct Acc {
-  double s2 = 0;
+  double s2 = 0, sum = 0;
   long long n = 0, seen = 0, all = 0;
+  // This snapshot's, for the error left once its mean is removed.
+  double snap_sum = 0, snap_s2 = 0, shape_s2 = 0;
+  long long snap_n = 0;
+  void close_snapshot() {
+    if (snap_n > 0) shape_s2 += snap_s2 - snap_sum * snap_sum / static_cast<double>(snap_n);
+    snap_sum = snap_s2 = 0;
+    snap_n = 0;
+  }
 };
 
 bool is_rock(uint8_t m) {
@@ -30,6 +40,20 @@ bool rigid(uint8_t m) {
   return mat == sim::Material::kBedrock || mat == sim::Material::kCompactSoil ||
          mat == sim::Material::kStableRock;
 }
+
+Eigen::Isometry3d body_of(const double* position, const double* q) {
+  Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
+  b.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+  b.translation() = Eigen::Vector3d(position[0], position[1], position[2]);
+  return b;
+}
+
+// The pose the rover had and the true one at the same step, recent ones kept
+// to meet the frame the mapper fused last (it may have waited for a pose).
+struct PosePair {
+  int64_t utime;
+  Eigen::Isometry3d noisy, truth;
+};
 
 }  // namespace
 
@@ -55,12 +79,53 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
   bool have_pose = false;
   MapAccuracy out;
   const Eigen::Isometry3d cam_in_body = optical_to_body(cfg.camera);
+  std::array<double, 4> true2{}, left2{};
+  std::deque<PosePair> pairs;
+  bool truth_pending = false;
+  sim_truth_t truth{};
+  int64_t tried = 0;
   LogEvent ev;
   while (in.next(&ev)) {
     proc.handle(ev.channel, ev.data, ev.size);
     if (cfg.channels.pose == ev.channel &&
-        last_pose.decode(ev.data, 0, static_cast<int>(ev.size)) > 0)
+        last_pose.decode(ev.data, 0, static_cast<int>(ev.size)) > 0) {
       have_pose = true;
+      if (truth_pending && truth.utime == last_pose.utime) {
+        pairs.push_back({truth.utime, body_of(last_pose.position, last_pose.orientation),
+                         body_of(truth.position, truth.orientation)});
+        if (pairs.size() > 64) pairs.pop_front();
+      }
+    }
+    if (cfg.channels.truth == ev.channel && truth.decode(ev.data, 0, static_cast<int>(ev.size)) > 0)
+      truth_pending = true;
+    const RegistrationCounters& reg = proc.mapper().registration();
+    if (reg.tried != tried) {
+      tried = reg.tried;
+      // The nearest step: the pose error changes over seconds, a step is 20 ms.
+      const PosePair* best = nullptr;
+      for (const PosePair& pp : pairs)
+        if (!best ||
+            std::llabs(pp.utime - reg.last_utime) < std::llabs(best->utime - reg.last_utime))
+          best = &pp;
+      if (best && std::llabs(best->utime - reg.last_utime) <= 50'000) {
+        const Eigen::Isometry3d cn = best->noisy * cam_in_body, ct = best->truth * cam_in_body;
+        const Eigen::AngleAxisd err(ct.linear() * cn.linear().transpose());
+        const Eigen::Vector3d rv = err.angle() * err.axis();
+        const Eigen::Vector3d want(ct.translation().z() - cn.translation().z(), rv.x(), rv.y());
+        const Eigen::Vector3d left = want - reg.last.offset;
+        for (int i = 0; i < 3; ++i) {
+          true2[i] += want[i] * want[i];
+          left2[i] += left[i] * left[i];
+        }
+        // What it does to the ground 1.5 m ahead, about where the wheels'
+        // cells are last seen: dz + tilt_x y - tilt_y x.
+        const Eigen::Vector2d ahead = 1.5 * cn.linear().col(2).head<2>().normalized();
+        const Eigen::Vector3d lever(1.0, ahead.y(), -ahead.x());
+        true2[3] += std::pow(lever.dot(want), 2);
+        left2[3] += std::pow(lever.dot(left), 2);
+        ++out.frames_scored;
+      }
+    }
     const int64_t t = ev.timestamp;
     if (!have_pose || proc.frames_fused() == 0) continue;
     if (next_eval == 0) next_eval = t;
@@ -127,7 +192,11 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
         if (!g.known(cell)) continue;
         const double e = g.height(cell) - sum / n;
         a.s2 += e * e;
+        a.sum += e;
         ++a.n;
+        a.snap_s2 += e * e;
+        a.snap_sum += e;
+        ++a.snap_n;
         if (all_rigid) {
           rig[band].s2 += e * e;
           ++rig[band].n;
@@ -146,12 +215,24 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
         }
       }
     }
+    for (Acc& a : all) a.close_snapshot();
   }
   if (in.ended_early()) throw std::runtime_error(in.error());
+  const RegistrationCounters& reg = proc.mapper().registration();
+  out.frames_tried = reg.tried;
+  for (size_t v = 0; v < out.frames_by_verdict.size(); ++v)
+    out.frames_by_verdict[v] = reg.by_verdict[v];
+  for (int i = 0; i < 4 && out.frames_scored > 0; ++i) {
+    out.offset_true_rms[i] = std::sqrt(true2[i] / static_cast<double>(out.frames_scored));
+    out.offset_left_rms[i] = std::sqrt(left2[i] / static_cast<double>(out.frames_scored));
+  }
   double s2 = 0, n = 0, seen_all = 0;
   for (int b = 0; b < MapAccuracy::kBands; ++b) {
     out.rms_rigid[b] = rig[b].n ? std::sqrt(rig[b].s2 / static_cast<double>(rig[b].n)) : NAN;
     out.rms_all[b] = all[b].n ? std::sqrt(all[b].s2 / static_cast<double>(all[b].n)) : NAN;
+    out.bias_all[b] = all[b].n ? all[b].sum / static_cast<double>(all[b].n) : NAN;
+    out.shape_all[b] =
+        all[b].n ? std::sqrt(std::max(0.0, all[b].shape_s2) / static_cast<double>(all[b].n)) : NAN;
     out.coverage[b] =
         rig[b].all ? static_cast<double>(rig[b].n) / static_cast<double>(rig[b].all) : 0;
     out.cells_rigid[b] = rig[b].n;

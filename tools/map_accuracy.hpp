@@ -15,7 +15,10 @@ namespace r2d {
 struct MapAccuracy {
   static constexpr int kBands = 4;
   static constexpr double kEdges[kBands + 1] = {0.5, 1.0, 2.0, 3.0, 4.5};  // m from the camera
-  std::array<double, kBands> rms_rigid{}, rms_all{};
+  std::array<double, kBands> rms_rigid{}, rms_all{}, bias_all{};
+  // RMSE once each snapshot's mean error in the band is removed: the shape
+  // DEM-Kin feels (a common level does not move a joint angle).
+  std::array<double, kBands> shape_all{};
   std::array<double, kBands> coverage{};  // known / all rigid cells in view
   std::array<long long, kBands> cells_rigid{}, cells_all{};
   double rms_rigid_05_3 = 0, coverage_05_3 = 0;
@@ -28,6 +31,14 @@ struct MapAccuracy {
   std::array<double, kClasses> bias{}, rms{};
   std::array<long long, kClasses> cells{};
   static const char* class_name(int c);
+  // Frames registered to the map (FrameAligner), and against the truth: the
+  // camera's true height and tilt error from its pose (RMS over the frames
+  // tried) and what is left of it after the applied offset.
+  long long frames_tried = 0;
+  std::array<long long, 5> frames_by_verdict{};
+  // dz (m), tilt x, tilt y (rad), and the height error 1.5 m ahead (m)
+  std::array<double, 4> offset_true_rms{}, offset_left_rms{};
+  long long frames_scored = 0;  // tried frames with a pose and a truth at their time
 };
 
 // Throws std::runtime_error if the log or its terrain files cannot be read.

@@ -62,6 +62,19 @@ class FieldReader {
     return v;
   }
 
+  bool has(const std::string& path) const {
+    cv::FileNode n = fs_.root();
+    size_t start = 0;
+    while (true) {
+      const size_t dot = path.find('.', start);
+      if (!n.isMap()) return false;
+      n = n[path.substr(start, dot == std::string::npos ? dot : dot - start)];
+      if (n.empty() || n.isNone()) return false;
+      if (dot == std::string::npos) return true;
+      start = dot + 1;
+    }
+  }
+
   [[noreturn]] void fail(const std::string& path, const std::string& why) const {
     throw ConfigError(file_, path, why);
   }
@@ -169,6 +182,20 @@ static Config read_config(const std::string& path) {
   c.map.depth_noise_k = r.number("map.depth_noise_k", 0.0, 0.1);
   c.map.publish_rate = r.number("map.publish_rate", 0.0, 100.0);
   c.map.publish_cells = r.integer("map.publish_cells", 1, c.map.size_cells);
+  if (r.has("map.registration")) {
+    RegistrationConfig& rg = c.map.registration;
+    rg.enabled = r.integer("map.registration.enabled", 0, 1) == 1;
+    rg.stride = r.integer("map.registration.stride", 1, 64);
+    rg.iterations = r.integer("map.registration.iterations", 1, 20);
+    rg.min_points = r.integer("map.registration.min_points", 10, 1 << 24);
+    rg.min_cell_count = r.integer("map.registration.min_cell_count", 1, 65535);
+    rg.max_cell_std = r.number("map.registration.max_cell_std", 1e-4, 1.0);
+    rg.max_posterior_ratio = r.number("map.registration.max_posterior_ratio", 0.01, 1.0);
+    rg.max_offset_sigma = r.number("map.registration.max_offset_sigma", 0.5, 100.0);
+    rg.max_range = r.number("map.registration.max_range", 0.1, 1000.0);
+    rg.tilt_gain = r.number("map.registration.tilt_gain", 0.0, 1.0);
+    rg.height_gain = r.number("map.registration.height_gain", 0.0, 1.0);
+  }
 
   c.heading_bins = r.integer("headings.bins", 1, 1024);
 

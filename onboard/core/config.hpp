@@ -38,6 +38,23 @@ struct CameraConfig {
   std::array<double, 3> mount_rpy;
 };
 
+// Each depth frame's small height and tilt offset, estimated against the
+// well-observed cells it overlaps and removed before it is fused (see
+// FrameAligner). Optional in the file: a config without it gets these values.
+struct RegistrationConfig {
+  bool enabled = true;
+  int stride = 4;                    // px, subsample of the frame in both directions
+  int iterations = 3;                // Gauss-Newton steps
+  int min_points = 300;              // overlapping points needed to try
+  int min_cell_count = 3;            // observations a map cell needs to serve as reference
+  double max_cell_std = 0.02;        // m, and the largest standard deviation it may have
+  double max_posterior_ratio = 0.5;  // posterior / prior std allowed along any direction
+  double max_offset_sigma = 4.0;     // largest accepted offset, in the pose's standard deviations
+  double max_range = 3.0;            // m, depth beyond which points take no part
+  double tilt_gain = 0.9;            // share of the estimated tilt applied
+  double height_gain = 0.9;          // share of the estimated height offset applied
+};
+
 struct MapConfig {
   double resolution;
   int size_cells;
@@ -45,6 +62,7 @@ struct MapConfig {
   double depth_noise_k;  // sigma_depth = k * Z^2
   double publish_rate;   // Hz; 0 = never
   int publish_cells;     // side of the published window, centred on the rover
+  RegistrationConfig registration;
 };
 
 struct Channels {

@@ -277,6 +277,13 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.frames_no_pose = frames_no_pose_;
   status_.frames_superseded = frames_superseded_;
   status_.frames_bad_image = frames_bad_image_;
+  const RegistrationCounters& reg = mapper_.registration();
+  status_.frames_aligned = reg.by_verdict[static_cast<int>(AlignVerdict::kAligned)];
+  status_.frames_align_refused = reg.tried - status_.frames_aligned -
+                                 reg.by_verdict[static_cast<int>(AlignVerdict::kPoseExact)];
+  status_.align_dz = static_cast<float>(reg.last_aligned.offset[0]);
+  status_.align_tilt_x = static_cast<float>(reg.last_aligned.offset[1]);
+  status_.align_tilt_y = static_cast<float>(reg.last_aligned.offset[2]);
   status_.map_cells_known = static_cast<int64_t>(mapper_.grid().cells_known());
   status_.refreshes = refreshes_;
   status_.refreshes_skipped = refreshes_skipped_;

@@ -1,5 +1,7 @@
 #include "status_report.hpp"
 
+#include <cmath>
+
 #include "core/rejection.hpp"
 
 namespace r2d {
@@ -41,6 +43,14 @@ void print_status_table(const status_t& s, std::FILE* out) {
                static_cast<long long>(s.frames_superseded),
                static_cast<long long>(s.frames_bad_image),
                static_cast<long long>(s.map_cells_known));
+  if (s.frames_aligned > 0 || s.frames_align_refused > 0)
+    std::fprintf(
+        out,
+        "registration: %lld frames aligned to the map, %lld refused; latest offset dz %.2f "
+        "cm, tilt x %.3f deg, tilt y %.3f deg\n",
+        static_cast<long long>(s.frames_aligned), static_cast<long long>(s.frames_align_refused),
+        100.0 * s.align_dz, static_cast<double>(s.align_tilt_x) * 180 / M_PI,
+        static_cast<double>(s.align_tilt_y) * 180 / M_PI);
   if (s.experience_states > 0 || s.experience_sites > 0)
     std::fprintf(out,
                  "experience: %lld states taken in, %d sites held, oldest %.0f s; %.0f %% of the "

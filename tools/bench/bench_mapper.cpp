@@ -67,10 +67,19 @@ r2d::DepthFrameView view(const r2d::depth_frame_t& f, int64_t utime) {
                              f.encoding, f.data.data(), f.data.size()};
 }
 
-void run_mapper(benchmark::State& state, const r2d::depth_frame_t& frame) {
+// `registered`: the pose states the localisation's usual error, so every
+// frame after the first is registered to the map (FrameAligner) before it
+// is fused; otherwise registration is off.
+void run_mapper(benchmark::State& state, const r2d::depth_frame_t& frame, bool registered = false) {
   const Fixture& f = fx();
-  r2d::ElevationMapper m(f.cfg);
+  r2d::Config cfg = f.cfg;
+  cfg.map.registration.enabled = registered;
+  r2d::ElevationMapper m(cfg);
   r2d::PoseSample p{};
+  for (int i = 0; i < 3 && registered; ++i) {
+    p.position_std[i] = 0.02;
+    p.attitude_std[i] = 0.0175;
+  }
   p.position[0] = 1.0;
   p.position[1] = 1.3;
   p.position[2] = f.origin.z() - 0.7;
@@ -84,10 +93,17 @@ void run_mapper(benchmark::State& state, const r2d::depth_frame_t& frame) {
   }
   state.SetItemsProcessed(state.iterations());
   state.counters["points"] = static_cast<double>(f.pts.size() / 3);
+  if (registered) {
+    const r2d::RegistrationCounters& rc = m.registration();
+    state.counters["aligned"] =
+        static_cast<double>(rc.by_verdict[static_cast<int>(r2d::AlignVerdict::kAligned)]) /
+        static_cast<double>(rc.tried);
+  }
 }
 
 void BM_MapperFrame(benchmark::State& state) { run_mapper(state, fx().raw); }
 void BM_MapperFramePng(benchmark::State& state) { run_mapper(state, fx().png); }
+void BM_MapperFrameRegistered(benchmark::State& state) { run_mapper(state, fx().raw, true); }
 
 // The floor: max-height binning of points already in the world frame.
 void BM_BinningFloor(benchmark::State& state) {
@@ -130,6 +146,7 @@ void BM_OctoMapInsert(benchmark::State& state) {
 
 BENCHMARK(BM_MapperFrame)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MapperFramePng)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MapperFrameRegistered)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BinningFloor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OctoMapInsert)->Unit(benchmark::kMillisecond)->Iterations(3);
 

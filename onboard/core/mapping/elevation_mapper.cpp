@@ -12,6 +12,7 @@ ElevationMapper::ElevationMapper(const Config& cfg, const MapperParams& p)
       p_(p),
       optical_to_body_(optical_to_body(cfg.camera)),
       poses_(p.pose_capacity),
+      aligner_(cfg.map.registration, cfg.map.depth_noise_k, p.min_std),
       decoder_(cfg.onboard.max_depth_width, cfg.onboard.max_depth_height),
       grid_(cfg.map.resolution, cfg.map.size_cells) {
   const size_t max_px =
@@ -86,7 +87,31 @@ FrameResult ElevationMapper::add_frame(const DepthFrameView& f, FrameStats* stat
   Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
   body.linear() = pose.orientation.toRotationMatrix();
   body.translation() = pose.position;
-  const Eigen::Isometry3d cam = body * optical_to_body_;
+  Eigen::Isometry3d cam = body * optical_to_body_;
+  if (cfg_.map.registration.enabled) {
+    const FramePixels px{decoder_.counts(),
+                         ray_x_.data(),
+                         ray_y_.data(),
+                         f.width,
+                         f.height,
+                         static_cast<float>(f.metres_per_unit),
+                         static_cast<float>(cfg_.camera.min_range),
+                         static_cast<float>(cfg_.camera.max_range)};
+    const double tilt_std = std::max(pose.attitude_std.x(), pose.attitude_std.y());
+    const FrameAlignment a = aligner_.estimate(px, cam, grid_, pose.position_std.z(), tilt_std);
+    ++reg_.tried;
+    ++reg_.by_verdict[static_cast<int>(a.verdict)];
+    reg_.last = a;
+    reg_.last_utime = f.utime;
+    if (a.verdict == AlignVerdict::kAligned) {
+      cam = FrameAligner::apply(cam, a.offset);
+      reg_.last_aligned = a;
+    }
+    if (stats) {
+      stats->registration_tried = true;
+      stats->alignment = a;
+    }
+  }
   const Eigen::Matrix3f R = cam.linear().cast<float>();
   const Eigen::Vector3f o = cam.translation().cast<float>();
   const float mpu = static_cast<float>(f.metres_per_unit);

@@ -12,6 +12,7 @@
 #include "core/inputs.hpp"
 #include "depth_image.hpp"
 #include "elevation_grid.hpp"
+#include "frame_aligner.hpp"
 #include "pose_buffer.hpp"
 
 namespace r2d {
@@ -30,6 +31,17 @@ struct FrameStats {
   int cells = 0;   // touched
   int gated = 0;   // cell updates refused by the gate
   double ms = 0;   // processing time
+  bool registration_tried = false;
+  FrameAlignment alignment;  // when tried
+};
+
+// Frames registered to the map since start-up.
+struct RegistrationCounters {
+  int64_t tried = 0;
+  int64_t by_verdict[kAlignVerdicts] = {};
+  FrameAlignment last;          // the latest frame tried, whatever its verdict
+  int64_t last_utime = 0;       // that frame's
+  FrameAlignment last_aligned;  // the latest frame whose offset was applied
 };
 
 class ElevationMapper {
@@ -40,6 +52,7 @@ class ElevationMapper {
   FrameResult add_frame(const DepthFrameView& f, FrameStats* stats = nullptr);
 
   const ElevationGrid& grid() const { return grid_; }
+  const RegistrationCounters& registration() const { return reg_; }
   // Freezes the cell under (x, y) if it is in the window (see
   // ElevationGrid::freeze): for the trainer, never on the rover.
   void freeze_at(double x, double y) {
@@ -64,6 +77,8 @@ class ElevationMapper {
   MapperParams p_;
   Eigen::Isometry3d optical_to_body_;
   PoseBuffer poses_;
+  FrameAligner aligner_;
+  RegistrationCounters reg_;
   DepthImageDecoder decoder_;
   ElevationGrid grid_;
   // Ray table (optical frame, z = 1) for the current intrinsics.
