@@ -229,3 +229,42 @@ TEST(Config, ShapeErrorsNameTheLine) {
   EXPECT_NE(load_error(std::string(40, '[')).find("not in the YAML/JSON form"), std::string::npos);
   EXPECT_NE(load_error("{" + std::string(40, '[')).find("line 1:"), std::string::npos);
 }
+
+// The registration block is the one optional part: without it a file gets
+// the documented defaults; with it every field is checked like any other.
+TEST(Config, RegistrationBlockIsOptionalButCheckedWhenPresent) {
+  const std::string text = default_text();
+  const size_t from = text.find("  registration:");
+  const size_t to = text.find("headings:");
+  ASSERT_NE(from, std::string::npos);
+  ASSERT_NE(to, std::string::npos);
+  std::string without = text;
+  without.erase(from, to - from);
+  std::string path;
+  ASSERT_EQ(load_error(without, &path), "");
+  const r2d::RegistrationConfig got = r2d::load_config(path).map.registration;
+  const r2d::RegistrationConfig shipped = r2d::load_config(kDefault).map.registration;
+  const r2d::RegistrationConfig built_in;
+  for (const r2d::RegistrationConfig* c : {&got, &shipped}) {
+    EXPECT_EQ(c->enabled, built_in.enabled);
+    EXPECT_EQ(c->stride, built_in.stride);
+    EXPECT_EQ(c->iterations, built_in.iterations);
+    EXPECT_EQ(c->min_points, built_in.min_points);
+    EXPECT_EQ(c->min_cell_count, built_in.min_cell_count);
+    EXPECT_DOUBLE_EQ(c->max_cell_std, built_in.max_cell_std);
+    EXPECT_DOUBLE_EQ(c->max_posterior_ratio, built_in.max_posterior_ratio);
+    EXPECT_DOUBLE_EQ(c->max_offset_sigma, built_in.max_offset_sigma);
+    EXPECT_DOUBLE_EQ(c->max_range, built_in.max_range);
+    EXPECT_DOUBLE_EQ(c->tilt_gain, built_in.tilt_gain);
+    EXPECT_DOUBLE_EQ(c->height_gain, built_in.height_gain);
+  }
+  EXPECT_NE(load_error(replace(text, "    enabled: 1", "    enabled: yes"))
+                .find("map.registration.enabled"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(text, "    tilt_gain: 0.9", "    tilt_gain: 1.5"))
+                .find("map.registration.tilt_gain"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(text, "    stride: 4 ", "    ")).find("map.registration.stride"),
+            std::string::npos);
+  EXPECT_EQ(load_error(replace(text, "    enabled: 1", "    enabled: 0")), "");
+}
