@@ -133,12 +133,7 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
     next_eval += 1'000'000;
     ++out.snapshots;
     // Camera position and heading from the (noisy) pose the rover itself has.
-    const Eigen::Quaterniond q(last_pose.orientation[0], last_pose.orientation[1],
-                               last_pose.orientation[2], last_pose.orientation[3]);
-    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
-    body.linear() = q.normalized().toRotationMatrix();
-    body.translation() =
-        Eigen::Vector3d(last_pose.position[0], last_pose.position[1], last_pose.position[2]);
+    const Eigen::Isometry3d body = body_of(last_pose.position, last_pose.orientation);
     const Eigen::Isometry3d world_to_optical = (body * cam_in_body).inverse();
     const Eigen::Vector3d cam = (body * cam_in_body).translation();
     const CameraConfig& k = cfg.camera;
