@@ -2,11 +2,15 @@
 // contact solver on rigid ground sampled on the grid.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
+#include <random>
+#include <vector>
 
 #include "core/config.hpp"
 #include "core/kinematics/dem_kin.hpp"
+#include "core/kinematics/kin_gp_ve.hpp"
 #include "core/mapping/elevation_grid.hpp"
 #include "sim/contact_solver.hpp"
 #include "sim/height_grid.hpp"
@@ -206,5 +210,143 @@ TEST(DemKin, HeadingLayerEqualsPosePerPose) {
       }
     }
     EXPECT_GT(valid, 100);
+  }
+}
+
+namespace {
+
+// A grid that knows only the given cells (global index -> height, variance).
+ElevationGrid cells_of(const std::vector<std::array<double, 4>>& cells) {
+  ElevationGrid g(0.05, 64);
+  g.recenter(0, 0);
+  for (const auto& c : cells)
+    g.fuse(g.index(static_cast<int64_t>(c[0]), static_cast<int64_t>(c[1])),
+           static_cast<float>(c[2]), static_cast<float>(c[3]), 1, 3, 3, 1e-12f);
+  return g;
+}
+
+}  // namespace
+
+// The map's uncertainty carried through the closed form: each wheel's
+// contact cell gets a variance of its own, the grid is redrawn from those
+// variances many times, and the spread of DEM-Kin's angles over the draws
+// is what the linearisation says. The cell each wheel stands on sits 2-4 cm
+// above the rest of its footprint (over 5 sigma), so the draws never change
+// which cell that is and the linearisation is the whole story.
+TEST(DemKin, PropagatedMapVarianceMatchesMonteCarlo) {
+  const DemKin k(cfg().rover, 0.05);
+  const double yaw = 0.3, x = 0.025, y = 0.025;  // cell (0, 0)'s centre
+  const r2d::DemKinPlan plan = k.plan(yaw);
+  std::vector<std::array<double, 4>> cells;
+  std::array<double, 6> bump_var{};
+  for (int w = 0; w < 6; ++w) {
+    const auto& fp = plan.wheel[w];
+    const auto top = fp[fp.size() / 2];
+    for (const auto& [dx, dy] : fp) {
+      const bool is_top = dx == top.first && dy == top.second;
+      const double sd = is_top ? 0.002 * (1 + 0.5 * w) : 0.001;
+      cells.push_back({static_cast<double>(dx), static_cast<double>(dy),
+                       is_top ? 0.02 + 0.004 * w : 0.0, sd * sd});
+      if (is_top) bump_var[w] = sd * sd;
+    }
+  }
+  const ElevationGrid g = cells_of(cells);
+  r2d::DemKinResult lin = k.at(g, x, y, yaw);
+  ASSERT_TRUE(lin.valid);
+  k.propagate(&lin);
+  for (int w = 0; w < 6; ++w) {
+    EXPECT_NEAR(lin.contact_var[w], bump_var[w], 1e-6 * bump_var[w]);
+    // The footprint's spread: the sample variance of its cells, each once.
+    double s = 0, s2 = 0;
+    for (const auto& c : cells) {
+      bool in = false;
+      for (const auto& [dx, dy] : plan.wheel[w]) in |= dx == c[0] && dy == c[1];
+      if (!in) continue;
+      const double h = static_cast<float>(c[2]);
+      s += h;
+      s2 += h * h;
+    }
+    const double n = static_cast<double>(plan.wheel[w].size());
+    EXPECT_NEAR(lin.footprint_var[w], (s2 - s * s / n) / (n - 1), 1e-12) << w;
+  }
+  // The derivatives against central differences of the whole path: each
+  // wheel's contact cell raised and lowered by 0.2 mm.
+  const r2d::DemKinJacobian jac = k.jacobian(lin);
+  for (int w = 0; w < 6; ++w) {
+    auto moved = [&](double dz) {
+      std::vector<std::array<double, 4>> c = cells;
+      for (auto& cell : c)
+        if (cell[3] == bump_var[w] && cell[2] > 0.01) cell[2] += dz;
+      return k.at(cells_of(c), x, y, yaw);
+    };
+    const r2d::DemKinResult hi = moved(2e-4), lo = moved(-2e-4);
+    const double d[4] = {hi.roll - lo.roll, hi.pitch - lo.pitch, hi.bogie_left - lo.bogie_left,
+                         hi.bogie_right - lo.bogie_right};
+    for (int a = 0; a < 4; ++a) EXPECT_NEAR(jac[a][w], d[a] / 4e-4, 2e-3) << a << "," << w;
+  }
+  std::mt19937 rng(3);
+  std::normal_distribution<double> z(0, 1);
+  constexpr int kDraws = 4000;
+  std::array<double, 4> sum{}, sum2{};
+  for (int d = 0; d < kDraws; ++d) {
+    std::vector<std::array<double, 4>> drawn = cells;
+    for (auto& c : drawn) c[2] += std::sqrt(c[3]) * z(rng);
+    const r2d::DemKinResult r = k.at(cells_of(drawn), x, y, yaw);
+    ASSERT_TRUE(r.valid);
+    const double a4[4] = {r.roll, r.pitch, r.bogie_left, r.bogie_right};
+    for (int a = 0; a < 4; ++a) {
+      sum[a] += a4[a];
+      sum2[a] += a4[a] * a4[a];
+    }
+  }
+  for (int a = 0; a < 4; ++a) {
+    const double var = (sum2[a] - sum[a] * sum[a] / kDraws) / (kDraws - 1);
+    ASSERT_GT(lin.map_var[a], 0) << a;
+    // 4000 draws: the sample variance is within 2.2 % (one sd) of its mean.
+    EXPECT_NEAR(var / lin.map_var[a], 1.0, 0.08) << r2d::kAngleNames[a];
+  }
+}
+
+// The cell-centre paths (the region's and the layer's) find each wheel the
+// same cell, variance and footprint spread as the pose-by-pose path.
+TEST(DemKin, EveryPathGivesTheSameUncertaintyUnderTheWheels) {
+  ElevationGrid g(0.05, 128);
+  g.recenter(0, 0);
+  for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy)
+    for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
+      const double x = (static_cast<double>(gx) + 0.5) * 0.05,
+                   y = (static_cast<double>(gy) + 0.5) * 0.05;
+      const double sd = 0.002 + 0.001 * std::sin(7 * x + 3 * y);
+      g.fuse(g.index(gx, gy), static_cast<float>(0.05 * r2d::sim::fractal_noise(2, x, y, 0.8, 3)),
+             static_cast<float>(sd * sd), 1, 3, 3, 1e-12f);
+    }
+  const DemKin k(cfg().rover, 0.05);
+  const int rows = 12, cols = 16;
+  std::vector<r2d::DemKinResult> layer(rows * cols);
+  for (int h : {0, 7, 19}) {
+    const double yaw = 2 * M_PI * h / 32;
+    k.layer(g, -5, -6, rows, cols, yaw, layer.data());
+    const r2d::DemKinPlan plan = k.plan(yaw);
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        const int gx = c - 5, gy = r - 6;
+        const r2d::DemKinResult b = k.at(g, (gx + 0.5) * 0.05, (gy + 0.5) * 0.05, yaw);
+        // The region's path: address tables around the pose's cell.
+        std::vector<int64_t> row(2 * plan.reach + 1), col(2 * plan.reach + 1);
+        for (int d = -plan.reach; d <= plan.reach; ++d) {
+          row[d + plan.reach] = static_cast<int64_t>(g.index(0, gy + d));
+          col[d + plan.reach] = static_cast<int64_t>(g.index(gx + d, 0));
+        }
+        r2d::DemKinResult w;
+        k.wheels_at_cell(g, plan, row.data() + plan.reach, col.data() + plan.reach, &w);
+        const r2d::DemKinResult& a = layer[static_cast<size_t>(r) * cols + c];
+        ASSERT_TRUE(a.valid && b.valid && w.valid);
+        for (int i = 0; i < 6; ++i) {
+          EXPECT_EQ(a.contact_var[i], b.contact_var[i]);
+          EXPECT_EQ(w.contact_var[i], b.contact_var[i]);
+          EXPECT_NEAR(a.footprint_var[i], b.footprint_var[i], 1e-15);
+          EXPECT_NEAR(w.footprint_var[i], b.footprint_var[i], 1e-15);
+        }
+      }
   }
 }

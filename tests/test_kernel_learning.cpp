@@ -119,8 +119,42 @@ TEST(KernelLearning, NoiseIsDemKinsSpreadAboutExperience) {
   r2d::KinGpVeLearnReport rep;
   const r2d::KinGpVeParams p = r2d::learn_kin_gp_ve(recs, r2d::KinGpVeLearnOptions{}, &rep);
   EXPECT_NEAR(static_cast<double>(rep.residuals), 3600, 10);  // a 3.3-sigma draw may cross 0.1 rad
-  for (int a = 0; a < 4; ++a) EXPECT_NEAR(std::sqrt(p.kernel[a].noise_var) / sd[a], 1.0, 0.1);
+  for (int a = 0; a < 4; ++a) {
+    EXPECT_NEAR(std::sqrt(p.kernel[a].noise_var) / sd[a], 1.0, 0.1);
+    // Nothing under these wheels says where DEM-Kin is worse: the σ is a
+    // constant, the residuals' spread.
+    EXPECT_NEAR(std::sqrt(p.kernel[a].base_var()) / sd[a], 1.0, 0.1);
+    EXPECT_EQ(p.kernel[a].map_gain, 0);
+    EXPECT_EQ(p.kernel[a].footprint_gain, 0);
+  }
   EXPECT_EQ(r2d::check_params(p, 32), "");
+}
+
+// The σ model against residuals drawn from a known one: their variance a
+// constant plus 4 x the footprint term, nothing from the map term (which
+// varies as much), on 20 000 residuals.
+TEST(KernelLearning, SigmaModelRecoversAPlantedDependenceOnTheGroundUnderTheWheels) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> z(0, 1);
+  std::uniform_real_distribution<double> u(-7, -4);
+  const double floor_var = std::pow(0.1 * M_PI / 180, 2), base = 1e-4, gain = 4;
+  std::vector<double> res, mv, fv;
+  for (int i = 0; i < 20000; ++i) {
+    mv.push_back(std::pow(10.0, u(rng)));
+    fv.push_back(std::pow(10.0, u(rng)));
+    res.push_back(std::sqrt(floor_var + base + gain * fv.back()) * z(rng));
+  }
+  const r2d::SdModelFit f = r2d::fit_sd_model(res, mv, fv, floor_var);
+  EXPECT_NEAR(f.footprint_gain / gain, 1.0, 0.1);
+  EXPECT_NEAR((f.sd_var - floor_var) / base, 1.0, 0.1);
+  EXPECT_LT(f.map_gain, 0.1);
+  EXPECT_LT(f.nll, f.nll_constant - 0.05);
+  // Planted nothing: the same residual spread, unrelated to either term.
+  for (double& r : res) r = std::sqrt(floor_var + base) * z(rng);
+  const r2d::SdModelFit g = r2d::fit_sd_model(res, mv, fv, floor_var);
+  EXPECT_EQ(g.map_gain, 0);
+  EXPECT_EQ(g.footprint_gain, 0);
+  EXPECT_NEAR(g.sd_var / (floor_var + base), 1.0, 0.05);
 }
 
 namespace {
@@ -128,7 +162,8 @@ namespace {
 r2d::KinGpVeFile sample_file() {
   r2d::KinGpVeFile f;
   for (int a = 0; a < 4; ++a)
-    f.params.kernel[a] = {0.001 * a - 0.0013, 0.0031 + a * 1e-4, 0.27, 0.9, 1e-4 / 3};
+    f.params.kernel[a] = {0.001 * a - 0.0013, 0.0031 + a * 1e-4, 0.27,    0.9,
+                          1e-4 / 3,           2e-4 + 1e-5 * a,   0.5 * a, 3.25};
   f.config_hash = r2d::model_relevant_hash(cfg());
   f.logs = {"out/sim/train.log", "a \"quoted\" name"};
   f.states = 38689;
@@ -157,6 +192,9 @@ TEST(KinGpVeFile, RoundTripsExactly) {
     EXPECT_EQ(g.params.kernel[a].length_xy, f.params.kernel[a].length_xy);
     EXPECT_EQ(g.params.kernel[a].length_yaw, f.params.kernel[a].length_yaw);
     EXPECT_EQ(g.params.kernel[a].noise_var, f.params.kernel[a].noise_var);
+    EXPECT_EQ(g.params.kernel[a].sd_var, f.params.kernel[a].sd_var);
+    EXPECT_EQ(g.params.kernel[a].map_gain, f.params.kernel[a].map_gain);
+    EXPECT_EQ(g.params.kernel[a].footprint_gain, f.params.kernel[a].footprint_gain);
   }
   EXPECT_EQ(g.logs, f.logs);
   EXPECT_EQ(g.states, f.states);
@@ -164,6 +202,37 @@ TEST(KinGpVeFile, RoundTripsExactly) {
   // Never silently replaced.
   EXPECT_THROW(r2d::write_kin_gp_ve(path, f, cfg(), false), std::runtime_error);
   EXPECT_NO_THROW(r2d::write_kin_gp_ve(path, f, cfg(), true));
+  std::filesystem::remove(path);
+}
+
+// A file of format 1 (no σ model) still loads, and states the σ it was
+// written with: the sample noise alone.
+TEST(KinGpVeFile, AVersionOneFileLoadsWithTheSigmaItWasWrittenWith) {
+  const std::string path = temp_path("v1.yaml");
+  const std::string text = r2d::format_kin_gp_ve(sample_file(), cfg());
+  std::string body = text.substr(0, text.rfind("# fnv1a64 "));
+  body.replace(body.find("format_version: 2"), 17, "format_version: 1");
+  for (size_t at; (at = body.find(", sd_var: ")) != std::string::npos;)
+    body.erase(at, body.find(" }", at) - at);
+  ASSERT_EQ(body.find("_gain: "), std::string::npos);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << body + r2d::checksum_line(body);
+  const r2d::KinGpVeFile g = r2d::load_kin_gp_ve(path, cfg());
+  for (int a = 0; a < 4; ++a) {
+    EXPECT_EQ(g.params.kernel[a].base_var(), sample_file().params.kernel[a].noise_var);
+    EXPECT_EQ(g.params.kernel[a].map_gain, 0);
+    EXPECT_EQ(g.params.kernel[a].footprint_gain, 0);
+  }
+  // Format 2 without the σ model is refused, naming the field.
+  body = text.substr(0, text.rfind("# fnv1a64 "));
+  const size_t at = body.find(", map_gain: ");
+  body.erase(at, body.find(",", at + 1) - at);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << body + r2d::checksum_line(body);
+  try {
+    r2d::load_kin_gp_ve(path, cfg());
+    ADD_FAILURE() << "accepted a format-2 file without map_gain";
+  } catch (const r2d::ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("map_gain: missing"), std::string::npos) << e.what();
+  }
   std::filesystem::remove(path);
 }
 
@@ -193,7 +262,7 @@ TEST(KinGpVeFile, RefusesTruncatedEditedAndForeignFiles) {
   body.replace(body.find("half_cells: 2"), 13, "half_cells: 9");
   expect_refused(body + r2d::checksum_line(body), "half_cells", cfg());
   body = text.substr(0, text.rfind("# fnv1a64 "));
-  body.replace(body.find("format_version: 1"), 17, "format_version: 7");
+  body.replace(body.find("format_version: 2"), 17, "format_version: 7");
   expect_refused(body + r2d::checksum_line(body), "format_version 7", cfg());
   std::filesystem::remove(path);
   EXPECT_THROW(r2d::load_kin_gp_ve(path, cfg()), r2d::ModelError);  // missing

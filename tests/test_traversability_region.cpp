@@ -104,6 +104,46 @@ TEST(TraversabilityRegion, EqualsThePerStatePathAndReusesWhatStaysInView) {
   EXPECT_EQ(e.status, r2d::kNodeStale);
 }
 
+// With a kernel whose σ carries the map under the wheels, a node's rigid σ
+// is the per-state path's (RigidPredictor, rigid_var) at the node's state,
+// and wider than the GP's alone wherever the footprints are rough.
+TEST(TraversabilityRegion, RigidSigmaCarriesTheMapUnderTheWheelsAsThePerStatePathDoes) {
+  const r2d::ElevationGrid g = terrain();
+  r2d::R2dModel m = r2d::test::small_model(1, cfg());
+  for (auto& k : m.rigid.params.kernel) {
+    k.sd_var = 0.5 * k.noise_var;
+    k.map_gain = 2;
+    k.footprint_gain = 3;
+  }
+  r2d::TraversabilityRegion reg(cfg(), m.rigid.params, &m);
+  r2d::RigidPredictor pred(cfg(), m.rigid.params);
+  r2d::R2dTte tte(m);
+  reg.refresh(g, 0.0, 0.0, 0.0, 1000, false);
+  ASSERT_TRUE(reg.valid());
+  const double res = cfg().map.resolution * cfg().traversability.publish_stride;
+  int checked = 0, wider = 0;
+  for (int h : {0, 5, 11})
+    for (int r = 1; r < reg.pub_rows() - 1; r += 9)
+      for (int c = 1; c < reg.pub_cols() - 1; c += 7) {
+        const double x = reg.pub_origin_x() + c * res + 0.5 * cfg().map.resolution;
+        const double y = reg.pub_origin_y() + r * res + 0.5 * cfg().map.resolution;
+        r2d::RigidFeatures rf;
+        pred.at(g, x, y, h * 2 * M_PI / reg.pub_headings(), &rf);
+        const r2d::NodeEstimate& e = reg.at(h, r, c);
+        if (!rf.dem.valid || rf.gp.samples == 0 || e.status == r2d::kNodeUnknown) continue;
+        for (int a = 0; a < 4; ++a) {
+          const auto& k = m.rigid.params.kernel[a];
+          const double want = std::sqrt(r2d::rigid_var(k, rf.gp.var[a], rf.dem, a));
+          EXPECT_NEAR(e.rigid_sd[a], want, 1e-5 * want) << h << "," << r << "," << c;
+          wider += e.rigid_sd[a] > 1.01 * std::sqrt(rf.gp.var[a] + k.base_var());
+        }
+        expect_node_matches(reg, h, r, c, pred, &tte, g);  // R2D-TTE's σ rests on it
+        ++checked;
+      }
+  EXPECT_GT(checked, 100);
+  EXPECT_GT(wider, checked);  // most nodes, on fractal relief
+}
+
 TEST(TraversabilityRegion, WithoutAModelEstimatesAreRigidOnly) {
   const r2d::ElevationGrid g = terrain();
   const r2d::R2dModel m = r2d::test::small_model(2, cfg());
@@ -280,7 +320,13 @@ TEST(TraversabilityRegion, IncrementalRefreshEqualsARefreshFromScratch) {
   c.traversability.height_tolerance = 0;
   c.traversability.reuse_tolerance = 0;
   r2d::ElevationGrid g = terrain();
-  const r2d::R2dModel m = r2d::test::small_model(1, c), m2 = r2d::test::small_model(3, c);
+  const r2d::R2dModel m = r2d::test::small_model(1, c);
+  // The second model's kernel also carries the map's σ (kept per pose).
+  r2d::R2dModel m2 = r2d::test::small_model(3, c);
+  for (auto& k : m2.rigid.params.kernel) {
+    k.map_gain = 1.5;
+    k.footprint_gain = 2;
+  }
   r2d::TraversabilityRegion inc(c, m.rigid.params, &m);
   auto against_scratch = [&](const r2d::R2dModel& model, double x, double y, double yaw,
                              const char* when) {
@@ -327,6 +373,17 @@ TEST(TraversabilityRegion, IncrementalRefreshEqualsARefreshFromScratch) {
   ASSERT_TRUE(inc.refresh(g, 0.5, 0.3, 0.3, 1, false));
   EXPECT_TRUE(inc.last_stats().full);
   against_scratch(m2, 0.5, 0.3, 0.3, "after the model changed");
+  // A cell's variance refined while its height stays: the σ follows.
+  {
+    const size_t i = g.index(g.gx_of(0.9), g.gy_of(0.1));
+    const float h = g.height(i);
+    g.fuse(i, h, g.variance(i), 2, 1e9f, 3, 1e-12f);
+    ASSERT_EQ(g.height(i), h);
+  }
+  ASSERT_TRUE(inc.refresh(g, 0.5, 0.3, 0.3, 1, false));
+  EXPECT_EQ(inc.last_stats().cells_taken, 1);
+  EXPECT_GT(inc.last_stats().r2d_estimated, 0);
+  against_scratch(m2, 0.5, 0.3, 0.3, "after a variance alone changed");
 
   // A refresh that nothing changed recomputes nothing, allocation-free.
   r2d::test::arm_alloc_counter();

@@ -220,14 +220,16 @@ int main(int argc, char** argv) {
     if (positional.empty()) return fail("map-accuracy needs a log file");
     try {
       const r2d::MapAccuracy a = r2d::evaluate_map_accuracy(cfg, positional);
-      std::printf("%s: %lld snapshots\n%-12s %12s %10s %12s %10s %10s %10s\n", positional.c_str(),
-                  a.snapshots, "range [m]", "rigid RMSE", "coverage", "all RMSE", "all bias",
-                  "all shape", "cells");
+      std::printf("%s: %lld snapshots\n%-12s %12s %10s %12s %10s %10s %10s %10s %10s\n",
+                  positional.c_str(), a.snapshots, "range [m]", "rigid RMSE", "coverage",
+                  "all RMSE", "all bias", "all shape", "cell sd", "in 1/2 sd", "cells");
       for (int b = 0; b < r2d::MapAccuracy::kBands; ++b) {
-        std::printf("%4.1f - %-5.1f %9.2f cm %9.1f%% %9.2f cm %7.2f cm %7.2f cm %10lld\n",
-                    r2d::MapAccuracy::kEdges[b], r2d::MapAccuracy::kEdges[b + 1],
-                    a.rms_rigid[b] * 100, a.coverage[b] * 100, a.rms_all[b] * 100,
-                    a.bias_all[b] * 100, a.shape_all[b] * 100, a.cells_all[b]);
+        std::printf(
+            "%4.1f - %-5.1f %9.2f cm %9.1f%% %9.2f cm %7.2f cm %7.2f cm %7.2f cm %4.0f/%3.0f%% "
+            "%10lld\n",
+            r2d::MapAccuracy::kEdges[b], r2d::MapAccuracy::kEdges[b + 1], a.rms_rigid[b] * 100,
+            a.coverage[b] * 100, a.rms_all[b] * 100, a.bias_all[b] * 100, a.shape_all[b] * 100,
+            a.sd_rms[b] * 100, a.within_1sd[b] * 100, a.within_2sd[b] * 100, a.cells_all[b]);
       }
       std::printf("rigid ground 0.5-3 m: RMSE %.2f cm, coverage %.1f%%\n", a.rms_rigid_05_3 * 100,
                   a.coverage_05_3 * 100);

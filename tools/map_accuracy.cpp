@@ -18,8 +18,8 @@ namespace r2d {
 namespace {
 
 struct Acc {
-  double s2 = 0, sum = 0;
-  long long n = 0, seen = 0, all = 0;
+  double s2 = 0, sum = 0, var = 0;
+  long long n = 0, seen = 0, all = 0, in1 = 0, in2 = 0;
   // This snapshot's, for the error left once its mean is removed.
   double snap_sum = 0, snap_s2 = 0, shape_s2 = 0;
   long long snap_n = 0;
@@ -189,6 +189,10 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
         a.s2 += e * e;
         a.sum += e;
         ++a.n;
+        const double cv = g.variance(cell);
+        a.var += cv;
+        a.in1 += e * e <= cv ? 1 : 0;
+        a.in2 += e * e <= 4 * cv ? 1 : 0;
         a.snap_s2 += e * e;
         a.snap_sum += e;
         ++a.snap_n;
@@ -228,6 +232,10 @@ MapAccuracy evaluate_map_accuracy(const Config& cfg, const std::string& log) {
     out.bias_all[b] = all[b].n ? all[b].sum / static_cast<double>(all[b].n) : NAN;
     out.shape_all[b] =
         all[b].n ? std::sqrt(std::max(0.0, all[b].shape_s2) / static_cast<double>(all[b].n)) : NAN;
+    const double na = static_cast<double>(all[b].n);
+    out.within_1sd[b] = all[b].n ? static_cast<double>(all[b].in1) / na : NAN;
+    out.within_2sd[b] = all[b].n ? static_cast<double>(all[b].in2) / na : NAN;
+    out.sd_rms[b] = all[b].n ? std::sqrt(all[b].var / na) : NAN;
     out.coverage[b] =
         rig[b].all ? static_cast<double>(rig[b].n) / static_cast<double>(rig[b].all) : 0;
     out.cells_rigid[b] = rig[b].n;

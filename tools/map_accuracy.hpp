@@ -20,6 +20,10 @@ struct MapAccuracy {
   // DEM-Kin feels (a common level does not move a joint angle).
   std::array<double, kBands> shape_all{};
   std::array<double, kBands> coverage{};  // known / all rigid cells in view
+  // Each cell's own standard deviation against its error: the share of
+  // known cells within 1 and 2 of it (68 % / 95 % if it is honest), and its
+  // RMS beside the RMSE.
+  std::array<double, kBands> within_1sd{}, within_2sd{}, sd_rms{};
   std::array<long long, kBands> cells_rigid{}, cells_all{};
   double rms_rigid_05_3 = 0, coverage_05_3 = 0;
   long long snapshots = 0;

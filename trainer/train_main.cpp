@@ -302,6 +302,11 @@ int cmd_kernel(const Args& a) {
         r2d::kAngleNames[k], s.mean * 180 / M_PI, std::sqrt(s.signal_var) * 180 / M_PI, s.length_xy,
         s.length_yaw, std::sqrt(s.noise_var) * 180 / M_PI, rep.fit[k].objective,
         rep.fit[k].restarts_converged, lo.fit.restarts, rep.fit[k].evaluations);
+    std::printf(
+        "  %-11s sigma: constant %5.2f deg, map gain %.3g, footprint gain %.3g (mean -log "
+        "likelihood %.3f, constant alone %.3f)\n",
+        "", std::sqrt(s.base_var()) * 180 / M_PI, s.map_gain, s.footprint_gain, rep.sd[k].nll,
+        rep.sd[k].nll_constant);
   }
   std::printf("wrote %s\n", a.out.c_str());
   return 0;

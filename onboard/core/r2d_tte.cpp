@@ -35,7 +35,7 @@ R2dTte::R2dTte(const R2dModel& m) : m_(m), ev_(m.posterior) {
 void R2dTte::rigid_part(const RigidFeatures& rf, R2dPrediction* out) const {
   for (int a = 0; a < kNumAngles; ++a) {
     out->rigid[a] = rf.gp.mean[a];
-    out->rigid_sd[a] = std::sqrt(rf.gp.var[a] + m_.rigid.params.kernel[a].noise_var);
+    out->rigid_sd[a] = std::sqrt(rigid_var(m_.rigid.params.kernel[a], rf, a));
   }
 }
 

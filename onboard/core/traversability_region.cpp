@@ -42,6 +42,7 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   // What a pose reads around its cell: its wheels' footprints (DEM-Kin) and
   // the terrain descriptors' window with its ring (extended models).
   reach_ = 2 * descriptors_.half_cells() + 1;
+  sd_terms_ = has_sd_terms(gp);
   for (int b = 0; b < bins_; ++b) {
     plans_.push_back(kin_.plan(b * 2.0 * M_PI / bins_));
     std::vector<std::pair<int, int>> u;
@@ -61,6 +62,7 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   cell_gy_.assign(layer, INT64_MIN);
   for (int a = 0; a < kNumAngles; ++a) {
     dem_[a].assign(all, 0.f);
+    dem_sd_[a].assign(all, 0.f);
     mean_[a].assign(all, 0.f);
     var_[a].assign(all, 0.f);
   }
@@ -116,6 +118,7 @@ void TraversabilityRegion::set_model(const KinGpVeParams& gp, const R2dModel* mo
         "set_model: a wider Kin-GP-VE window than the region was built for");
   gp_ = std::make_unique<KinGpVe>(gp, res_, bins_);
   gp_params_ = gp;
+  sd_terms_ = has_sd_terms(gp);
   set_model_inputs(model);
   std::fill(feat_ok_.begin(), feat_ok_.end(), uint8_t{2});
   full_next_ = true;
@@ -126,7 +129,7 @@ size_t TraversabilityRegion::bytes() const {
              plane_.size() + plane2_.size() + taken_.size() + taken_sum_.size() * sizeof(int32_t) +
              (cell_gx_.size() + cell_gy_.size()) * sizeof(int64_t);
   for (int a = 0; a < kNumAngles; ++a)
-    b += (dem_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
+    b += (dem_[a].size() + dem_sd_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
   b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) +
                       sizeof(corr_[0]) + sizeof(off_sd_[0]) + sizeof(float) + 3);
   b += terrain_.size() * (sizeof(terrain_[0]) + 2);
@@ -193,17 +196,28 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
           const float v[kNumAngles] = {static_cast<float>(d.roll), static_cast<float>(d.pitch),
                                        static_cast<float>(d.bogie_left),
                                        static_cast<float>(d.bogie_right)};
+          // Only published nodes state a σ (estimate_node reads it there).
+          float sd[kNumAngles] = {};
+          if (sd_terms_ && d.valid && b % stride_h_ == 0 && r % stride_ == 0 && c % stride_ == 0) {
+            kin_.propagate(&d);
+            for (int a = 0; a < kNumAngles; ++a)
+              sd[a] = static_cast<float>(map_sd_var(gp_params_.kernel[a], d, a));
+          }
           ++stats_.dem_kin;
           // What depends on this pose is recomputed only if it changed (a
           // pose new to the region always has, dirty == 2).
           bool same = dirty == 1 && dem_ok_[k] == ok;
-          for (int a = 0; a < kNumAngles && same && ok; ++a) same = dem_[a][k] == v[a];
+          for (int a = 0; a < kNumAngles && same && ok; ++a)
+            same = dem_[a][k] == v[a] && dem_sd_[a][k] == sd[a];
           if (same) {
             dirty = 0;
             continue;
           }
           dem_ok_[k] = ok;
-          for (int a = 0; a < kNumAngles; ++a) dem_[a][k] = v[a];
+          for (int a = 0; a < kNumAngles; ++a) {
+            dem_[a][k] = v[a];
+            dem_sd_[a][k] = sd[a];
+          }
         }
     }
     stats_.ms_dem_kin = static_cast<float>(ms_since(t0));
@@ -410,10 +424,11 @@ void TraversabilityRegion::mark_and_run_kin_gp_ve(bool full, bool moved, int64_t
         const uint8_t support = support_[k];
         gp_->refresh_node(in, out, b, r, c, &rs);
         // (A node on a cell new to the region always changed: its slot held
-        // another cell's.)
-        bool same =
-            !full && support == support_[k] &&
-            dk_dirty_[static_cast<size_t>(b) * layer + static_cast<size_t>(r) * n_ + c] != 2;
+        // another cell's. With the σ model, a node whose own pose changed
+        // did too, whatever its window's posterior.)
+        const uint8_t own =
+            dk_dirty_[static_cast<size_t>(b) * layer + static_cast<size_t>(r) * n_ + c];
+        bool same = !full && support == support_[k] && own != 2 && !(sd_terms_ && own != 0);
         for (int a = 0; a < kNumAngles && same; ++a)
           same = before[a] == mean_[a][k] && before[kNumAngles + a] == var_[a][k];
         if (same) gd[static_cast<size_t>(r) * n_ + c] = 0;
@@ -487,9 +502,11 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
       rf.curv[a] = curvature_3x3(z).combined;
     }
   }
+  rf.has_map_sd = true;
   for (int a = 0; a < kNumAngles; ++a) {
+    rf.map_sd[a] = dem_sd_[a][k];
     e.rigid[a] = static_cast<float>(rf.gp.mean[a]);
-    e.rigid_sd[a] = static_cast<float>(std::sqrt(rf.gp.var[a] + gp_params_.kernel[a].noise_var));
+    e.rigid_sd[a] = static_cast<float>(std::sqrt(rigid_var(gp_params_.kernel[a], rf, a)));
   }
   if (tte_ && tte_->model().inputs == R2dInputSet::kExtended) {
     const size_t i = slot(0, gx0_ + c, gy0_ + r);

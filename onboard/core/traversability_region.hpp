@@ -153,6 +153,10 @@ class TraversabilityRegion {
   // Kin-GP-VE's mean, variance and support.
   std::vector<int64_t> cell_gx_, cell_gy_;
   std::array<std::vector<float>, kNumAngles> dem_, mean_, var_;
+  // The kernel's σ model at each DEM-Kin pose: the variance the map under
+  // its wheels adds (rad^2; rigid_var), kept only when the kernel has one.
+  std::array<std::vector<float>, kNumAngles> dem_sd_;
+  bool sd_terms_ = false;
   std::vector<uint8_t> dem_ok_, support_;
   // Region-relative work lists of a refresh: DEM-Kin poses to compute
   // (bins x n x n), Kin-GP-VE nodes to compute (published headings, n x n),

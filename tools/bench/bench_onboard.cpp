@@ -47,6 +47,17 @@ struct Fixture {
     m.experience.length_yaw = 0.66;
     return m;
   }();
+  // The same whose kernel carries the map's σ under the wheels (gains of
+  // the order r2d-train learns on the train preset), so that each published
+  // pose also propagates its wheels' uncertainty.
+  r2d::R2dModel with_sigma = [] {
+    r2d::R2dModel m = r2d::test::small_model(1, cfg(), 64);
+    for (auto& k : m.rigid.params.kernel) {
+      k.map_gain = 0.5;
+      k.footprint_gain = 5;
+    }
+    return m;
+  }();
   std::vector<r2d::query_pose_t> poses;
   std::vector<uint8_t> query;
   Fixture() {
@@ -118,10 +129,11 @@ void stage_counters(benchmark::State& state, const r2d::TraversabilityRegion& re
 // inputs moved within reuse_tolerance keep their correction. FromScratch
 // invalidates the region each time: everything recomputed and re-evaluated,
 // as on the first refresh.
-void refresh_after_change(benchmark::State& state, double height_tolerance, bool scratch) {
+void refresh_after_change(benchmark::State& state, double height_tolerance, bool scratch,
+                          bool sigma = false) {
   r2d::Config c = cfg();
   c.traversability.height_tolerance = height_tolerance;
-  r2d::TraversabilityService s(c, &fx().model);
+  r2d::TraversabilityService s(c, sigma ? &fx().with_sigma : &fx().model);
   int k = 0;
   for (auto _ : state) {
     if (scratch) s.invalidate();
@@ -138,6 +150,9 @@ void BM_RegionRefreshAfterSmallMapChangeNoHeightTolerance(benchmark::State& stat
 }
 void BM_RegionRefreshFromScratch(benchmark::State& state) {
   refresh_after_change(state, cfg().traversability.height_tolerance, true);
+}
+void BM_RegionRefreshFromScratchSigmaModel(benchmark::State& state) {
+  refresh_after_change(state, cfg().traversability.height_tolerance, true, true);
 }
 
 // The region refreshed from scratch with every node conditioned on the
@@ -248,12 +263,15 @@ struct InputStream {
   }
 };
 
-void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false) {
+void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false,
+                  bool sigma = false) {
   static InputStream in;
   r2d::Config c = cfg();
   c.traversability.refresh_rate = refresh_rate;
   r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr,
-                        experience ? &fx().with_experience : &fx().model);
+                        experience ? &fx().with_experience
+                        : sigma    ? &fx().with_sigma
+                                   : &fx().model);
   p.start(in.stamp.front());
   int64_t lap = 0, frames = 0;
   // Per refresh, on average: what it took and recomputed, and its stages.
@@ -303,6 +321,9 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
 }
 
 void BM_OnboardPipeline10sRefresh1Hz(benchmark::State& state) { run_pipeline(state, 1.0); }
+void BM_OnboardPipeline10sRefresh1HzSigmaModel(benchmark::State& state) {
+  run_pipeline(state, 1.0, false, true);
+}
 void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
 // Five refreshes a second with the defaults otherwise: each takes in a
 // fifth of the change.
@@ -317,6 +338,7 @@ void BM_OnboardPipeline10sRefresh1HzExperience(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzSigmaModel)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh5Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sInputsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);
@@ -329,6 +351,7 @@ BENCHMARK(BM_RegionRefreshAfterSmallMapChangeNoHeightTolerance)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshFromScratchSigmaModel)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchNoExperience)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchExperienceEverywhere)
     ->Unit(benchmark::kMillisecond)

@@ -36,7 +36,7 @@ std::vector<StatePrediction> predict_states(const std::vector<ExperienceRecord>&
     s.dem = angles_of(r.rigid.dem);
     for (int a = 0; a < kNumAngles; ++a) {
       s.kin[a] = r.rigid.gp.mean[a];
-      s.kin_sd[a] = std::sqrt(r.rigid.gp.var[a] + rigid.kernel[a].noise_var);
+      s.kin_sd[a] = std::sqrt(rigid_var(rigid.kernel[a], r.rigid.gp.var[a], r.rigid.dem, a));
     }
     double x[kR2dMaxInputs];
     const R2dInputSet set = model ? model->model().inputs : R2dInputSet::kPaper;
@@ -85,6 +85,9 @@ std::vector<std::string> state_csv_columns() {
   add_angles(&c, "dem_true_pose_");
   c.push_back("dem_true_terrain_valid");
   add_angles(&c, "dem_true_terrain_");
+  // DEM-Kin's own uncertainty from the map under its wheels (dem_kin.hpp).
+  add_angles(&c, "dem_map_sd_");
+  add_angles(&c, "dem_footprint_sd_");
   return c;
 }
 
@@ -185,6 +188,14 @@ void write_state_csv(const std::string& path, const std::vector<ExperienceRecord
       o += ',';
     }
     angles(r.has_truth && r.dem_true_terrain_valid ? r.dem_true_terrain : none);
+    Angles map_sd = none, foot_sd = none;
+    if (r.rigid.dem.valid)
+      for (int a = 0; a < kNumAngles; ++a) {
+        map_sd[a] = std::sqrt(r.rigid.dem.map_var[a]);
+        foot_sd[a] = std::sqrt(r.rigid.dem.footprint_angle_var[a]);
+      }
+    angles(map_sd);
+    angles(foot_sd);
     o += '\n';
   }
   write_file_atomically(path, o, force);

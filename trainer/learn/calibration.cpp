@@ -373,7 +373,6 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
     p[i] = sigmoid(m->link_a_linear * s_lin[i] + m->link_a * s_gp[i] + m->link_b);
   const R2dTte full(*m);  // its prior variances: the folds' too (same hyperparameters)
   for (int a = 0; a < kNumAngles; ++a) {
-    const double noise = m->rigid.params.kernel[a].noise_var;
     std::vector<double> r(N), lin(N), gpp(N);
     for (int i = 0; i < N; ++i) {
       r[i] = ds.out_mean[a] + ds.out_std[a] * ds.data.Y(i, a);
@@ -390,7 +389,8 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
     for (int i = 0; i < N; ++i) {
       e[i] = r[i] - c.shrink_linear[bin[i]] * lin[i] - c.shrink[bin[i]] * gpp[i];
       const RigidFeatures& rf = recs[ds.row_record[i]].rigid;
-      f[i] = {oof[i].corr_var[a], rf.gp.var[a] + noise, p[i], 1.0};
+      f[i] = {oof[i].corr_var[a], rigid_var(m->rigid.params.kernel[a], rf.gp.var[a], rf.dem, a),
+              p[i], 1.0};
     }
     const auto coef = fit_variance_model(e, f, weight);
     c.gp = coef[0];

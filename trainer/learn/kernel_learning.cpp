@@ -196,6 +196,68 @@ StateKernel fit_state_kernel(const EmpiricalCovariance& c, int angle, const Kern
   return s;
 }
 
+namespace {
+
+struct SdCtx {
+  const std::vector<double>*r, *m, *f;
+  double floor_var;
+};
+
+double sd_nll(unsigned n, const double* x, double*, void* data) {
+  const SdCtx& c = *static_cast<const SdCtx*>(data);
+  const double s = c.floor_var + std::exp(x[0]);
+  const double gm = n > 1 ? std::exp(x[1]) : 0, gf = n > 2 ? std::exp(x[2]) : 0;
+  double sum = 0;
+  for (size_t i = 0; i < c.r->size(); ++i) {
+    const double v = s + gm * (*c.m)[i] + gf * (*c.f)[i];
+    sum += std::log(v) + (*c.r)[i] * (*c.r)[i] / v;
+  }
+  return 0.5 * sum / static_cast<double>(std::max<size_t>(1, c.r->size()));
+}
+
+}  // namespace
+
+SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
+                        const std::vector<double>& footprint_var, double floor_var) {
+  SdModelFit out;
+  double mean2 = 0;
+  for (double r : res) mean2 += r * r;
+  mean2 = res.empty() ? floor_var : mean2 / static_cast<double>(res.size());
+  SdCtx ctx{&res, &map_var, &footprint_var, floor_var};
+  // The constant alone has its closed form (the mean square, above the floor).
+  double x0 = std::log(std::max(mean2 - floor_var, 1e-12 * (floor_var + 1e-12)) + 1e-30);
+  out.nll_constant = sd_nll(1, &x0, nullptr, &ctx);
+  out.sd_var = floor_var + std::exp(x0);
+  out.nll = out.nll_constant;
+  if (res.size() < 10) return out;
+  // Gains in log space from a tenth of their ceiling (1e3) down to 1e-8,
+  // which is 0 for any map variance a grid holds; a few starts.
+  const double lb[3] = {std::log(1e-12), std::log(1e-8), std::log(1e-8)};
+  const double ub[3] = {std::log(4.0 * mean2 + 1e-12), std::log(1e3), std::log(1e3)};
+  for (const double g0 : {1e-2, 1.0, 10.0}) {
+    double x[3] = {std::clamp(std::log(0.5 * mean2 + 1e-12), lb[0], ub[0]), std::log(g0),
+                   std::log(g0)};
+    nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, 3);
+    nlopt_set_lower_bounds(opt, lb);
+    nlopt_set_upper_bounds(opt, ub);
+    nlopt_set_min_objective(opt, sd_nll, &ctx);
+    nlopt_set_xtol_rel(opt, 1e-6);
+    nlopt_set_maxeval(opt, 2000);
+    double f = 0;
+    const nlopt_result rc = nlopt_optimize(opt, x, &f);
+    nlopt_destroy(opt);
+    // Kept only if the map explains the residuals' spread measurably (a
+    // thousandth of a nat per residual); otherwise the constant.
+    if (rc > 0 && f < out.nll && f < out.nll_constant - 1e-3) {
+      out.nll = f;
+      out.sd_var = floor_var + std::exp(x[0]);
+      out.map_gain = std::exp(x[1]);
+      out.footprint_gain = std::exp(x[2]);
+    }
+  }
+  return out;
+}
+
 KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
                               const KinGpVeLearnOptions& o, KinGpVeLearnReport* report) {
   std::vector<StateSample> samples;
@@ -211,12 +273,16 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
   rep.pairs = c.pairs;
   // Residuals of DEM-Kin about experience, where the terrain held (the
   // 0.1 rad label of the paper, on DEM-Kin): a robust spread per angle.
-  std::array<std::vector<double>, kNumAngles> res;
+  std::array<std::vector<double>, kNumAngles> res, map_var, foot_var;
   for (const ExperienceRecord& r : recs) {
     if (!r.rigid.dem.valid) continue;
     const Angles d = angles_of(r.rigid.dem);
     if (max_abs_diff(d, r.experienced) > o.deformed_threshold) continue;
-    for (int a = 0; a < kNumAngles; ++a) res[a].push_back(d[a] - r.experienced[a]);
+    for (int a = 0; a < kNumAngles; ++a) {
+      res[a].push_back(d[a] - r.experienced[a]);
+      map_var[a].push_back(r.rigid.dem.map_var[a]);
+      foot_var[a].push_back(r.rigid.dem.footprint_angle_var[a]);
+    }
   }
   rep.residuals = static_cast<long long>(res[0].size());
   for (int a = 0; a < kNumAngles; ++a) {
@@ -226,7 +292,17 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
     for (size_t i = 0; i < dev.size(); ++i) dev[i] = std::fabs(res[a][i] - med);
     const double sigma = 1.4826 * median(dev);
     // A floor of 0.1 degree: no map and no encoder is better than that.
-    k.noise_var = std::max({sigma * sigma, 1e-6 * k.signal_var, std::pow(0.1 * M_PI / 180, 2)});
+    const double floor_var = std::pow(0.1 * M_PI / 180, 2);
+    k.noise_var = std::max({sigma * sigma, 1e-6 * k.signal_var, floor_var});
+    // The σ: how far DEM-Kin lands from experience, as the map under the
+    // wheels makes it likely - not the robust spread the GP conditions on
+    // (that one discounts the tails a rough patch produces).
+    if (o.sd_model) {
+      rep.sd[a] = fit_sd_model(res[a], map_var[a], foot_var[a], floor_var);
+      k.sd_var = rep.sd[a].sd_var;
+      k.map_gain = rep.sd[a].map_gain;
+      k.footprint_gain = rep.sd[a].footprint_gain;
+    }
     p.kernel[a] = k;
   }
   if (report) *report = rep;

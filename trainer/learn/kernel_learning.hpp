@@ -72,12 +72,26 @@ struct KinGpVeLearnOptions {
   int n_yaw = 16;
   int half_cells = 2, half_headings = 1;
   double deformed_threshold = 0.1;  // rad, states beyond it are not used for the noise
+  // Learn each kernel's σ model (sd_var, map_gain, footprint_gain) from the
+  // same residuals; false: the σ of format 1 (the sample noise alone).
+  bool sd_model = true;
   KernelFitOptions fit;
 };
+
+// The σ model of one angle, fitted by maximum likelihood to DEM-Kin's
+// residuals r_i ~ N(0, sd_var + map_gain m_i + footprint_gain f_i), with
+// sd_var at least floor_var. Exposed for its test.
+struct SdModelFit {
+  double sd_var = 0, map_gain = 0, footprint_gain = 0;
+  double nll_constant = 0, nll = 0;  // mean negative log-likelihood: sd_var alone, the model
+};
+SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
+                        const std::vector<double>& footprint_var, double floor_var);
 
 struct KinGpVeLearnReport {
   long long states = 0, pairs = 0, residuals = 0;
   std::array<KernelFitReport, kNumAngles> fit{};
+  std::array<SdModelFit, kNumAngles> sd{};
 };
 
 // From records of a first pass (DEM-Kin only).

@@ -65,7 +65,8 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
       R2dPrediction p;
       for (int a = 0; a < kNumAngles; ++a) {
         p.rigid[a] = r.rigid.gp.mean[a];
-        p.rigid_sd[a] = std::sqrt(r.rigid.gp.var[a] + m.rigid.params.kernel[a].noise_var);
+        p.rigid_sd[a] =
+            std::sqrt(rigid_var(m.rigid.params.kernel[a], r.rigid.gp.var[a], r.rigid.dem, a));
       }
       tte.calibrate(oof[static_cast<size_t>(row)], false, &p);
       for (int a = 0; a < kNumAngles; ++a) res[k][a] = r.experienced[a] - p.deform[a];

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace r2d {
 
@@ -18,6 +20,9 @@ DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(gri
     for (double c = -half_w; c <= half_w + 1e-9; c += step)
       offsets_.emplace_back(a + nudge, c + nudge);
   }
+  if (offsets_.size() > kMaxFootprintSamples)
+    throw std::invalid_argument("DemKin: a wheel footprint wider than " +
+                                std::to_string(kMaxFootprintSamples) + " samples at this grid");
   // Bogie: rear axle -> middle axle; rocker: bogie pivot -> front axle.
   const double bdx = g.middle_wheel_x - g.rear_wheel_x;
   bogie_len_ = bdx;  // both axles at axle_z: the line is level at the nominal pose
@@ -26,9 +31,34 @@ DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(gri
   front_incl0_ = std::atan2(fdz, fdx);
 }
 
+namespace {
+
+// Running moments of the known cells under one footprint, and the highest.
+struct Footprint {
+  double best = -std::numeric_limits<double>::infinity(), best_var = 0;
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  void add(double h, double v) {
+    if (h > best) {
+      best = h;
+      best_var = v;
+    }
+    sum += h;
+    sum2 += h * h;
+    ++n;
+  }
+  double spread() const { return n > 1 ? std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) : 0.0; }
+};
+
+}  // namespace
+
 bool DemKin::footprint_max(const ElevationGrid& grid, double x, double y, double c, double s,
-                           double* h, int* known, int* total) const {
-  double best = -std::numeric_limits<double>::infinity();
+                           double* h, double* var, double* spread, int* known, int* total) const {
+  Footprint f;
+  // Samples are half a cell apart, so most cells are met more than once;
+  // the moments count each cell once, as layer()'s plans do.
+  std::array<size_t, kMaxFootprintSamples> met;
+  int n_met = 0;
   for (const Eigen::Vector2d& o : offsets_) {
     const double px = x + c * o.x() - s * o.y(), py = y + s * o.x() + c * o.y();
     const int64_t gx = grid.gx_of(px), gy = grid.gy_of(py);
@@ -37,10 +67,14 @@ bool DemKin::footprint_max(const ElevationGrid& grid, double x, double y, double
     const size_t i = grid.index(gx, gy);
     if (!grid.known(i)) continue;
     ++*known;
-    best = std::max(best, static_cast<double>(grid.height(i)));
+    if (std::find(met.begin(), met.begin() + n_met, i) != met.begin() + n_met) continue;
+    met[static_cast<size_t>(n_met++)] = i;
+    f.add(grid.height(i), grid.variance(i));
   }
-  *h = best;
-  return std::isfinite(best);
+  *h = f.best;
+  *var = f.best_var;
+  *spread = f.spread();
+  return std::isfinite(f.best);
 }
 
 DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double yaw) const {
@@ -52,7 +86,8 @@ DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double ya
   for (int i = 0; i < kNumWheels; ++i) {
     const double wx = x + c * axles[i].x() - s * axles[i].y();
     const double wy = y + s * axles[i].x() + c * axles[i].y();
-    all &= footprint_max(grid, wx, wy, c, s, &r.contact_z[i], &known, &total);
+    all &= footprint_max(grid, wx, wy, c, s, &r.contact_z[i], &r.contact_var[i],
+                         &r.footprint_var[i], &known, &total);
   }
   r.known_fraction = total ? static_cast<double>(known) / total : 0;
   if (!all) return r;
@@ -73,35 +108,95 @@ DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double ya
   return r;
 }
 
-void DemKin::solve(DemKinResult* out) const {
-  DemKinResult& r = *out;
-
+DemKin::Chain DemKin::chain(const std::array<double, 6>& contact_z) const {
   // Per side, in the vertical plane along the heading; heights of the axles.
-  double pivot_z[2], rocker_incl[2], bogie_incl[2];
+  Chain ch;
   for (int side = 0; side < 2; ++side) {
     const int b = 3 * side;
-    const double zf = r.contact_z[b] + g_.wheel_radius;
-    const double zm = r.contact_z[b + 1] + g_.wheel_radius;
-    const double zr = r.contact_z[b + 2] + g_.wheel_radius;
+    const double zf = contact_z[b] + g_.wheel_radius;
+    const double zm = contact_z[b + 1] + g_.wheel_radius;
+    const double zr = contact_z[b + 2] + g_.wheel_radius;
     // Bogie: its two axles fix its inclination and so its pivot.
-    const double gb = std::asin(std::clamp((zm - zr) / bogie_len_, -1.0, 1.0));
+    ch.bogie_arg[side] = std::clamp((zm - zr) / bogie_len_, -1.0, 1.0);
+    const double gb = std::asin(ch.bogie_arg[side]);
     const double px = g_.bogie_pivot_x - g_.rear_wheel_x, pz = g_.bogie_pivot_z - g_.axle_z;
     const double zp = zr + std::sin(gb) * px + std::cos(gb) * pz;
     // Rocker: its front axle and the bogie pivot fix its inclination.
-    const double gr = std::asin(std::clamp((zf - zp) / front_len_, -1.0, 1.0)) - front_incl0_;
+    ch.rocker_arg[side] = std::clamp((zf - zp) / front_len_, -1.0, 1.0);
+    const double gr = std::asin(ch.rocker_arg[side]) - front_incl0_;
     // Rocker pivot: from the front axle back along the rocker.
     const double ox = -g_.front_wheel_x, oz = -g_.axle_z;
-    pivot_z[side] = zf + std::sin(gr) * ox + std::cos(gr) * oz;
-    rocker_incl[side] = gr;
-    bogie_incl[side] = gb;
+    ch.pivot_z[side] = zf + std::sin(gr) * ox + std::cos(gr) * oz;
+    ch.rocker_incl[side] = gr;
+    ch.bogie_incl[side] = gb;
   }
-  const double body_incl = 0.5 * (rocker_incl[0] + rocker_incl[1]);  // the differential
+  ch.roll_arg = std::clamp((ch.pivot_z[0] - ch.pivot_z[1]) / (2 * g_.half_track), -1.0, 1.0);
+  return ch;
+}
+
+void DemKin::solve(DemKinResult* out) const {
+  DemKinResult& r = *out;
+  const Chain ch = chain(r.contact_z);
+  const double body_incl = 0.5 * (ch.rocker_incl[0] + ch.rocker_incl[1]);  // the differential
   r.pitch = -body_incl;
-  r.roll = std::asin(std::clamp((pivot_z[0] - pivot_z[1]) / (2 * g_.half_track), -1.0, 1.0));
-  r.rocker = 0.5 * (rocker_incl[0] - rocker_incl[1]);
-  r.bogie_left = bogie_incl[0] - rocker_incl[0];
-  r.bogie_right = bogie_incl[1] - rocker_incl[1];
-  r.body_z = 0.5 * (pivot_z[0] + pivot_z[1]);
+  r.roll = std::asin(ch.roll_arg);
+  r.rocker = 0.5 * (ch.rocker_incl[0] - ch.rocker_incl[1]);
+  r.bogie_left = ch.bogie_incl[0] - ch.rocker_incl[0];
+  r.bogie_right = ch.bogie_incl[1] - ch.rocker_incl[1];
+  r.body_z = 0.5 * (ch.pivot_z[0] + ch.pivot_z[1]);
+}
+
+DemKinJacobian DemKin::jacobian(const DemKinResult& r) const {
+  // The chain rule through chain(): each asin's derivative is 1 / cos of
+  // its angle, and 0 where the argument was clamped (a link at its limit
+  // does not follow its wheels).
+  const Chain ch = chain(r.contact_z);
+  auto dasin = [](double arg) {
+    return std::fabs(arg) < 1.0 ? 1.0 / std::sqrt(1 - arg * arg) : 0.0;
+  };
+  const double px = g_.bogie_pivot_x - g_.rear_wheel_x, pz = g_.bogie_pivot_z - g_.axle_z;
+  const double ox = -g_.front_wheel_x, oz = -g_.axle_z;
+  // d(rocker inclination) and d(pivot height) per side, over that side's
+  // front, middle and rear wheels.
+  double dgr[2][3], dpiv[2][3], dgb[2][3];
+  for (int side = 0; side < 2; ++side) {
+    const double gb = ch.bogie_incl[side], gr = ch.rocker_incl[side];
+    const double kb = dasin(ch.bogie_arg[side]) / bogie_len_;
+    dgb[side][0] = 0;
+    dgb[side][1] = kb;
+    dgb[side][2] = -kb;
+    const double lever = std::cos(gb) * px - std::sin(gb) * pz;  // d zp / d gb
+    const double dzp[3] = {0, lever * dgb[side][1], 1 + lever * dgb[side][2]};
+    const double kr = dasin(ch.rocker_arg[side]) / front_len_;
+    const double arm = std::cos(gr) * ox - std::sin(gr) * oz;  // d pivot / d gr
+    for (int w = 0; w < 3; ++w) {
+      dgr[side][w] = kr * ((w == 0 ? 1.0 : 0.0) - dzp[w]);
+      dpiv[side][w] = (w == 0 ? 1.0 : 0.0) + arm * dgr[side][w];
+    }
+  }
+  const double kroll = dasin(ch.roll_arg) / (2 * g_.half_track);
+  DemKinJacobian j{};
+  for (int side = 0; side < 2; ++side)
+    for (int w = 0; w < 3; ++w) {
+      const int i = 3 * side + w;
+      j[0][i] = kroll * (side == 0 ? dpiv[0][w] : -dpiv[1][w]);
+      j[1][i] = -0.5 * dgr[side][w];
+      j[2 + side][i] = dgb[side][w] - dgr[side][w];
+    }
+  return j;
+}
+
+void DemKin::propagate(DemKinResult* r) const {
+  const DemKinJacobian j = jacobian(*r);
+  for (int a = 0; a < 4; ++a) {
+    double m = 0, f = 0;
+    for (int w = 0; w < kNumWheels; ++w) {
+      m += j[a][w] * j[a][w] * r->contact_var[w];
+      f += j[a][w] * j[a][w] * r->footprint_var[w];
+    }
+    r->map_var[a] = m;
+    r->footprint_angle_var[a] = f;
+  }
 }
 
 DemKinPlan DemKin::plan(double yaw) const {
@@ -130,7 +225,7 @@ void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, c
   int known = 0, total = 0;
   bool all = true;
   for (int i = 0; i < kNumWheels; ++i) {
-    float best = -std::numeric_limits<float>::infinity();
+    Footprint f;
     for (const auto& [dx, dy] : plan.wheel[i]) {
       ++total;
       const int64_t rb = row[dy], cb = col[dx];
@@ -138,10 +233,12 @@ void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, c
       const size_t k = static_cast<size_t>(rb + cb);
       if (!grid.known(k)) continue;
       ++known;
-      best = std::max(best, grid.height(k));
+      f.add(grid.height(k), grid.variance(k));
     }
-    all &= std::isfinite(best);
-    r.contact_z[i] = best;
+    all &= std::isfinite(f.best);
+    r.contact_z[i] = f.best;
+    r.contact_var[i] = f.best_var;
+    r.footprint_var[i] = f.spread();
   }
   r.known_fraction = total ? static_cast<double>(known) / total : 0;
   if (!all) return;
@@ -184,16 +281,18 @@ void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows
       int known = 0, total = 0;
       bool all = true;
       for (int i = 0; i < kNumWheels; ++i) {
-        float best = -std::numeric_limits<float>::infinity();
+        Footprint f;
         for (const auto& [dx, dy] : plan_wheel_[i]) {
           ++total;
           const long k = local(lx + dx, ly + dy);
           if (k < 0 || !grid.known(static_cast<size_t>(k))) continue;
           ++known;
-          best = std::max(best, grid.height(static_cast<size_t>(k)));
+          f.add(grid.height(static_cast<size_t>(k)), grid.variance(static_cast<size_t>(k)));
         }
-        all &= std::isfinite(best);
-        r.contact_z[i] = best;
+        all &= std::isfinite(f.best);
+        r.contact_z[i] = f.best;
+        r.contact_var[i] = f.best_var;
+        r.footprint_var[i] = f.spread();
       }
       r.known_fraction = total ? static_cast<double>(known) / total : 0;
       if (!all) continue;

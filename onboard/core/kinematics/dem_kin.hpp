@@ -31,7 +31,18 @@ struct DemKinResult {
   double body_z = 0;
   std::array<double, 6> contact_z{};  // terrain height each wheel stands on
   double belly_clearance = 0;         // lowest gap between the belly and the terrain under it
+  // What the map leaves uncertain, per wheel (m^2): the variance the map
+  // gives the cell each wheel stands on, and the spread of the known cell
+  // heights under its footprint (where a cell-mean map and a wheel of finite
+  // size part ways: rock edges, ripples). Carried to the four angles (rad^2)
+  // through the closed form's derivatives by propagate(), the wheels' errors
+  // taken as independent.
+  std::array<double, 6> contact_var{}, footprint_var{};
+  std::array<double, 4> map_var{}, footprint_angle_var{};
 };
+
+// d(roll, pitch, bogie L, bogie R) / d(contact height of each wheel).
+using DemKinJacobian = std::array<std::array<double, 6>, 4>;
 
 // The cells each wheel's footprint covers for one heading, as offsets from
 // the pose's cell (poses sit at cell centres, so they are the same for
@@ -65,17 +76,33 @@ class DemKin {
   void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
                       const int64_t* col, DemKinResult* out) const;
 
+  // The angles' derivatives with respect to each wheel's contact height at
+  // a valid result (the closed form's, analytic), and map_var and
+  // footprint_angle_var from contact_var and footprint_var.
+  // Left to the caller (at(), layer() and wheels_at_cell() fill only the
+  // per-wheel parts): most poses a region evaluates need no σ.
+  DemKinJacobian jacobian(const DemKinResult& r) const;
+  void propagate(DemKinResult* r) const;
+
  private:
-  // From the six contact heights to the configuration.
+  // From the six contact heights to the configuration, through the links'
+  // inclinations and pivot heights (chain; jacobian() differentiates it).
+  struct Chain {
+    double bogie_arg[2], rocker_arg[2], roll_arg;  // the asin arguments, clamped
+    double bogie_incl[2], rocker_incl[2], pivot_z[2];
+  };
+  Chain chain(const std::array<double, 6>& contact_z) const;
   void solve(DemKinResult* r) const;
   struct BellyCell {
     int dgx, dgy;  // cell offset from the pose's cell
     double a, b;   // body-frame position (along, across)
   };
   // Highest known cell under a wheel footprint centred at (x, y), heading yaw.
+  // Also the chosen cell's variance and the footprint's height spread.
   bool footprint_max(const ElevationGrid& g, double x, double y, double c, double s, double* h,
-                     int* known, int* total) const;
+                     double* var, double* spread, int* known, int* total) const;
 
+  static constexpr size_t kMaxFootprintSamples = 1024;
   RoverGeometry g_;
   double res_;
   std::vector<Eigen::Vector2d> offsets_;  // footprint sample points, wheel frame (along, across)

@@ -38,6 +38,11 @@ std::string check_params(const KinGpVeParams& p, int heading_bins) {
     // without it would make the stencil meaningless.
     if (!(k.noise_var >= 1e-6 * k.signal_var) || !std::isfinite(k.noise_var))
       return n + ".noise_var must be >= 1e-6 * signal_var";
+    if (!std::isfinite(k.sd_var) || k.sd_var > 1.0)
+      return n + ".sd_var must be at most 1 rad^2 (or < 0: noise_var)";
+    if (!(k.map_gain >= 0 && k.map_gain <= 1e3) ||
+        !(k.footprint_gain >= 0 && k.footprint_gain <= 1e3))
+      return n + ".map_gain and footprint_gain must be in [0, 1000]";
   }
   return {};
 }

@@ -32,6 +32,7 @@ int RigidPredictor::bin_of(double yaw) const {
 void RigidPredictor::at(const ElevationGrid& grid, double x, double y, double yaw,
                         RigidFeatures* out) {
   out->dem = dem_.at(grid, x, y, yaw);
+  if (out->dem.valid) dem_.propagate(&out->dem);
   out->gx = grid.gx_of(x);
   out->gy = grid.gy_of(y);
   out->bin = bin_of(yaw);

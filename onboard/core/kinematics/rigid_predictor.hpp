@@ -31,11 +31,36 @@ struct RigidFeatures {
   // The lattice node the state falls in.
   int64_t gx = 0, gy = 0;
   int bin = 0;
+  // The kernel's σ model term (map_sd_var) when the caller holds it already
+  // (the region keeps it per pose); otherwise it is computed from dem.
+  bool has_map_sd = false;
+  std::array<double, kNumAngles> map_sd{};
 };
 
 // DEM-Kin's configuration as the four angles Kin-GP-VE models.
 inline std::array<double, kNumAngles> angles_of(const DemKinResult& r) {
   return {r.roll, r.pitch, r.bogie_left, r.bogie_right};
+}
+
+// Kin-GP-VE's variance at a state (rad^2): the GP's own, plus the σ model
+// of its kernel on DEM-Kin's propagated map uncertainty at the state (or
+// node) - where the map under the wheels is uncertain or rougher than a
+// wheel on cell means can follow, the prediction says so.
+// The state-dependent part alone (0 where DEM-Kin found no ground).
+inline double map_sd_var(const StateKernel& k, const DemKinResult& d, int a) {
+  return d.valid ? k.map_gain * d.map_var[a] + k.footprint_gain * d.footprint_angle_var[a] : 0.0;
+}
+inline double rigid_var(const StateKernel& k, double gp_var, const DemKinResult& d, int a) {
+  return gp_var + k.base_var() + map_sd_var(k, d, a);
+}
+inline double rigid_var(const StateKernel& k, const RigidFeatures& rf, int a) {
+  return rf.has_map_sd ? rf.gp.var[a] + k.base_var() + rf.map_sd[a]
+                       : rigid_var(k, rf.gp.var[a], rf.dem, a);
+}
+inline bool has_sd_terms(const KinGpVeParams& p) {
+  for (const StateKernel& k : p.kernel)
+    if (k.map_gain > 0 || k.footprint_gain > 0) return true;
+  return false;
 }
 
 class RigidPredictor {

@@ -36,10 +36,10 @@ class ElevationGrid {
     last_[i] = from.last_[i];
   }
   // Cell i the same in both as the traversability region reads it: height
-  // (bit for bit), observation count and disagreements.
+  // and variance (bit for bit), observation count and disagreements.
   bool same_cell(const ElevationGrid& o, size_t i) const {
     return count_[i] == o.count_[i] && outliers_[i] == o.outliers_[i] &&
-           (count_[i] == 0 || height_[i] == o.height_[i]);
+           (count_[i] == 0 || (height_[i] == o.height_[i] && var_[i] == o.var_[i]));
   }
 
   double resolution() const { return res_; }

@@ -60,6 +60,8 @@ std::string format_kin_gp_ve(const KinGpVeFile& f, const Config& cfg) {
     << "# Kin-GP-VE kernel learnt by r2d-train from experienced configurations.\n"
     << "# Radians and metres. Each kernel: mean + signal_var * exp(-d^2 / (2 length_xy^2)\n"
     << "#   - (2 sin(dpsi/2))^2 / (2 length_yaw^2)); noise_var is a DEM-Kin sample's.\n"
+    << "# A prediction's variance: the GP's + sd_var + map_gain * (DEM-Kin's map variance)\n"
+    << "#   + footprint_gain * (DEM-Kin's footprint spread), both carried to the angle.\n"
     << "format: r2d-kin-gp-ve\n"
     << "format_version: " << kKinGpVeFormatVersion << "\n"
     << "config_hash: \"" << hex64(f.config_hash) << "\"\n"
@@ -72,7 +74,9 @@ std::string format_kin_gp_ve(const KinGpVeFile& f, const Config& cfg) {
     const StateKernel& k = f.params.kernel[a];
     o << "  " << kAngleNames[a] << ": { mean: " << num(k.mean)
       << ", signal_var: " << num(k.signal_var) << ", length_xy: " << num(k.length_xy)
-      << ", length_yaw: " << num(k.length_yaw) << ", noise_var: " << num(k.noise_var) << " }\n";
+      << ", length_yaw: " << num(k.length_yaw) << ", noise_var: " << num(k.noise_var)
+      << ", sd_var: " << num(k.base_var()) << ", map_gain: " << num(k.map_gain)
+      << ", footprint_gain: " << num(k.footprint_gain) << " }\n";
   }
   o << "training:\n  logs: [";
   for (size_t i = 0; i < f.logs.size(); ++i) o << (i ? ", " : " ") << yaml_quoted(f.logs[i]);
@@ -110,7 +114,7 @@ static KinGpVeFile read_kin_gp_ve(const std::string& path, const Config& cfg) {
   if (static_cast<std::string>(field(root, "format", "")) != "r2d-kin-gp-ve")
     throw ModelError(path + ": format: not an r2d-kin-gp-ve file");
   const int version = static_cast<int>(field(root, "format_version", ""));
-  if (version != kKinGpVeFormatVersion)
+  if (version != kKinGpVeFormatVersion && version != 1)
     throw ModelError(path + ": format_version " + std::to_string(version) + " (this build reads " +
                      std::to_string(kKinGpVeFormatVersion) + ")");
   KinGpVeFile f;
@@ -135,6 +139,12 @@ static KinGpVeFile read_kin_gp_ve(const std::string& path, const Config& cfg) {
     s.length_xy = static_cast<double>(field(k, "length_xy", w));
     s.length_yaw = static_cast<double>(field(k, "length_yaw", w));
     s.noise_var = static_cast<double>(field(k, "noise_var", w));
+    if (version >= 2) {
+      s.sd_var = static_cast<double>(field(k, "sd_var", w));
+      s.map_gain = static_cast<double>(field(k, "map_gain", w));
+      s.footprint_gain = static_cast<double>(field(k, "footprint_gain", w));
+      if (!(s.sd_var >= 0)) throw ModelError(path + ": " + w + "sd_var: must be >= 0");
+    }
   }
   const std::string err = check_params(f.params, cfg.heading_bins);
   if (!err.empty()) throw ModelError(path + ": " + err);

@@ -13,7 +13,10 @@
 
 namespace r2d {
 
-constexpr int kKinGpVeFormatVersion = 1;
+// 2: each kernel's σ model (sd_var, map_gain, footprint_gain). Files of
+// version 1 still load, with the σ they were written with (sd_var < 0,
+// gains 0).
+constexpr int kKinGpVeFormatVersion = 2;
 
 struct KinGpVeFile {
   KinGpVeParams params;
