@@ -126,6 +126,7 @@ TEST(KernelLearning, NoiseIsDemKinsSpreadAboutExperience) {
     EXPECT_NEAR(std::sqrt(p.kernel[a].base_var()) / sd[a], 1.0, 0.1);
     EXPECT_EQ(p.kernel[a].map_gain, 0);
     EXPECT_EQ(p.kernel[a].footprint_gain, 0);
+    EXPECT_EQ(p.kernel[a].pose_gain, 0);
   }
   EXPECT_EQ(r2d::check_params(p, 32), "");
 }
@@ -136,24 +137,27 @@ TEST(KernelLearning, NoiseIsDemKinsSpreadAboutExperience) {
 TEST(KernelLearning, SigmaModelRecoversAPlantedDependenceOnTheGroundUnderTheWheels) {
   std::mt19937 rng(11);
   std::normal_distribution<double> z(0, 1);
-  std::uniform_real_distribution<double> u(-7, -4);
-  const double floor_var = std::pow(0.1 * M_PI / 180, 2), base = 1e-4, gain = 4;
-  std::vector<double> res, mv, fv;
+  std::uniform_real_distribution<double> u(-7, -4), ug(-2, 1);
+  const double floor_var = std::pow(0.1 * M_PI / 180, 2), base = 1e-4, gain = 4, pose = 9e-4;
+  std::vector<double> res, mv, fv, gv;
   for (int i = 0; i < 20000; ++i) {
     mv.push_back(std::pow(10.0, u(rng)));
     fv.push_back(std::pow(10.0, u(rng)));
-    res.push_back(std::sqrt(floor_var + base + gain * fv.back()) * z(rng));
+    gv.push_back(std::pow(10.0, ug(rng)));  // (0.1 - 3 rad/m)^2
+    res.push_back(std::sqrt(floor_var + base + gain * fv.back() + pose * gv.back()) * z(rng));
   }
-  const r2d::SdModelFit f = r2d::fit_sd_model(res, mv, fv, floor_var);
+  const r2d::SdModelFit f = r2d::fit_sd_model(res, mv, fv, gv, floor_var);
   EXPECT_NEAR(f.footprint_gain / gain, 1.0, 0.1);
-  EXPECT_NEAR((f.sd_var - floor_var) / base, 1.0, 0.1);
+  EXPECT_NEAR(f.pose_gain / pose, 1.0, 0.1);
+  EXPECT_NEAR((f.sd_var - floor_var) / base, 1.0, 0.15);
   EXPECT_LT(f.map_gain, 0.1);
   EXPECT_LT(f.nll, f.nll_constant - 0.05);
-  // Planted nothing: the same residual spread, unrelated to either term.
+  // Planted nothing: the same residual spread, unrelated to any term.
   for (double& r : res) r = std::sqrt(floor_var + base) * z(rng);
-  const r2d::SdModelFit g = r2d::fit_sd_model(res, mv, fv, floor_var);
+  const r2d::SdModelFit g = r2d::fit_sd_model(res, mv, fv, gv, floor_var);
   EXPECT_EQ(g.map_gain, 0);
   EXPECT_EQ(g.footprint_gain, 0);
+  EXPECT_EQ(g.pose_gain, 0);
   EXPECT_NEAR(g.sd_var / (floor_var + base), 1.0, 0.05);
 }
 
@@ -195,6 +199,7 @@ TEST(KinGpVeFile, RoundTripsExactly) {
     EXPECT_EQ(g.params.kernel[a].sd_var, f.params.kernel[a].sd_var);
     EXPECT_EQ(g.params.kernel[a].map_gain, f.params.kernel[a].map_gain);
     EXPECT_EQ(g.params.kernel[a].footprint_gain, f.params.kernel[a].footprint_gain);
+    EXPECT_EQ(g.params.kernel[a].pose_gain, f.params.kernel[a].pose_gain);
   }
   EXPECT_EQ(g.logs, f.logs);
   EXPECT_EQ(g.states, f.states);
@@ -221,6 +226,7 @@ TEST(KinGpVeFile, AVersionOneFileLoadsWithTheSigmaItWasWrittenWith) {
     EXPECT_EQ(g.params.kernel[a].base_var(), sample_file().params.kernel[a].noise_var);
     EXPECT_EQ(g.params.kernel[a].map_gain, 0);
     EXPECT_EQ(g.params.kernel[a].footprint_gain, 0);
+    EXPECT_EQ(g.params.kernel[a].pose_gain, 0);
   }
   // Format 2 without the σ model is refused, naming the field.
   body = text.substr(0, text.rfind("# fnv1a64 "));

@@ -132,3 +132,28 @@ TEST(RigidPredictor, BinsRoundToTheNearestHeading) {
   EXPECT_EQ(pred.bin_of(M_PI), cfg().heading_bins / 2);
   EXPECT_EQ(pred.bin_of(-M_PI), cfg().heading_bins / 2);
 }
+
+// The gradient of each angle's DEM-Kin field, which the σ model scales by
+// the position error: on a parabolic trough z = κ x² / 2 crossed along x the
+// chassis pitches with the chord of its wheels, whose slope changes by κ per
+// metre (a parabola's chords all do), and nothing changes along y or in
+// roll. The same with and without a kernel (the trainer's two passes).
+TEST(RigidPredictor, FieldGradientOnATroughIsItsCurvature) {
+  const double kappa = 0.4;
+  r2d::ElevationGrid g(0.05, 128);
+  g.recenter(0, 0);
+  for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy)
+    for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
+      const double x = (static_cast<double>(gx) + 0.5) * 0.05;
+      g.fuse(g.index(gx, gy), static_cast<float>(0.5 * kappa * x * x), 1e-6f, 1, 3, 3, 1e-8f);
+    }
+  r2d::RigidPredictor with(cfg(), params()), without(cfg(), std::nullopt);
+  for (double x : {-0.3, 0.0, 0.45}) {
+    r2d::RigidFeatures a, b;
+    with.at(g, x + 0.025, 0.025, 0.0, &a);
+    without.at(g, x + 0.025, 0.025, 0.0, &b);
+    for (int k = 0; k < r2d::kNumAngles; ++k) EXPECT_DOUBLE_EQ(a.grad2[k], b.grad2[k]);
+    EXPECT_NEAR(std::sqrt(a.grad2[1]), kappa, 0.1 * kappa) << x;
+    EXPECT_LT(a.grad2[0], 1e-6) << x;
+  }
+}

@@ -114,6 +114,7 @@ TEST(TraversabilityRegion, RigidSigmaCarriesTheMapUnderTheWheelsAsThePerStatePat
     k.sd_var = 0.5 * k.noise_var;
     k.map_gain = 2;
     k.footprint_gain = 3;
+    k.pose_gain = 1e-3;
   }
   r2d::TraversabilityRegion reg(cfg(), m.rigid.params, &m);
   r2d::RigidPredictor pred(cfg(), m.rigid.params);
@@ -133,9 +134,10 @@ TEST(TraversabilityRegion, RigidSigmaCarriesTheMapUnderTheWheelsAsThePerStatePat
         if (!rf.dem.valid || rf.gp.samples == 0 || e.status == r2d::kNodeUnknown) continue;
         for (int a = 0; a < 4; ++a) {
           const auto& k = m.rigid.params.kernel[a];
-          const double want = std::sqrt(r2d::rigid_var(k, rf.gp.var[a], rf.dem, a));
+          const double want = std::sqrt(r2d::rigid_var(k, rf, a));
           EXPECT_NEAR(e.rigid_sd[a], want, 1e-5 * want) << h << "," << r << "," << c;
           wider += e.rigid_sd[a] > 1.01 * std::sqrt(rf.gp.var[a] + k.base_var());
+          EXPECT_GT(rf.grad2[a], 0);
         }
         expect_node_matches(reg, h, r, c, pred, &tte, g);  // R2D-TTE's σ rests on it
         ++checked;
@@ -326,6 +328,7 @@ TEST(TraversabilityRegion, IncrementalRefreshEqualsARefreshFromScratch) {
   for (auto& k : m2.rigid.params.kernel) {
     k.map_gain = 1.5;
     k.footprint_gain = 2;
+    k.pose_gain = 2e-3;
   }
   r2d::TraversabilityRegion inc(c, m.rigid.params, &m);
   auto against_scratch = [&](const r2d::R2dModel& model, double x, double y, double yaw,

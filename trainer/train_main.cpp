@@ -303,10 +303,10 @@ int cmd_kernel(const Args& a) {
         s.length_yaw, std::sqrt(s.noise_var) * 180 / M_PI, rep.fit[k].objective,
         rep.fit[k].restarts_converged, lo.fit.restarts, rep.fit[k].evaluations);
     std::printf(
-        "  %-11s sigma: constant %5.2f deg, map gain %.3g, footprint gain %.3g (mean -log "
-        "likelihood %.3f, constant alone %.3f)\n",
-        "", std::sqrt(s.base_var()) * 180 / M_PI, s.map_gain, s.footprint_gain, rep.sd[k].nll,
-        rep.sd[k].nll_constant);
+        "  %-11s sigma: constant %5.2f deg, map gain %.3g, footprint gain %.3g, pose gain %.3g "
+        "m^2 (mean -log likelihood %.4f, constant alone %.4f)\n",
+        "", std::sqrt(s.base_var()) * 180 / M_PI, s.map_gain, s.footprint_gain, s.pose_gain,
+        rep.sd[k].nll, rep.sd[k].nll_constant);
   }
   std::printf("wrote %s\n", a.out.c_str());
   return 0;

@@ -424,11 +424,18 @@ void TraversabilityRegion::mark_and_run_kin_gp_ve(bool full, bool moved, int64_t
         const uint8_t support = support_[k];
         gp_->refresh_node(in, out, b, r, c, &rs);
         // (A node on a cell new to the region always changed: its slot held
-        // another cell's. With the σ model, a node whose own pose changed
-        // did too, whatever its window's posterior.)
-        const uint8_t own =
-            dk_dirty_[static_cast<size_t>(b) * layer + static_cast<size_t>(r) * n_ + c];
-        bool same = !full && support == support_[k] && own != 2 && !(sd_terms_ && own != 0);
+        // another cell's. With the σ model, a node whose own pose or a pose
+        // beside it changed did too, whatever its window's posterior.)
+        const uint8_t* dl = dk_dirty_.data() + static_cast<size_t>(b) * layer;
+        const uint8_t own = dl[static_cast<size_t>(r) * n_ + c];
+        bool moved_here = own != 0;
+        if (sd_terms_)
+          for (const auto& [dr, dc] : {std::pair{0, -1}, {0, 1}, {-1, 0}, {1, 0}}) {
+            const int r2 = r + dr, c2 = c + dc;
+            moved_here |= r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_ &&
+                          dl[static_cast<size_t>(r2) * n_ + c2] != 0;
+          }
+        bool same = !full && support == support_[k] && own != 2 && !(sd_terms_ && moved_here);
         for (int a = 0; a < kNumAngles && same; ++a)
           same = before[a] == mean_[a][k] && before[kNumAngles + a] == var_[a][k];
         if (same) gd[static_cast<size_t>(r) * n_ + c] = 0;
@@ -503,6 +510,23 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
     }
   }
   rf.has_map_sd = true;
+  if (sd_terms_) {
+    // The cells beside the node at its heading, as RigidPredictor takes them.
+    const int d[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};  // (row, column): x-, x+, y-, y+
+    bool ok[4];
+    size_t at[4];
+    for (int i = 0; i < 4; ++i) {
+      const int r2 = r + d[i][0], c2 = c + d[i][1];
+      ok[i] = r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_;
+      at[i] = ok[i] ? local(b, r2, c2) : 0;
+      ok[i] = ok[i] && dem_ok_[at[i]];
+    }
+    for (int a = 0; a < kNumAngles; ++a) {
+      double v[4];
+      for (int i = 0; i < 4; ++i) v[i] = ok[i] ? dem_[a][at[i]] : 0.0;
+      rf.grad2[a] = field_grad2(v, ok, res_);
+    }
+  }
   for (int a = 0; a < kNumAngles; ++a) {
     rf.map_sd[a] = dem_sd_[a][k];
     e.rigid[a] = static_cast<float>(rf.gp.mean[a]);

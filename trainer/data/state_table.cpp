@@ -36,7 +36,7 @@ std::vector<StatePrediction> predict_states(const std::vector<ExperienceRecord>&
     s.dem = angles_of(r.rigid.dem);
     for (int a = 0; a < kNumAngles; ++a) {
       s.kin[a] = r.rigid.gp.mean[a];
-      s.kin_sd[a] = std::sqrt(rigid_var(rigid.kernel[a], r.rigid.gp.var[a], r.rigid.dem, a));
+      s.kin_sd[a] = std::sqrt(rigid_var(rigid.kernel[a], r.rigid, a));
     }
     double x[kR2dMaxInputs];
     const R2dInputSet set = model ? model->model().inputs : R2dInputSet::kPaper;

@@ -49,7 +49,7 @@ RigidEval evaluate_rigid(const std::vector<ExperienceRecord>& recs, const KinGpV
       err[kDemKin][s][a].push_back(std::fabs(dem[a] - r.experienced[a]));
       const double e = std::fabs(r.rigid.gp.mean[a] - r.experienced[a]);
       err[kKinGpVe][s][a].push_back(e);
-      const double sd = std::sqrt(rigid_var(p.kernel[a], r.rigid.gp.var[a], r.rigid.dem, a));
+      const double sd = std::sqrt(rigid_var(p.kernel[a], r.rigid, a));
       in1[s][a] += e <= sd;
       in2[s][a] += e <= 2 * sd;
     }

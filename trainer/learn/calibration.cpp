@@ -389,8 +389,7 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
     for (int i = 0; i < N; ++i) {
       e[i] = r[i] - c.shrink_linear[bin[i]] * lin[i] - c.shrink[bin[i]] * gpp[i];
       const RigidFeatures& rf = recs[ds.row_record[i]].rigid;
-      f[i] = {oof[i].corr_var[a], rigid_var(m->rigid.params.kernel[a], rf.gp.var[a], rf.dem, a),
-              p[i], 1.0};
+      f[i] = {oof[i].corr_var[a], rigid_var(m->rigid.params.kernel[a], rf, a), p[i], 1.0};
     }
     const auto coef = fit_variance_model(e, f, weight);
     c.gp = coef[0];

@@ -199,17 +199,18 @@ StateKernel fit_state_kernel(const EmpiricalCovariance& c, int angle, const Kern
 namespace {
 
 struct SdCtx {
-  const std::vector<double>*r, *m, *f;
+  const std::vector<double>*r, *m, *f, *g;
   double floor_var;
 };
 
 double sd_nll(unsigned n, const double* x, double*, void* data) {
   const SdCtx& c = *static_cast<const SdCtx*>(data);
   const double s = c.floor_var + std::exp(x[0]);
-  const double gm = n > 1 ? std::exp(x[1]) : 0, gf = n > 2 ? std::exp(x[2]) : 0;
+  const double gm = n > 1 ? std::exp(x[1]) : 0, gf = n > 2 ? std::exp(x[2]) : 0,
+               gg = n > 3 ? std::exp(x[3]) : 0;
   double sum = 0;
   for (size_t i = 0; i < c.r->size(); ++i) {
-    const double v = s + gm * (*c.m)[i] + gf * (*c.f)[i];
+    const double v = s + gm * (*c.m)[i] + gf * (*c.f)[i] + gg * (*c.g)[i];
     sum += std::log(v) + (*c.r)[i] * (*c.r)[i] / v;
   }
   return 0.5 * sum / static_cast<double>(std::max<size_t>(1, c.r->size()));
@@ -218,26 +219,28 @@ double sd_nll(unsigned n, const double* x, double*, void* data) {
 }  // namespace
 
 SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
-                        const std::vector<double>& footprint_var, double floor_var) {
+                        const std::vector<double>& footprint_var,
+                        const std::vector<double>& field_grad2, double floor_var) {
   SdModelFit out;
   double mean2 = 0;
   for (double r : res) mean2 += r * r;
   mean2 = res.empty() ? floor_var : mean2 / static_cast<double>(res.size());
-  SdCtx ctx{&res, &map_var, &footprint_var, floor_var};
+  SdCtx ctx{&res, &map_var, &footprint_var, &field_grad2, floor_var};
   // The constant alone has its closed form (the mean square, above the floor).
   double x0 = std::log(std::max(mean2 - floor_var, 1e-12 * (floor_var + 1e-12)) + 1e-30);
   out.nll_constant = sd_nll(1, &x0, nullptr, &ctx);
   out.sd_var = floor_var + std::exp(x0);
   out.nll = out.nll_constant;
   if (res.size() < 10) return out;
-  // Gains in log space from a tenth of their ceiling (1e3) down to 1e-8,
-  // which is 0 for any map variance a grid holds; a few starts.
-  const double lb[3] = {std::log(1e-12), std::log(1e-8), std::log(1e-8)};
-  const double ub[3] = {std::log(4.0 * mean2 + 1e-12), std::log(1e3), std::log(1e3)};
+  // Gains in log space up to their ceilings (1e3; 1 m^2 for the pose's)
+  // and down to 1e-8 (1e-10 m^2), which is 0 for any term a grid holds; a
+  // few starts.
+  const double lb[4] = {std::log(1e-12), std::log(1e-8), std::log(1e-8), std::log(1e-10)};
+  const double ub[4] = {std::log(4.0 * mean2 + 1e-12), std::log(1e3), std::log(1e3), 0.0};
   for (const double g0 : {1e-2, 1.0, 10.0}) {
-    double x[3] = {std::clamp(std::log(0.5 * mean2 + 1e-12), lb[0], ub[0]), std::log(g0),
-                   std::log(g0)};
-    nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, 3);
+    double x[4] = {std::clamp(std::log(0.5 * mean2 + 1e-12), lb[0], ub[0]), std::log(g0),
+                   std::log(g0), std::log(1e-4 * g0)};
+    nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, 4);
     nlopt_set_lower_bounds(opt, lb);
     nlopt_set_upper_bounds(opt, ub);
     nlopt_set_min_objective(opt, sd_nll, &ctx);
@@ -253,6 +256,7 @@ SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double
       out.sd_var = floor_var + std::exp(x[0]);
       out.map_gain = std::exp(x[1]);
       out.footprint_gain = std::exp(x[2]);
+      out.pose_gain = std::exp(x[3]);
     }
   }
   return out;
@@ -273,7 +277,7 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
   rep.pairs = c.pairs;
   // Residuals of DEM-Kin about experience, where the terrain held (the
   // 0.1 rad label of the paper, on DEM-Kin): a robust spread per angle.
-  std::array<std::vector<double>, kNumAngles> res, map_var, foot_var;
+  std::array<std::vector<double>, kNumAngles> res, map_var, foot_var, grad2;
   for (const ExperienceRecord& r : recs) {
     if (!r.rigid.dem.valid) continue;
     const Angles d = angles_of(r.rigid.dem);
@@ -282,6 +286,7 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
       res[a].push_back(d[a] - r.experienced[a]);
       map_var[a].push_back(r.rigid.dem.map_var[a]);
       foot_var[a].push_back(r.rigid.dem.footprint_angle_var[a]);
+      grad2[a].push_back(r.rigid.grad2[a]);
     }
   }
   rep.residuals = static_cast<long long>(res[0].size());
@@ -298,10 +303,11 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
     // wheels makes it likely - not the robust spread the GP conditions on
     // (that one discounts the tails a rough patch produces).
     if (o.sd_model) {
-      rep.sd[a] = fit_sd_model(res[a], map_var[a], foot_var[a], floor_var);
+      rep.sd[a] = fit_sd_model(res[a], map_var[a], foot_var[a], grad2[a], floor_var);
       k.sd_var = rep.sd[a].sd_var;
       k.map_gain = rep.sd[a].map_gain;
       k.footprint_gain = rep.sd[a].footprint_gain;
+      k.pose_gain = rep.sd[a].pose_gain;
     }
     p.kernel[a] = k;
   }

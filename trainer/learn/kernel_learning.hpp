@@ -79,14 +79,15 @@ struct KinGpVeLearnOptions {
 };
 
 // The σ model of one angle, fitted by maximum likelihood to DEM-Kin's
-// residuals r_i ~ N(0, sd_var + map_gain m_i + footprint_gain f_i), with
-// sd_var at least floor_var. Exposed for its test.
+// residuals r_i ~ N(0, sd_var + map_gain m_i + footprint_gain f_i +
+// pose_gain g_i), with sd_var at least floor_var. Exposed for its test.
 struct SdModelFit {
-  double sd_var = 0, map_gain = 0, footprint_gain = 0;
+  double sd_var = 0, map_gain = 0, footprint_gain = 0, pose_gain = 0;
   double nll_constant = 0, nll = 0;  // mean negative log-likelihood: sd_var alone, the model
 };
 SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
-                        const std::vector<double>& footprint_var, double floor_var);
+                        const std::vector<double>& footprint_var,
+                        const std::vector<double>& field_grad2, double floor_var);
 
 struct KinGpVeLearnReport {
   long long states = 0, pairs = 0, residuals = 0;

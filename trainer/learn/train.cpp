@@ -65,8 +65,7 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
       R2dPrediction p;
       for (int a = 0; a < kNumAngles; ++a) {
         p.rigid[a] = r.rigid.gp.mean[a];
-        p.rigid_sd[a] =
-            std::sqrt(rigid_var(m.rigid.params.kernel[a], r.rigid.gp.var[a], r.rigid.dem, a));
+        p.rigid_sd[a] = std::sqrt(rigid_var(m.rigid.params.kernel[a], r.rigid, a));
       }
       tte.calibrate(oof[static_cast<size_t>(row)], false, &p);
       for (int a = 0; a < kNumAngles; ++a) res[k][a] = r.experienced[a] - p.deform[a];

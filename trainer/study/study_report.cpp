@@ -440,15 +440,15 @@ void header_section(const StudyResult& r, const StudyOptions& o, std::ostringstr
   md << "\nKin-GP-VE kernel (learnt once from the training logs: " << r.kernel_report.states
      << " states, " << r.kernel_report.pairs << " pairs):\n\n"
      << "| angle | signal sd [deg] | length xy [m] | length yaw | sample noise sd [deg] | "
-        "sigma: constant sd [deg] | map gain | footprint gain |\n"
-     << "|---|---|---|---|---|---|---|---|\n";
+        "sigma: constant sd [deg] | map gain | footprint gain | pose gain [cm^2] |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
   for (int a = 0; a < kNumAngles; ++a) {
     const StateKernel& k = r.kernel.params.kernel[a];
     md << "| " << kShort[a] << " | " << f2(std::sqrt(k.signal_var) * 180 / M_PI) << " | "
        << f2(k.length_xy, "%.3f") << " | " << f2(k.length_yaw, "%.3f") << " | "
        << f2(std::sqrt(k.noise_var) * 180 / M_PI) << " | "
        << f2(std::sqrt(k.base_var()) * 180 / M_PI) << " | " << f2(k.map_gain) << " | "
-       << f2(k.footprint_gain) << " |\n";
+       << f2(k.footprint_gain) << " | " << f2(k.pose_gain * 1e4) << " |\n";
   }
 }
 

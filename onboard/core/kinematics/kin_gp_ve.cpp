@@ -43,6 +43,7 @@ std::string check_params(const KinGpVeParams& p, int heading_bins) {
     if (!(k.map_gain >= 0 && k.map_gain <= 1e3) ||
         !(k.footprint_gain >= 0 && k.footprint_gain <= 1e3))
       return n + ".map_gain and footprint_gain must be in [0, 1000]";
+    if (!(k.pose_gain >= 0 && k.pose_gain <= 1.0)) return n + ".pose_gain must be in [0, 1] m^2";
   }
   return {};
 }

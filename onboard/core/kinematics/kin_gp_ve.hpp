@@ -30,12 +30,14 @@ struct StateKernel {
   double noise_var = 0;   // rad^2, of a DEM-Kin sample about the configuration
   // The σ a prediction states beyond the GP's own variance (rigid_var in
   // rigid_predictor.hpp): sd_var plus what the map under the wheels leaves
-  // uncertain, scaled by the gains - learnt together from how far DEM-Kin
-  // lands from experience on ground that held. sd_var < 0 stands for
-  // noise_var and the gains for 0: the σ of kernel files before format 2.
+  // uncertain and what a position error moves the angle by, scaled by the
+  // gains - learnt together from how far DEM-Kin lands from experience on
+  // ground that held. sd_var < 0 stands for noise_var and the gains for 0:
+  // the σ of kernel files before format 2.
   double sd_var = -1;         // rad^2
   double map_gain = 0;        // on DemKinResult::map_var
   double footprint_gain = 0;  // on DemKinResult::footprint_angle_var
+  double pose_gain = 0;       // m^2, on the squared gradient of the angle's DEM-Kin field
   double base_var() const { return sd_var >= 0 ? sd_var : noise_var; }
 
   double cov(double dx, double dy, double dyaw) const {

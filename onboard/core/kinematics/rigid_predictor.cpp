@@ -39,7 +39,24 @@ void RigidPredictor::at(const ElevationGrid& grid, double x, double y, double ya
   out->curv_valid = false;
   out->gp = GpPrediction{};
   out->terrain_valid = terrain_.at(grid, x, y, out->terrain.data());
-  if (!gp_) return;
+  out->grad2 = {};
+  if (!gp_) {
+    // The first pass (no kernel yet) still needs the field's gradient for
+    // the σ model: the four cells beside the node.
+    const int d[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+    double v[kNumAngles][4];
+    bool ok[4];
+    for (int i = 0; i < 4; ++i) {
+      const DemKinResult n =
+          dem_.at(grid, (static_cast<double>(out->gx + d[i][0]) + 0.5) * res_,
+                  (static_cast<double>(out->gy + d[i][1]) + 0.5) * res_, out->bin * bin_w_);
+      ok[i] = n.valid;
+      const auto a4 = angles_of(n);
+      for (int a = 0; a < kNumAngles; ++a) v[a][i] = a4[a];
+    }
+    for (int a = 0; a < kNumAngles; ++a) out->grad2[a] = field_grad2(v[a], ok, res_);
+    return;
+  }
   // DEM-Kin on the union of the windows of the 3 x 3 nodes around the state.
   const int half = hc_ + 1;
   const size_t u = ok_.size();
@@ -58,6 +75,16 @@ void RigidPredictor::at(const ElevationGrid& grid, double x, double y, double ya
         const auto a4 = angles_of(d);
         for (int a = 0; a < kNumAngles; ++a) val_[a * u + i] = a4[a];
       }
+    }
+  }
+  {
+    const size_t beside[4] = {uidx(-1, 0, 0), uidx(1, 0, 0), uidx(0, -1, 0), uidx(0, 1, 0)};
+    bool ok[4];
+    for (int i = 0; i < 4; ++i) ok[i] = ok_[beside[i]] != 0;
+    for (int a = 0; a < kNumAngles; ++a) {
+      double v[4];
+      for (int i = 0; i < 4; ++i) v[i] = val_[a * u + beside[i]];
+      out->grad2[a] = field_grad2(v, ok, res_);
     }
   }
   const int n = gp_->window();

@@ -31,11 +31,23 @@ struct RigidFeatures {
   // The lattice node the state falls in.
   int64_t gx = 0, gy = 0;
   int bin = 0;
+  // The squared gradient of each angle's DEM-Kin field at the state's node
+  // (central differences over the cells beside it, rad^2/m^2; 0 where one
+  // is unknown): what a position error moves the angle by.
+  std::array<double, kNumAngles> grad2{};
   // The kernel's σ model term (map_sd_var) when the caller holds it already
   // (the region keeps it per pose); otherwise it is computed from dem.
   bool has_map_sd = false;
   std::array<double, kNumAngles> map_sd{};
 };
+
+// The squared gradient from DEM-Kin at the four cells beside a node (x-,
+// x+, y-, y+; ok: each known), cell size res.
+inline double field_grad2(const double v[4], const bool ok[4], double res) {
+  const double gx = ok[0] && ok[1] ? (v[1] - v[0]) / (2 * res) : 0.0;
+  const double gy = ok[2] && ok[3] ? (v[3] - v[2]) / (2 * res) : 0.0;
+  return gx * gx + gy * gy;
+}
 
 // DEM-Kin's configuration as the four angles Kin-GP-VE models.
 inline std::array<double, kNumAngles> angles_of(const DemKinResult& r) {
@@ -50,16 +62,13 @@ inline std::array<double, kNumAngles> angles_of(const DemKinResult& r) {
 inline double map_sd_var(const StateKernel& k, const DemKinResult& d, int a) {
   return d.valid ? k.map_gain * d.map_var[a] + k.footprint_gain * d.footprint_angle_var[a] : 0.0;
 }
-inline double rigid_var(const StateKernel& k, double gp_var, const DemKinResult& d, int a) {
-  return gp_var + k.base_var() + map_sd_var(k, d, a);
-}
 inline double rigid_var(const StateKernel& k, const RigidFeatures& rf, int a) {
-  return rf.has_map_sd ? rf.gp.var[a] + k.base_var() + rf.map_sd[a]
-                       : rigid_var(k, rf.gp.var[a], rf.dem, a);
+  const double map = rf.has_map_sd ? rf.map_sd[a] : map_sd_var(k, rf.dem, a);
+  return rf.gp.var[a] + k.base_var() + map + k.pose_gain * rf.grad2[a];
 }
 inline bool has_sd_terms(const KinGpVeParams& p) {
   for (const StateKernel& k : p.kernel)
-    if (k.map_gain > 0 || k.footprint_gain > 0) return true;
+    if (k.map_gain > 0 || k.footprint_gain > 0 || k.pose_gain > 0) return true;
   return false;
 }
 

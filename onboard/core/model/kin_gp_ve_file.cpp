@@ -61,7 +61,8 @@ std::string format_kin_gp_ve(const KinGpVeFile& f, const Config& cfg) {
     << "# Radians and metres. Each kernel: mean + signal_var * exp(-d^2 / (2 length_xy^2)\n"
     << "#   - (2 sin(dpsi/2))^2 / (2 length_yaw^2)); noise_var is a DEM-Kin sample's.\n"
     << "# A prediction's variance: the GP's + sd_var + map_gain * (DEM-Kin's map variance)\n"
-    << "#   + footprint_gain * (DEM-Kin's footprint spread), both carried to the angle.\n"
+    << "#   + footprint_gain * (DEM-Kin's footprint spread), both carried to the angle,\n"
+    << "#   + pose_gain * (the squared gradient of the angle's DEM-Kin field, per m^2).\n"
     << "format: r2d-kin-gp-ve\n"
     << "format_version: " << kKinGpVeFormatVersion << "\n"
     << "config_hash: \"" << hex64(f.config_hash) << "\"\n"
@@ -76,7 +77,8 @@ std::string format_kin_gp_ve(const KinGpVeFile& f, const Config& cfg) {
       << ", signal_var: " << num(k.signal_var) << ", length_xy: " << num(k.length_xy)
       << ", length_yaw: " << num(k.length_yaw) << ", noise_var: " << num(k.noise_var)
       << ", sd_var: " << num(k.base_var()) << ", map_gain: " << num(k.map_gain)
-      << ", footprint_gain: " << num(k.footprint_gain) << " }\n";
+      << ", footprint_gain: " << num(k.footprint_gain) << ", pose_gain: " << num(k.pose_gain)
+      << " }\n";
   }
   o << "training:\n  logs: [";
   for (size_t i = 0; i < f.logs.size(); ++i) o << (i ? ", " : " ") << yaml_quoted(f.logs[i]);
@@ -143,6 +145,7 @@ static KinGpVeFile read_kin_gp_ve(const std::string& path, const Config& cfg) {
       s.sd_var = static_cast<double>(field(k, "sd_var", w));
       s.map_gain = static_cast<double>(field(k, "map_gain", w));
       s.footprint_gain = static_cast<double>(field(k, "footprint_gain", w));
+      s.pose_gain = static_cast<double>(field(k, "pose_gain", w));
       if (!(s.sd_var >= 0)) throw ModelError(path + ": " + w + "sd_var: must be >= 0");
     }
   }
