@@ -63,16 +63,9 @@ class FieldReader {
   }
 
   bool has(const std::string& path) const {
-    cv::FileNode n = fs_.root();
-    size_t start = 0;
-    while (true) {
-      const size_t dot = path.find('.', start);
-      if (!n.isMap()) return false;
-      n = n[path.substr(start, dot == std::string::npos ? dot : dot - start)];
-      if (n.empty() || n.isNone()) return false;
-      if (dot == std::string::npos) return true;
-      start = dot + 1;
-    }
+    const char* missing = nullptr;
+    find(path, &missing);
+    return missing == nullptr;
   }
 
   [[noreturn]] void fail(const std::string& path, const std::string& why) const {
@@ -80,18 +73,32 @@ class FieldReader {
   }
 
  private:
-  cv::FileNode node(const std::string& path) const {
+  // The node at a dotted path, or an empty node and why it is missing.
+  cv::FileNode find(const std::string& path, const char** missing) const {
     cv::FileNode n = fs_.root();
     size_t start = 0;
     while (true) {
       const size_t dot = path.find('.', start);
       const std::string key = path.substr(start, dot == std::string::npos ? dot : dot - start);
-      if (!n.isMap()) fail(path, "missing (parent is not a mapping)");
+      if (!n.isMap()) {
+        *missing = "missing (parent is not a mapping)";
+        return cv::FileNode();
+      }
       n = n[key];
-      if (n.empty() || n.isNone()) fail(path, "missing");
+      if (n.empty() || n.isNone()) {
+        *missing = "missing";
+        return cv::FileNode();
+      }
       if (dot == std::string::npos) return n;
       start = dot + 1;
     }
+  }
+
+  cv::FileNode node(const std::string& path) const {
+    const char* missing = nullptr;
+    const cv::FileNode n = find(path, &missing);
+    if (missing) fail(path, missing);
+    return n;
   }
 
   template <typename T>

@@ -430,7 +430,7 @@ void TraversabilityRegion::mark_and_run_kin_gp_ve(bool full, bool moved, int64_t
         const uint8_t own = dl[static_cast<size_t>(r) * n_ + c];
         bool moved_here = own != 0;
         if (sd_terms_)
-          for (const auto& [dr, dc] : {std::pair{0, -1}, {0, 1}, {-1, 0}, {1, 0}}) {
+          for (const auto& [dc, dr] : kBesideNode) {
             const int r2 = r + dr, c2 = c + dc;
             moved_here |= r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_ &&
                           dl[static_cast<size_t>(r2) * n_ + c2] != 0;
@@ -511,12 +511,12 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
   }
   rf.has_map_sd = true;
   if (sd_terms_) {
-    // The cells beside the node at its heading, as RigidPredictor takes them.
-    const int d[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};  // (row, column): x-, x+, y-, y+
+    // The cells beside the node at its heading, as RigidPredictor takes them
+    // (rows run along y, columns along x).
     bool ok[4];
     size_t at[4];
     for (int i = 0; i < 4; ++i) {
-      const int r2 = r + d[i][0], c2 = c + d[i][1];
+      const int r2 = r + kBesideNode[i][1], c2 = c + kBesideNode[i][0];
       ok[i] = r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_;
       at[i] = ok[i] ? local(b, r2, c2) : 0;
       ok[i] = ok[i] && dem_ok_[at[i]];

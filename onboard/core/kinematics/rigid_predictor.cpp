@@ -43,13 +43,12 @@ void RigidPredictor::at(const ElevationGrid& grid, double x, double y, double ya
   if (!gp_) {
     // The first pass (no kernel yet) still needs the field's gradient for
     // the σ model: the four cells beside the node.
-    const int d[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
     double v[kNumAngles][4];
     bool ok[4];
     for (int i = 0; i < 4; ++i) {
-      const DemKinResult n =
-          dem_.at(grid, (static_cast<double>(out->gx + d[i][0]) + 0.5) * res_,
-                  (static_cast<double>(out->gy + d[i][1]) + 0.5) * res_, out->bin * bin_w_);
+      const DemKinResult n = dem_.at(
+          grid, (static_cast<double>(out->gx + kBesideNode[i][0]) + 0.5) * res_,
+          (static_cast<double>(out->gy + kBesideNode[i][1]) + 0.5) * res_, out->bin * bin_w_);
       ok[i] = n.valid;
       const auto a4 = angles_of(n);
       for (int a = 0; a < kNumAngles; ++a) v[a][i] = a4[a];
@@ -78,9 +77,12 @@ void RigidPredictor::at(const ElevationGrid& grid, double x, double y, double ya
     }
   }
   {
-    const size_t beside[4] = {uidx(-1, 0, 0), uidx(1, 0, 0), uidx(0, -1, 0), uidx(0, 1, 0)};
+    size_t beside[4];
     bool ok[4];
-    for (int i = 0; i < 4; ++i) ok[i] = ok_[beside[i]] != 0;
+    for (int i = 0; i < 4; ++i) {
+      beside[i] = uidx(kBesideNode[i][0], kBesideNode[i][1], 0);
+      ok[i] = ok_[beside[i]] != 0;
+    }
     for (int a = 0; a < kNumAngles; ++a) {
       double v[4];
       for (int i = 0; i < 4; ++i) v[i] = val_[a * u + beside[i]];

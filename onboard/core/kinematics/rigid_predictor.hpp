@@ -41,8 +41,12 @@ struct RigidFeatures {
   std::array<double, kNumAngles> map_sd{};
 };
 
-// The squared gradient from DEM-Kin at the four cells beside a node (x-,
-// x+, y-, y+; ok: each known), cell size res.
+// The four cells beside a node, as (dx, dy) cell offsets, in the order
+// field_grad2 reads them: x-, x+, y-, y+.
+constexpr int kBesideNode[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+
+// The squared gradient from DEM-Kin at the four cells beside a node
+// (kBesideNode; ok: each known), cell size res.
 inline double field_grad2(const double v[4], const bool ok[4], double res) {
   const double gx = ok[0] && ok[1] ? (v[1] - v[0]) / (2 * res) : 0.0;
   const double gy = ok[2] && ok[3] ? (v[3] - v[2]) / (2 * res) : 0.0;
@@ -54,14 +58,15 @@ inline std::array<double, kNumAngles> angles_of(const DemKinResult& r) {
   return {r.roll, r.pitch, r.bogie_left, r.bogie_right};
 }
 
-// Kin-GP-VE's variance at a state (rad^2): the GP's own, plus the σ model
-// of its kernel on DEM-Kin's propagated map uncertainty at the state (or
-// node) - where the map under the wheels is uncertain or rougher than a
-// wheel on cell means can follow, the prediction says so.
-// The state-dependent part alone (0 where DEM-Kin found no ground).
+// The σ model's map and footprint part at a DEM-Kin result (rad^2; 0 where
+// DEM-Kin found no ground).
 inline double map_sd_var(const StateKernel& k, const DemKinResult& d, int a) {
   return d.valid ? k.map_gain * d.map_var[a] + k.footprint_gain * d.footprint_angle_var[a] : 0.0;
 }
+// Kin-GP-VE's variance at a state (rad^2): the GP's own, plus the σ model
+// of its kernel - where the map under the wheels is uncertain, rougher than
+// a wheel on cell means can follow, or the angle changes fast with
+// position, the prediction says so.
 inline double rigid_var(const StateKernel& k, const RigidFeatures& rf, int a) {
   const double map = rf.has_map_sd ? rf.map_sd[a] : map_sd_var(k, rf.dem, a);
   return rf.gp.var[a] + k.base_var() + map + k.pose_gain * rf.grad2[a];
