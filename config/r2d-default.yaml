@@ -43,6 +43,7 @@ map:
   depth_noise_k: 0.0015       # depth noise sigma = k * Z^2 (m), Kinect-like
   publish_rate: 2.0           # Hz, elevation map messages; 0 = none
   publish_cells: 160          # side of the published window (160 x 0.05 = 8 m)
+  max_fusion_rate: 10.0       # Hz, depth frames fused at most; faster frames are skipped and counted; 0 = every frame
   registration:               # each frame's height/tilt offset against the map, removed before fusing
     enabled: 1
     stride: 4                 # px, subsample of the frame for the estimate

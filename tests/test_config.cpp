@@ -268,3 +268,25 @@ TEST(Config, RegistrationBlockIsOptionalButCheckedWhenPresent) {
             std::string::npos);
   EXPECT_EQ(load_error(replace(text, "    enabled: 1", "    enabled: 0")), "");
 }
+
+// map.max_fusion_rate is optional (configs written before it fuse at the
+// built-in rate) and range-checked when given.
+TEST(Config, FusionRateIsOptionalButCheckedWhenPresent) {
+  const std::string text = default_text();
+  const std::string line = "  max_fusion_rate: 10.0 ";
+  const size_t from = text.find(line);
+  ASSERT_NE(from, std::string::npos);
+  std::string without = text;
+  without.erase(from, text.find('\n', from) + 1 - from);
+  std::string path;
+  ASSERT_EQ(load_error(without, &path), "");
+  EXPECT_DOUBLE_EQ(r2d::load_config(path).map.max_fusion_rate, r2d::MapConfig{}.max_fusion_rate);
+  EXPECT_DOUBLE_EQ(r2d::load_config(kDefault).map.max_fusion_rate, 10.0);
+  EXPECT_NE(load_error(replace(text, line, "  max_fusion_rate: -1 ")).find("map.max_fusion_rate"),
+            std::string::npos);
+  EXPECT_NE(load_error(replace(text, line, "  max_fusion_rate: fast ")).find("map.max_fusion_rate"),
+            std::string::npos);
+  std::string every;
+  ASSERT_EQ(load_error(replace(text, line, "  max_fusion_rate: 0 "), &every), "");
+  EXPECT_EQ(r2d::load_config(every).map.max_fusion_rate, 0.0);
+}

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -173,6 +174,83 @@ TEST(KinGpVe, RefreshEqualsDenseWindowSolve) {
     }
     EXPECT_LT(worst, 1e-9);
   }
+}
+
+// The weight patterns kept are a cache, nothing more: a KinGpVe with one
+// set of them (every new pattern evicts one) and one that holds them all
+// give the same bits at every node, refresh after refresh (the
+// second refresh of the large one solving nothing), and the small one
+// solves at least as often.
+TEST(KinGpVe, WeightPatternsKeptChangeNoBit) {
+  const int bins = 8;
+  r2d::KinGpVe small(params(), kRes, bins, 1), large(params(), kRes, bins, 1 << 16);
+  const Lattice L = random_lattice(12, 12, bins, 0.3, 41u);
+  const size_t n = L.valid.size();
+  struct Out {
+    std::array<std::vector<float>, kNumAngles> mean, var;
+    std::vector<uint8_t> support;
+  };
+  auto run = [&](r2d::KinGpVe& gp, Out* o, r2d::RefreshStats* st) {
+    r2d::LatticeIn in{L.rows, L.cols, bins, {}, L.valid.data()};
+    r2d::LatticeOut out;
+    o->support.assign(n, 0);
+    for (int a = 0; a < kNumAngles; ++a) {
+      o->mean[a].assign(n, 0.f);
+      o->var[a].assign(n, 0.f);
+      in.angle[a] = L.f[a].data();
+      out.mean[a] = o->mean[a].data();
+      out.var[a] = o->var[a].data();
+    }
+    out.support = o->support.data();
+    gp.refresh(in, out, st);
+  };
+  Out a, b;
+  r2d::RefreshStats sa[2], sb[2];
+  for (int pass = 0; pass < 2; ++pass) {
+    run(small, &a, &sa[pass]);
+    run(large, &b, &sb[pass]);
+    ASSERT_GT(sa[pass].partial, 100);
+    EXPECT_EQ(a.support, b.support);
+    for (int k = 0; k < kNumAngles; ++k) {
+      EXPECT_EQ(0, std::memcmp(a.mean[k].data(), b.mean[k].data(), n * sizeof(float)));
+      EXPECT_EQ(0, std::memcmp(a.var[k].data(), b.var[k].data(), n * sizeof(float)));
+    }
+  }
+  // And the four angles solved side by side give predict()'s bits, angle
+  // by angle (the mean everywhere; the variance where the window has holes,
+  // since a complete window's comes from the stencil's own dot product).
+  std::vector<double> yw(static_cast<size_t>(kNumAngles) * small.window());
+  std::vector<uint8_t> known(small.window());
+  int partial = 0;
+  for (int bb = 0; bb < bins; ++bb)
+    for (int r = 0; r < L.rows; ++r)
+      for (int c = 0; c < L.cols; ++c) {
+        int nk = 0;
+        for (int k = 0; k < small.window(); ++k) {
+          const auto& o = small.offsets()[k];
+          const int rr = r + o.dr, cc = c + o.dc, b2 = ((bb + o.db) % bins + bins) % bins;
+          known[k] = rr >= 0 && cc >= 0 && rr < L.rows && cc < L.cols && L.valid[L.idx(b2, rr, cc)];
+          nk += known[k];
+          for (int q = 0; q < kNumAngles; ++q)
+            yw[static_cast<size_t>(q) * small.window() + k] =
+                known[k] ? L.f[q][L.idx(b2, rr, cc)] : 0;
+        }
+        if (nk == 0) continue;
+        r2d::GpPrediction pr;
+        small.predict(yw.data(), known.data(), 0, 0, 0, true, &pr);
+        const size_t node = L.idx(bb, r, c);
+        for (int q = 0; q < kNumAngles; ++q) {
+          ASSERT_EQ(a.mean[q][node], static_cast<float>(pr.mean[q])) << node << " angle " << q;
+          if (nk < small.window()) {
+            ASSERT_EQ(a.var[q][node], static_cast<float>(pr.var[q])) << node << " angle " << q;
+          }
+        }
+        partial += nk < small.window();
+      }
+  EXPECT_GT(partial, 100);
+  EXPECT_GE(sa[0].solves, sb[0].solves);
+  EXPECT_GT(sa[1].solves, 10 * std::max<long long>(1, sb[1].solves));
+  EXPECT_EQ(sb[1].solves, 0);  // everything seen on the first pass is still held
 }
 
 // Both hole strategies (few missing: via the window inverse; many missing:

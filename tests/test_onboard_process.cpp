@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <r2d/pose_t.hpp>
 #include <r2d/status_t.hpp>
 #include <r2d/traversability_map_t.hpp>
@@ -260,11 +261,14 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
   EXPECT_EQ(p.frames_fused(), 0);
   send_pose(1'020'000);
   EXPECT_EQ(p.frames_fused(), 1);
-  send_frame(1'030'000);
-  send_frame(1'040'000);  // replaces the one before
-  send_pose(1'050'000);
+  // Beyond the fusion rate's period from the first.
+  send_pose(1'120'000);
+  send_frame(1'130'000);
+  send_frame(1'140'000);  // replaces the one before
+  send_pose(1'150'000);
   EXPECT_EQ(p.frames_fused(), 2);
   EXPECT_EQ(p.frames_superseded(), 1);
+  EXPECT_EQ(p.frames_rate_skipped(), 0);
   // Bracketed by poses 2 s apart (beyond map.pose_max_gap): refused, counted.
   send_pose(4'050'000);
   send_frame(3'000'000);
@@ -275,6 +279,73 @@ TEST(OnboardProcess, FrameWaitsForThePoseAfterIt) {
             1);
   EXPECT_GT(p.mapper().grid().cells_known(), 100u);
   EXPECT_TRUE(p.map_due(2'000'000) || cfg().map.publish_rate == 0);
+}
+
+// map.max_fusion_rate: a 30 Hz camera fused at 10 Hz gives every third
+// frame, even with the frames jittering by a few ms; the others are
+// accepted, counted as skipped and leave the map as it was; 0 fuses every
+// frame, and a camera slower than the cap loses none.
+TEST(OnboardProcess, FramesBeyondTheFusionRateAreSkippedAndCounted) {
+  auto run = [](double cap, double camera_hz, int frames, int64_t jitter_us) {
+    r2d::Config c = cfg();
+    c.map.max_fusion_rate = cap;
+    c.camera.rate = camera_hz;
+    auto p = std::make_unique<r2d::OnboardProcess>(c, r2d::status_t::MODE_REPLAY, devnull());
+    const int64_t period = std::llround(1e6 / camera_hz);
+    std::vector<size_t> known_after;
+    for (int i = 0; i < frames; ++i) {
+      const int64_t t = 1'000'000 + i * period + ((i % 2) ? jitter_us : -jitter_us);
+      const std::vector<uint8_t> pose = pose_message(t - 1000), after = pose_message(t + 1000);
+      const std::vector<uint8_t> frame = depth_message(t);
+      p->handle(c.channels.pose.c_str(), pose.data(), pose.size());
+      p->handle(c.channels.pose.c_str(), after.data(), after.size());
+      p->handle(c.channels.depth.c_str(), frame.data(), frame.size());
+    }
+    return p;
+  };
+  const auto capped = run(10.0, 30.0, 30, 3000);
+  EXPECT_EQ(capped->frames_fused(), 10);
+  EXPECT_EQ(capped->frames_rate_skipped(), 20);
+  EXPECT_EQ(capped->counters(r2d::kDepthChannel).accepted, 30);
+  EXPECT_EQ(capped->frames_fused() + capped->frames_rate_skipped() + capped->frames_no_pose() +
+                capped->frames_bad_image(),
+            30);
+  r2d::status_t s;
+  const auto e = capped->encode_status(3'000'000, false);
+  ASSERT_GT(s.decode(e.data, 0, static_cast<int>(e.size)), 0);
+  EXPECT_EQ(s.frames_rate_skipped, 20);
+  EXPECT_EQ(s.frames_fused, 10);
+  const auto every = run(0.0, 30.0, 30, 3000);
+  EXPECT_EQ(every->frames_fused(), 30);
+  EXPECT_EQ(every->frames_rate_skipped(), 0);
+  const auto slow = run(10.0, 6.0, 12, 3000);
+  EXPECT_EQ(slow->frames_fused(), 12);
+  EXPECT_EQ(slow->frames_rate_skipped(), 0);
+  // A skipped frame changes nothing in the map: the capped map is the map
+  // of the fused frames alone (every third), fed without the others.
+  r2d::Config c = cfg();
+  c.map.max_fusion_rate = 0;
+  r2d::OnboardProcess thirds(c, r2d::status_t::MODE_REPLAY, devnull());
+  for (int i = 0; i < 30; i += 3) {
+    const int64_t t = 1'000'000 + i * std::llround(1e6 / 30.0) + ((i % 2) ? 3000 : -3000);
+    const std::vector<uint8_t> pose = pose_message(t - 1000), after = pose_message(t + 1000);
+    const std::vector<uint8_t> frame = depth_message(t);
+    thirds.handle(c.channels.pose.c_str(), pose.data(), pose.size());
+    thirds.handle(c.channels.pose.c_str(), after.data(), after.size());
+    thirds.handle(c.channels.depth.c_str(), frame.data(), frame.size());
+  }
+  ASSERT_EQ(thirds.frames_fused(), 10);
+  const r2d::ElevationGrid &a = capped->mapper().grid(), &b = thirds.mapper().grid();
+  ASSERT_EQ(a.cells_known(), b.cells_known());
+  size_t same = 0, known = 0;
+  for (size_t i = 0; i < static_cast<size_t>(a.size()) * a.size(); ++i) {
+    if (!a.known(i)) continue;
+    ++known;
+    same += b.known(i) && a.height(i) == b.height(i) && a.variance(i) == b.variance(i) &&
+            a.count(i) == b.count(i);
+  }
+  EXPECT_GT(known, 100u);
+  EXPECT_EQ(same, known);
 }
 
 // A rejected pose changes nothing: the traversability map made after a

@@ -189,6 +189,9 @@ static Config read_config(const std::string& path) {
   c.map.depth_noise_k = r.number("map.depth_noise_k", 0.0, 0.1);
   c.map.publish_rate = r.number("map.publish_rate", 0.0, 100.0);
   c.map.publish_cells = r.integer("map.publish_cells", 1, c.map.size_cells);
+  // Optional (configs written before it fuse at the default).
+  if (r.has("map.max_fusion_rate"))
+    c.map.max_fusion_rate = r.number("map.max_fusion_rate", 0.0, 1000.0);
   if (r.has("map.registration")) {
     RegistrationConfig& rg = c.map.registration;
     rg.enabled = r.integer("map.registration.enabled", 0, 1) == 1;

@@ -54,6 +54,14 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
   status_.stage_max_ms.assign(kStages, 0.f);
   status_.stage_runs.assign(kStages, 0);
   pending_bytes_.resize(static_cast<size_t>(cfg.max_depth_bytes()));
+  if (cfg.map.max_fusion_rate > 0) {
+    // Half a camera period of slack, so that frames jittering about the
+    // fusion period are not skipped in runs (a 30 Hz camera fused at 10 Hz
+    // gives every third frame, not every fourth).
+    const double period = 1.0 / cfg.map.max_fusion_rate;
+    const double slack = std::min(0.5 / cfg.camera.rate, 0.5 * period);
+    fusion_gap_us_ = static_cast<int64_t>(std::llround((period - slack) * 1e6));
+  }
   // The published map window: every array sized once.
   const int w = cfg.map.publish_cells;
   map_msg_.resolution = cfg.map.resolution;
@@ -108,6 +116,12 @@ void OnboardProcess::on_depth(const DepthFrameView& f) {
 }
 
 void OnboardProcess::fuse(const DepthFrameView& f) {
+  // Before the image is decoded: a skipped frame costs nothing. Only a fused
+  // frame restarts the clock, so a refused one never delays the next.
+  if (fusion_gap_us_ > 0 && frames_fused_ > 0 && f.utime - last_fused_utime_ < fusion_gap_us_) {
+    ++frames_rate_skipped_;
+    return;
+  }
   ScopedTimer timer(map_perf_);
   switch (mapper_.add_frame(f)) {
     case FrameResult::kFused:
@@ -277,6 +291,7 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
   status_.frames_no_pose = frames_no_pose_;
   status_.frames_superseded = frames_superseded_;
   status_.frames_bad_image = frames_bad_image_;
+  status_.frames_rate_skipped = frames_rate_skipped_;
   const RegistrationCounters& reg = mapper_.registration();
   status_.frames_aligned = reg.by_verdict[static_cast<int>(AlignVerdict::kAligned)];
   status_.frames_align_refused = reg.tried - status_.frames_aligned -

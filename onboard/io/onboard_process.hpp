@@ -89,6 +89,9 @@ class OnboardProcess {
   int64_t frames_fused() const { return frames_fused_; }
   int64_t frames_no_pose() const { return frames_no_pose_; }
   int64_t frames_superseded() const { return frames_superseded_; }
+  // Frames that came sooner after the last fused one than map.max_fusion_rate allows.
+  int64_t frames_rate_skipped() const { return frames_rate_skipped_; }
+  int64_t frames_bad_image() const { return frames_bad_image_; }
 
   // The rover's own experience, when the model has its kernel and
   // experience.enabled (else null): the runners restore it at start-up and
@@ -149,6 +152,8 @@ class OnboardProcess {
   // time in replay): staleness must not depend on the sender's clock.
   int64_t last_pose_rx_utime_ = 0;
   int64_t frames_fused_ = 0, frames_no_pose_ = 0, frames_superseded_ = 0, frames_bad_image_ = 0;
+  int64_t frames_rate_skipped_ = 0;
+  int64_t fusion_gap_us_ = 0;  // least utime step from the last fused frame (0: every frame)
   int64_t refreshes_ = 0, refreshes_skipped_ = 0;
   elevation_map_t map_msg_;
   std::vector<uint8_t> map_buf_;

@@ -36,13 +36,13 @@ void print_status_table(const status_t& s, std::FILE* out) {
                    s.stage_last_ms[i], s.stage_max_ms[i]);
     }
   }
-  std::fprintf(out,
-               "map: %lld frames fused, %lld without a bracketing pose, %lld superseded, %lld "
-               "undecodable; %lld cells known\n",
-               static_cast<long long>(s.frames_fused), static_cast<long long>(s.frames_no_pose),
-               static_cast<long long>(s.frames_superseded),
-               static_cast<long long>(s.frames_bad_image),
-               static_cast<long long>(s.map_cells_known));
+  std::fprintf(
+      out,
+      "map: %lld frames fused, %lld skipped (map.max_fusion_rate), %lld without a "
+      "bracketing pose, %lld superseded, %lld undecodable; %lld cells known\n",
+      static_cast<long long>(s.frames_fused), static_cast<long long>(s.frames_rate_skipped),
+      static_cast<long long>(s.frames_no_pose), static_cast<long long>(s.frames_superseded),
+      static_cast<long long>(s.frames_bad_image), static_cast<long long>(s.map_cells_known));
   if (s.frames_aligned > 0 || s.frames_align_refused > 0)
     std::fprintf(
         out,

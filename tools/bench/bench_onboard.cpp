@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <r2d/pose_query_t.hpp>
@@ -264,25 +265,33 @@ struct InputStream {
 };
 
 void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false,
-                  bool sigma = false) {
+                  bool sigma = false, bool every_frame = false) {
   static InputStream in;
   r2d::Config c = cfg();
   c.traversability.refresh_rate = refresh_rate;
+  if (every_frame) c.map.max_fusion_rate = 0;
   r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr,
                         experience ? &fx().with_experience
                         : sigma    ? &fx().with_sigma
                                    : &fx().model);
   p.start(in.stamp.front());
+  // Each run shifts its own copy: a run after another must not start from
+  // the utimes that one left.
+  std::vector<std::vector<uint8_t>> bytes = in.bytes;
   int64_t lap = 0, frames = 0;
   // Per refresh, on average: what it took and recomputed, and its stages.
-  double refreshes = 0, sum[9] = {};
+  double refreshes = 0, sum[10] = {}, ms_refresh = 0;
   for (auto _ : state) {
-    for (size_t i = 0; i < in.bytes.size(); ++i) {
-      if (lap > 0) r2d::test::shift_message_utime(&in.bytes[i], in.span);
+    for (size_t i = 0; i < bytes.size(); ++i) {
+      if (lap > 0) r2d::test::shift_message_utime(&bytes[i], in.span);
       const int64_t now = in.stamp[i] + lap * in.span;
       if (p.status_due(now)) p.encode_status(now, false);
       if (p.traversability_due(now)) {
+        const auto t0 = std::chrono::steady_clock::now();
         benchmark::DoNotOptimize(p.encode_traversability(now).size);
+        ms_refresh +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
         const r2d::RegionStats& st = p.traversability().region().last_stats();
         ++refreshes;
         sum[0] += static_cast<double>(st.cells_taken);
@@ -294,8 +303,9 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
         sum[6] += st.ms_dem_kin;
         sum[7] += st.ms_kin_gp_ve;
         sum[8] += st.ms_r2d;
+        sum[9] += st.ms_take;
       }
-      p.handle(in.channel[i].c_str(), in.bytes[i].data(), in.bytes[i].size(), now);
+      p.handle(in.channel[i].c_str(), bytes[i].data(), bytes[i].size(), now);
     }
     ++lap;
   }
@@ -310,13 +320,16 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
         static_cast<double>(p.traversability().region().last_stats().conditioned);
   }
   if (refreshes > 0) {
-    const char* names[9] = {"cells_taken", "dem_kin_poses", "gp_nodes",
-                            "gp_solves",   "r2d_estimated", "r2d_evaluated",
-                            "ms_dem_kin",  "ms_kin_gp_ve",  "ms_r2d"};
-    for (int k = 0; k < 9; ++k) state.counters[names[k]] = sum[k] / refreshes;
+    const char* names[10] = {"cells_taken",   "dem_kin_poses", "gp_nodes",   "gp_solves",
+                             "r2d_estimated", "r2d_evaluated", "ms_dem_kin", "ms_kin_gp_ve",
+                             "ms_r2d",        "ms_take"};
+    for (int k = 0; k < 10; ++k) state.counters[names[k]] = sum[k] / refreshes;
+    // The whole refresh, encoding included, as the process pays it.
+    state.counters["ms_refresh"] = ms_refresh / refreshes;
   }
   state.counters["sim_s_per_iter"] = static_cast<double>(in.span) * 1e-6;
   state.counters["frames_fused"] = static_cast<double>(frames);
+  state.counters["frames_skipped"] = static_cast<double>(p.frames_rate_skipped());
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(in.bytes.size()));
 }
 
@@ -325,6 +338,14 @@ void BM_OnboardPipeline10sRefresh1HzSigmaModel(benchmark::State& state) {
   run_pipeline(state, 1.0, false, true);
 }
 void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
+// The same with every 30 Hz frame fused (map.max_fusion_rate 0): the
+// baseline of the fusion rate.
+void BM_OnboardPipeline10sRefresh1HzEveryFrame(benchmark::State& state) {
+  run_pipeline(state, 1.0, false, false, true);
+}
+void BM_OnboardPipeline10sInputsOnlyEveryFrame(benchmark::State& state) {
+  run_pipeline(state, 0.0, false, false, true);
+}
 // Five refreshes a second with the defaults otherwise: each takes in a
 // fifth of the change.
 void BM_OnboardPipeline10sRefresh5Hz(benchmark::State& state) { run_pipeline(state, 5.0); }
@@ -342,6 +363,8 @@ BENCHMARK(BM_OnboardPipeline10sRefresh1HzSigmaModel)->Unit(benchmark::kMilliseco
 BENCHMARK(BM_OnboardPipeline10sRefresh5Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sInputsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzEveryFrame)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sInputsOnlyEveryFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_ExperienceTakingIn10sAt50Hz)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_PoseQuery1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseQueryPerPoseReference)->Unit(benchmark::kMillisecond);

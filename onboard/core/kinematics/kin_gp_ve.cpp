@@ -3,6 +3,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
+#include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace r2d {
@@ -65,6 +67,91 @@ inline double dot4(const double* a, const double* b, int n) {
   return (s0 + s1) + (s2 + s3);
 }
 
+// The four angles side by side, one lane each, as two pairs (one SSE2 or
+// NEON register each: a 32-byte vector type spills on those targets). Lane
+// a does exactly the operations the scalar code does for angle a, in the
+// same order, and the build contracts no multiply-add (-ffp-contract=off),
+// so every lane's bits are the scalar path's; only the four chains run at
+// once.
+using Pair = double __attribute__((vector_size(2 * sizeof(double))));
+struct Lanes {
+  Pair lo, hi;  // angles 0, 1 and 2, 3
+  double operator[](int l) const { return l < 2 ? lo[l] : hi[l - 2]; }
+};
+static_assert(kNumAngles == 4, "one lane per angle");
+inline Lanes lanes(double a, double b, double c, double d) { return {Pair{a, b}, Pair{c, d}}; }
+inline Lanes operator+(Lanes a, Lanes b) { return {a.lo + b.lo, a.hi + b.hi}; }
+inline Lanes operator-(Lanes a, Lanes b) { return {a.lo - b.lo, a.hi - b.hi}; }
+inline Lanes operator*(Lanes a, Lanes b) { return {a.lo * b.lo, a.hi * b.hi}; }
+inline Lanes operator/(Lanes a, Lanes b) { return {a.lo / b.lo, a.hi / b.hi}; }
+inline Lanes& operator+=(Lanes& a, Lanes b) { return a = a + b; }
+inline Lanes& operator-=(Lanes& a, Lanes b) { return a = a - b; }
+
+inline Lanes load4(const double* p) {
+  Lanes v;
+  std::memcpy(&v.lo, p, sizeof v.lo);
+  std::memcpy(&v.hi, p + 2, sizeof v.hi);
+  return v;
+}
+inline void store4(double* p, Lanes v) {
+  std::memcpy(p, &v.lo, sizeof v.lo);
+  std::memcpy(p + 2, &v.hi, sizeof v.hi);
+}
+
+// dot4 in every lane: a and b hold n lanes each (4 n doubles).
+inline Lanes dot4_lanes(const double* a, const double* b, int n) {
+  Lanes s0 = lanes(0, 0, 0, 0), s1 = s0, s2 = s0, s3 = s0;
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    s0 += load4(a + 4 * k) * load4(b + 4 * k);
+    s1 += load4(a + 4 * k + 4) * load4(b + 4 * k + 4);
+    s2 += load4(a + 4 * k + 8) * load4(b + 4 * k + 8);
+    s3 += load4(a + 4 * k + 12) * load4(b + 4 * k + 12);
+  }
+  for (; k < n; ++k) s0 += load4(a + 4 * k) * load4(b + 4 * k);
+  return (s0 + s1) + (s2 + s3);
+}
+
+// cholesky_in_place in every lane of an n x n matrix of lanes (row-major);
+// a lane whose factor fails is dropped from the returned mask (bit a) and
+// goes on as NaN, never read.
+int cholesky_lanes(double* a, int n) {
+  int ok = 0xF;
+  for (int j = 0; j < n; ++j) {
+    double* rj = a + 4 * static_cast<size_t>(j) * n;
+    double d4[4];
+    store4(d4, load4(rj + 4 * j) - dot4_lanes(rj, rj, j));
+    for (int l = 0; l < 4; ++l) {
+      if (!(d4[l] > 0)) {
+        ok &= ~(1 << l);
+        d4[l] = std::numeric_limits<double>::quiet_NaN();
+      }
+      d4[l] = std::sqrt(d4[l]);
+    }
+    const Lanes d = load4(d4);
+    store4(rj + 4 * j, d);
+    for (int i = j + 1; i < n; ++i) {
+      double* ri = a + 4 * static_cast<size_t>(i) * n;
+      store4(ri + 4 * j, (load4(ri + 4 * j) - dot4_lanes(ri, rj, j)) / d);
+    }
+  }
+  return ok;
+}
+
+// cholesky_solve_in_place in every lane; b holds n lanes.
+void cholesky_solve_lanes(const double* l, int n, double* b) {
+  for (int i = 0; i < n; ++i) {
+    const double* ri = l + 4 * static_cast<size_t>(i) * n;
+    store4(b + 4 * i, (load4(b + 4 * i) - dot4_lanes(ri, b, i)) / load4(ri + 4 * i));
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    Lanes s = load4(b + 4 * i);
+    for (int k = i + 1; k < n; ++k)
+      s -= load4(l + 4 * (static_cast<size_t>(k) * n + i)) * load4(b + 4 * k);
+    store4(b + 4 * i, s / load4(l + 4 * (static_cast<size_t>(i) * n + i)));
+  }
+}
+
 }  // namespace
 
 bool cholesky_in_place(double* a, int n, int ld) {
@@ -94,7 +181,7 @@ void cholesky_solve_in_place(const double* l, int n, int ld, double* b) {
   }
 }
 
-KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins)
+KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins, int patterns)
     : p_(p), res_(resolution), bin_(2.0 * M_PI / heading_bins) {
   const std::string err = check_params(p, heading_bins);
   if (!err.empty()) throw std::invalid_argument("Kin-GP-VE parameters: " + err);
@@ -135,6 +222,24 @@ KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins)
     pa.var0 =
         std::max(0.0, k.signal_var - w0.dot(Eigen::Map<const Eigen::VectorXd>(pa.k0.data(), n_)));
   }
+  // The same, interleaved by angle, for the four-lane path of refresh_node.
+  const size_t nn = static_cast<size_t>(n_) * n_;
+  ainv4_.resize(4 * nn);
+  k4_.resize(4 * nn);
+  w04_.resize(4 * static_cast<size_t>(n_));
+  k04_.resize(w04_.size());
+  for (int a = 0; a < kNumAngles; ++a) {
+    for (size_t i = 0; i < nn; ++i) {
+      ainv4_[4 * i + a] = pa_[a].Ainv[i];
+      k4_[4 * i + a] = pa_[a].K[i];
+    }
+    for (int i = 0; i < n_; ++i) {
+      w04_[4 * static_cast<size_t>(i) + a] = pa_[a].w0[i];
+      k04_[4 * static_cast<size_t>(i) + a] = pa_[a].k0[i];
+    }
+  }
+  mat4_.resize(4 * nn);
+  t4_.resize(4 * static_cast<size_t>(n_));
   S_.resize(n_);
   M_.resize(n_);
   kq_.resize(n_);
@@ -146,9 +251,11 @@ KinGpVe::KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins)
   mat_.resize(static_cast<size_t>(n_) * n_);
   y_.resize(static_cast<size_t>(kNumAngles) * n_);
   known_.resize(n_);
-  pattern_.resize(kPatterns);
-  pattern_w_.resize(static_cast<size_t>(kPatterns) * kNumAngles * n_);
-  pattern_var_.resize(static_cast<size_t>(kPatterns) * kNumAngles);
+  while (pattern_sets_ * kPatternWays < patterns && pattern_sets_ < (1 << 20)) pattern_sets_ *= 2;
+  const size_t entries = static_cast<size_t>(pattern_sets_) * kPatternWays;
+  pattern_.resize(entries);
+  pattern_w_.resize(entries * kNumAngles * n_);
+  pattern_var_.resize(entries * kNumAngles);
   pattern_ok_.resize(pattern_var_.size());
 }
 
@@ -159,6 +266,8 @@ size_t KinGpVe::bytes() const {
   }
   b += (S_.size() + M_.size()) * sizeof(int) + (cell_.size() + base_.size()) * sizeof(size_t);
   b += (kq_.size() + v_.size() + t_.size() + wq_.size() + mat_.size() + y_.size()) * sizeof(double);
+  b += (ainv4_.size() + k4_.size() + w04_.size() + k04_.size() + mat4_.size() + t4_.size()) *
+       sizeof(double);
   b += pattern_.size() * sizeof(PatternEntry) + pattern_ok_.size() +
        (pattern_w_.size() + pattern_var_.size()) * sizeof(double);
   return b + known_.size() + off_.size() * sizeof(Offset);
@@ -214,6 +323,44 @@ bool KinGpVe::weights(const PerAngle& pa, const double* kq, bool at_node, double
   cholesky_solve_in_place(mat_.data(), nS, nS, t_.data());
   for (int a = 0; a < nS; ++a) v[S_[a]] = t_[a];
   return true;
+}
+
+int KinGpVe::weights_at_node_lanes(double* v) {
+  const int nS = n_known_, nM = n_ - nS;
+  std::fill(v, v + 4 * static_cast<size_t>(n_), 0.0);
+  const double schur = nM * (nM * nM / 6.0 + nS), direct = nS * (nS * nS / 6.0 + nS);
+  double* mat = mat4_.data();
+  double* t = t4_.data();
+  int ok = 0;
+  if (schur <= direct) {
+    const double* A = ainv4_.data();
+    for (int a = 0; a < nM; ++a) {
+      store4(t + 4 * a, load4(&w04_[4 * static_cast<size_t>(M_[a])]));
+      for (int b = 0; b < nM; ++b)
+        store4(mat + 4 * (static_cast<size_t>(a) * nM + b),
+               load4(A + 4 * (static_cast<size_t>(M_[a]) * n_ + M_[b])));
+    }
+    ok = cholesky_lanes(mat, nM);
+    cholesky_solve_lanes(mat, nM, t);
+    for (int a = 0; a < nS; ++a) {
+      const int i = S_[a];
+      const double* Ai = A + 4 * static_cast<size_t>(i) * n_;
+      Lanes acc = load4(&w04_[4 * static_cast<size_t>(i)]);
+      for (int b = 0; b < nM; ++b) acc -= load4(Ai + 4 * M_[b]) * load4(t + 4 * b);
+      store4(v + 4 * i, acc);
+    }
+    return ok;
+  }
+  for (int a = 0; a < nS; ++a) {
+    for (int b = 0; b < nS; ++b)
+      store4(mat + 4 * (static_cast<size_t>(a) * nS + b),
+             load4(&k4_[4 * (static_cast<size_t>(S_[a]) * n_ + S_[b])]));
+    store4(t + 4 * a, load4(&k04_[4 * static_cast<size_t>(S_[a])]));
+  }
+  ok = cholesky_lanes(mat, nS);
+  cholesky_solve_lanes(mat, nS, t);
+  for (int a = 0; a < nS; ++a) store4(v + 4 * S_[a], load4(t + 4 * a));
+  return ok;
 }
 
 void KinGpVe::predict(const double* y, const uint8_t* known, double qx, double qy, double qyaw,
@@ -292,15 +439,26 @@ void KinGpVe::refresh_node(const LatticeIn& in, const LatticeOut& out, int b, in
       ++nS;
     }
   }
+  const float *f0 = in.angle[0], *f1 = in.angle[1], *f2 = in.angle[2], *f3 = in.angle[3];
+  const Lanes mu =
+      lanes(p_.kernel[0].mean, p_.kernel[1].mean, p_.kernel[2].mean, p_.kernel[3].mean);
+  // Sum over the known samples of weight x (sample - prior mean), all four
+  // angles at once; w holds n lanes.
+  auto weighted = [&](const double* w) {
+    Lanes m = lanes(0, 0, 0, 0);
+    for (int k = 0; k < n_; ++k) {
+      const size_t i = cell_[k];
+      if (i == kNoCell) continue;
+      const Lanes y = lanes(f0[i], f1[i], f2[i], f3[i]);
+      m += load4(w + 4 * k) * (y - mu);
+    }
+    return mu + m;
+  };
   if (nS == n_) {
     // The stencil: the hot path of a refresh.
+    const Lanes m = weighted(w04_.data());
     for (int a = 0; a < kNumAngles; ++a) {
-      const double mu = p_.kernel[a].mean;
-      const float* f = in.angle[a];
-      const double* w = pa_[a].w0.data();
-      double m = 0;
-      for (int k = 0; k < n_; ++k) m += w[k] * (f[cell_[k]] - mu);
-      out.mean[a][node] = static_cast<float>(mu + m);
+      out.mean[a][node] = static_cast<float>(m[a]);
       if (with_var) out.var[a][node] = static_cast<float>(pa_[a].var0);
     }
     out.support[node] = kSupportFull;
@@ -319,46 +477,45 @@ void KinGpVe::refresh_node(const LatticeIn& in, const LatticeOut& out, int b, in
   } else {
     uint64_t h = 0x9e3779b97f4a7c15ull;
     for (uint64_t w : pat) h = (h ^ w) * 0xff51afd7ed558ccdull;
-    const int e = static_cast<int>((h >> 40) & (kPatterns - 1));
+    const int set =
+        static_cast<int>((h >> 40) & static_cast<uint64_t>(pattern_sets_ - 1)) * kPatternWays;
+    int e = -1, oldest = set;
+    for (int w = set; w < set + kPatternWays; ++w) {
+      if (pattern_[w].last_use != 0 && pattern_[w].known == pat) {
+        e = w;
+        break;
+      }
+      if (pattern_[w].last_use < pattern_[oldest].last_use) oldest = w;
+    }
+    const bool hit = e >= 0;
+    if (!hit) e = oldest;
     PatternEntry& pe = pattern_[e];
+    pe.last_use = ++pattern_clock_;
     double* W = &pattern_w_[static_cast<size_t>(e) * kNumAngles * n_];
     double* V = &pattern_var_[static_cast<size_t>(e) * kNumAngles];
     uint8_t* O = &pattern_ok_[static_cast<size_t>(e) * kNumAngles];
-    if (!pe.used || pe.known != pat) {
-      // As predict() at the node: the weights of the known samples, per angle.
+    if (!hit) {
+      // As predict() at the node: the weights of the known samples.
       int s = 0, m = 0;
       for (int k = 0; k < n_; ++k) (cell_[k] != kNoCell ? S_[s++] : M_[m++]) = k;
       n_known_ = s;
-      pe.ok = true;
+      const int lanes_ok = weights_at_node_lanes(W);
+      Lanes kv = lanes(0, 0, 0, 0);
+      for (int k = 0; k < n_; ++k)
+        if (cell_[k] != kNoCell) kv += load4(&k04_[4 * static_cast<size_t>(k)]) * load4(W + 4 * k);
+      pe.ok = lanes_ok == 0xF;
       for (int a = 0; a < kNumAngles; ++a) {
-        const PerAngle& pa = pa_[a];
-        double* v = W + static_cast<size_t>(a) * n_;
-        O[a] = weights(pa, pa.k0.data(), true, v) ? 1 : 0;
-        pe.ok &= O[a] != 0;
-        double kv = 0;
-        for (int k = 0; k < n_; ++k)
-          if (cell_[k] != kNoCell) kv += pa.k0[k] * v[k];
-        V[a] = std::max(0.0, p_.kernel[a].signal_var - kv);
+        O[a] = (lanes_ok >> a) & 1;
+        V[a] = std::max(0.0, p_.kernel[a].signal_var - kv[a]);
       }
       pe.known = pat;
-      pe.used = true;
       if (stats) ++stats->solves;
     }
     ok = pe.ok;
+    const Lanes mean = weighted(W);
     for (int a = 0; a < kNumAngles; ++a) {
-      const double mu = p_.kernel[a].mean;
-      double mean = mu, var = p_.kernel[a].signal_var;
-      if (O[a]) {
-        const float* f = in.angle[a];
-        const double* v = W + static_cast<size_t>(a) * n_;
-        double acc = 0;
-        for (int k = 0; k < n_; ++k)
-          if (cell_[k] != kNoCell) acc += v[k] * (static_cast<double>(f[cell_[k]]) - mu);
-        mean = mu + acc;
-        var = V[a];
-      }
-      out.mean[a][node] = static_cast<float>(mean);
-      if (with_var) out.var[a][node] = static_cast<float>(var);
+      out.mean[a][node] = static_cast<float>(O[a] ? mean[a] : p_.kernel[a].mean);
+      if (with_var) out.var[a][node] = static_cast<float>(O[a] ? V[a] : p_.kernel[a].signal_var);
     }
   }
   out.support[node] = ok ? kSupportPartial : kSupportNone;

@@ -98,8 +98,12 @@ struct GpPrediction {
 
 class KinGpVe {
  public:
-  // Throws std::invalid_argument if check_params() objects.
-  KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins);
+  // Throws std::invalid_argument if check_params() objects. patterns: the
+  // weight patterns refresh_node() keeps (rounded up to whole sets; a
+  // user of predict() alone needs none).
+  static constexpr int kRegionPatterns = 4096;
+  KinGpVe(const KinGpVeParams& p, double resolution, int heading_bins,
+          int patterns = kRegionPatterns);
 
   struct Offset {
     int dc, dr, db;  // columns (x), rows (y), heading bins from the window's centre
@@ -137,6 +141,11 @@ class KinGpVe {
   // by predict); false if a factor failed.
   bool weights(const PerAngle& pa, const double* kq, bool at_node, double* v);
 
+  // weights() at the node for all four angles at once, interleaved (v[4 k +
+  // a]: sample k, angle a), on S_, M_, n_known_; bit a of the result set if
+  // angle a's factor held.
+  int weights_at_node_lanes(double* v);
+
   KinGpVeParams p_;
   double res_, bin_;
   int n_;
@@ -147,6 +156,9 @@ class KinGpVe {
   int n_known_ = 0;
   std::vector<double> kq_, v_, mat_, t_, wq_, y_;
   std::vector<uint8_t> known_;
+  // Ainv, K, w0 and k0 of the four angles interleaved (element i, angle a at
+  // 4 i + a), and the four-lane scratch.
+  std::vector<double> ainv4_, k4_, w04_, k04_, mat4_, t4_;
   // refresh(): the lattice cell of each window sample, or kNoCell.
   static constexpr size_t kNoCell = ~size_t{0};
   std::vector<size_t> cell_, base_;
@@ -155,18 +167,23 @@ class KinGpVe {
   // refresh_node(): a window's posterior weights depend only on which of
   // its samples are known, and a region has few such patterns (its edges,
   // the rims of shadows), so the weights and variance of the latest ones
-  // are kept, direct-mapped by pattern. The same arithmetic as predict():
-  // a hit gives the same bits as a solve.
-  static constexpr int kPatterns = 1024;
+  // are kept, by pattern in sets of kPatternWays, the least recently used
+  // of a set replaced (direct mapping lost a third of the hits to
+  // collisions: README). The same arithmetic as predict(): a hit gives the
+  // same bits as a solve.
+  static constexpr int kPatternWays = 4;
+  int pattern_sets_ = 1;                    // a power of two
   using Pattern = std::array<uint64_t, 4>;  // bit k: sample k known (n <= 243)
   struct PatternEntry {
     Pattern known{};
-    bool used = false, ok = false;
+    uint64_t last_use = 0;  // 0: never used
+    bool ok = false;
   };
+  uint64_t pattern_clock_ = 0;
   std::vector<PatternEntry> pattern_;
-  std::vector<double> pattern_w_;    // kPatterns x kNumAngles x n
-  std::vector<double> pattern_var_;  // kPatterns x kNumAngles
-  std::vector<uint8_t> pattern_ok_;  // kPatterns x kNumAngles
+  std::vector<double> pattern_w_;    // entries x n x kNumAngles (interleaved)
+  std::vector<double> pattern_var_;  // entries x kNumAngles
+  std::vector<uint8_t> pattern_ok_;  // entries x kNumAngles
 };
 
 // In-place Cholesky (lower) of the leading n x n block of a row-major

@@ -13,7 +13,7 @@ RigidPredictor::RigidPredictor(const Config& cfg, const std::optional<KinGpVePar
       bin_w_(2.0 * M_PI / cfg.heading_bins),
       bins_(cfg.heading_bins) {
   if (!gp) return;
-  gp_ = std::make_unique<KinGpVe>(*gp, res_, bins_);
+  gp_ = std::make_unique<KinGpVe>(*gp, res_, bins_, 0);  // predict() only: no weight patterns
   hc_ = gp->half_cells;
   hb_ = gp->half_headings;
   side_ = 2 * hc_ + 3;
