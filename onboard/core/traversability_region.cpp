@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 #include "core/kinematics/curvature.hpp"
 
@@ -19,6 +20,20 @@ int64_t floor_mod(int64_t g, int64_t n) {
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Runs stage() and stores its duration in *ms; returns what it returns.
+template <typename Stage>
+auto timed(float* ms, Stage&& stage) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if constexpr (std::is_void_v<decltype(stage())>) {
+    stage();
+    *ms = static_cast<float>(ms_since(t0));
+  } else {
+    const auto result = stage();
+    *ms = static_cast<float>(ms_since(t0));
+    return result;
+  }
 }
 
 }  // namespace
@@ -90,8 +105,6 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   terrain_ok_.assign(terrain_.size(), 0);
   terrain_dirty_.assign(terrain_.size(), 0);
   set_model_inputs(model);
-  rigid_perf_.name = "rigid";
-  r2d_perf_.name = "r2d";
 }
 
 void TraversabilityRegion::set_model_inputs(const R2dModel* model) {
@@ -120,7 +133,7 @@ void TraversabilityRegion::set_model(const KinGpVeParams& gp, const R2dModel* mo
   gp_params_ = gp;
   sd_terms_ = has_sd_terms(gp);
   set_model_inputs(model);
-  std::fill(feat_ok_.begin(), feat_ok_.end(), uint8_t{2});
+  std::fill(feat_ok_.begin(), feat_ok_.end(), uint8_t{kNoFeatures});
   full_next_ = true;
 }
 
@@ -153,6 +166,91 @@ const NodeEstimate& TraversabilityRegion::at(int h, int r, int c) const {
                    gy0_ + static_cast<int64_t>(r) * stride_)];
 }
 
+template <typename Stop>
+bool TraversabilityRegion::run_dem_kin(bool full, const Stop& stop) {
+  mark_dem_kin(full);
+  for (int b = 0; b < bins_; ++b) {
+    if (stop()) return false;
+    const size_t base = static_cast<size_t>(b) * n_ * n_;
+    for (int r = 0; r < n_; ++r)
+      for (int c = 0; c < n_; ++c) {
+        uint8_t& dirty = dk_dirty_[base + static_cast<size_t>(r) * n_ + c];
+        if (dirty == kPoseClean) continue;
+        DemKinResult d;
+        kin_.wheels_at_cell(snap_, plans_[b], win_row_.data() + r + reach_,
+                            win_col_.data() + c + reach_, &d);
+        const size_t k = local(b, r, c);
+        const uint8_t ok = d.valid ? 1 : 0;
+        const float v[kNumAngles] = {static_cast<float>(d.roll), static_cast<float>(d.pitch),
+                                     static_cast<float>(d.bogie_left),
+                                     static_cast<float>(d.bogie_right)};
+        // Only published nodes state a σ (estimate_node reads it there).
+        float sd[kNumAngles] = {};
+        if (sd_terms_ && d.valid && b % stride_h_ == 0 && r % stride_ == 0 && c % stride_ == 0) {
+          kin_.propagate(&d);
+          for (int a = 0; a < kNumAngles; ++a)
+            sd[a] = static_cast<float>(map_sd_var(gp_params_.kernel[a], d, a));
+        }
+        ++stats_.dem_kin;
+        // What depends on this pose is recomputed only if it changed (a
+        // pose new to the region always has).
+        bool same = dirty == kPoseReread && dem_ok_[k] == ok;
+        for (int a = 0; a < kNumAngles && same && ok; ++a)
+          same = dem_[a][k] == v[a] && dem_sd_[a][k] == sd[a];
+        if (same) {
+          dirty = kPoseClean;
+          continue;
+        }
+        dem_ok_[k] = ok;
+        for (int a = 0; a < kNumAngles; ++a) {
+          dem_[a][k] = v[a];
+          dem_sd_[a][k] = sd[a];
+        }
+      }
+  }
+  return true;
+}
+
+template <typename Stop>
+bool TraversabilityRegion::run_published(bool full, bool moved, bool stale, const Stop& stop) {
+  if (stop()) return false;
+  mark_published(full);
+  for (int hb = 0; hb < pub_b_; ++hb) {
+    if (stop()) return false;
+    for (int r = 0; r < pub_n_; ++r) {
+      for (int c = 0; c < pub_n_; ++c) {
+        const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
+                      gy = gy0_ + static_cast<int64_t>(r) * stride_;
+        const size_t s = slot(hb, gx, gy);
+        bool dirty = full || key_gx_[s] != gx || key_gy_[s] != gy;
+        if (dirty) {
+          key_gx_[s] = gx;
+          key_gy_[s] = gy;
+          feat_ok_[s] = kNoFeatures;  // never evaluated here
+        }
+        // Curvature reads the 3 x 3 Kin-GP-VE nodes around the node.
+        const int rr = r * stride_, cc = c * stride_;
+        const uint8_t* g = gp_dirty_.data() + static_cast<size_t>(hb) * n_ * n_;
+        for (int dr = -1; dr <= 1 && !dirty; ++dr)
+          for (int dc = -1; dc <= 1 && !dirty; ++dc) {
+            const int r2 = rr + dr, c2 = cc + dc;
+            dirty = r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_ &&
+                    g[static_cast<size_t>(r2) * n_ + c2] != 0;
+          }
+        dirty = dirty || (tte_ && terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c]);
+        // Curvature is not taken on the region's border rows and columns:
+        // a node that moved onto or off them changed.
+        dirty = dirty || (moved && (rr == 0 || cc == 0 || rr == n_ - 1 || cc == n_ - 1));
+        if (!dirty) continue;
+        estimate_node(hb * stride_h_, rr, cc, s);
+        ++stats_.r2d_estimated;
+      }
+    }
+  }
+  finish_nodes(stale);
+  return true;
+}
+
 bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
                                    int64_t utime, bool stale, const std::atomic<bool>* abort,
                                    ExperienceMemory* experience) {
@@ -171,101 +269,19 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
   const bool full = full_next_ || !refreshed_;
   stats_.full = full;
   const int64_t old_gx0 = gx0_, old_gy0 = gy0_;
+  // Each layer takes what changed in the one before it: the map cells, the
+  // DEM-Kin poses that read them, the Kin-GP-VE nodes whose windows hold
+  // those, the published nodes beside those.
   bool moved = false;
-  {
-    ScopedTimer t(rigid_perf_);
-    auto t0 = std::chrono::steady_clock::now();
+  timed(&stats_.ms_take, [&] {
     place(x, y, yaw);
     moved = !full && (gx0_ != old_gx0 || gy0_ != old_gy0);
     take_cells(grid, full);
-    stats_.ms_take = static_cast<float>(ms_since(t0));
-    t0 = std::chrono::steady_clock::now();
-    mark_dem_kin(full);
-    for (int b = 0; b < bins_; ++b) {
-      if (stop()) return false;
-      const size_t base = static_cast<size_t>(b) * n_ * n_;
-      for (int r = 0; r < n_; ++r)
-        for (int c = 0; c < n_; ++c) {
-          uint8_t& dirty = dk_dirty_[base + static_cast<size_t>(r) * n_ + c];
-          if (!dirty) continue;
-          DemKinResult d;
-          kin_.wheels_at_cell(snap_, plans_[b], win_row_.data() + r + reach_,
-                              win_col_.data() + c + reach_, &d);
-          const size_t k = local(b, r, c);
-          const uint8_t ok = d.valid ? 1 : 0;
-          const float v[kNumAngles] = {static_cast<float>(d.roll), static_cast<float>(d.pitch),
-                                       static_cast<float>(d.bogie_left),
-                                       static_cast<float>(d.bogie_right)};
-          // Only published nodes state a σ (estimate_node reads it there).
-          float sd[kNumAngles] = {};
-          if (sd_terms_ && d.valid && b % stride_h_ == 0 && r % stride_ == 0 && c % stride_ == 0) {
-            kin_.propagate(&d);
-            for (int a = 0; a < kNumAngles; ++a)
-              sd[a] = static_cast<float>(map_sd_var(gp_params_.kernel[a], d, a));
-          }
-          ++stats_.dem_kin;
-          // What depends on this pose is recomputed only if it changed (a
-          // pose new to the region always has, dirty == 2).
-          bool same = dirty == 1 && dem_ok_[k] == ok;
-          for (int a = 0; a < kNumAngles && same && ok; ++a)
-            same = dem_[a][k] == v[a] && dem_sd_[a][k] == sd[a];
-          if (same) {
-            dirty = 0;
-            continue;
-          }
-          dem_ok_[k] = ok;
-          for (int a = 0; a < kNumAngles; ++a) {
-            dem_[a][k] = v[a];
-            dem_sd_[a][k] = sd[a];
-          }
-        }
-    }
-    stats_.ms_dem_kin = static_cast<float>(ms_since(t0));
-    if (stop()) return false;
-    t0 = std::chrono::steady_clock::now();
-    mark_and_run_kin_gp_ve(full, moved, old_gx0, old_gy0);
-    stats_.ms_kin_gp_ve = static_cast<float>(ms_since(t0));
-  }
-  {
-    ScopedTimer t(r2d_perf_);
-    const auto t0 = std::chrono::steady_clock::now();
-    if (stop()) return false;
-    mark_published(full);
-    for (int hb = 0; hb < pub_b_; ++hb) {
-      if (stop()) return false;
-      for (int r = 0; r < pub_n_; ++r) {
-        for (int c = 0; c < pub_n_; ++c) {
-          const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
-                        gy = gy0_ + static_cast<int64_t>(r) * stride_;
-          const size_t s = slot(hb, gx, gy);
-          bool dirty = full || key_gx_[s] != gx || key_gy_[s] != gy;
-          if (dirty) {
-            key_gx_[s] = gx;
-            key_gy_[s] = gy;
-            feat_ok_[s] = 2;  // never evaluated here
-          }
-          // Curvature reads the 3 x 3 Kin-GP-VE nodes around the node.
-          const int rr = r * stride_, cc = c * stride_;
-          const uint8_t* g = gp_dirty_.data() + static_cast<size_t>(hb) * n_ * n_;
-          for (int dr = -1; dr <= 1 && !dirty; ++dr)
-            for (int dc = -1; dc <= 1 && !dirty; ++dc) {
-              const int r2 = rr + dr, c2 = cc + dc;
-              dirty = r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_ &&
-                      g[static_cast<size_t>(r2) * n_ + c2] != 0;
-            }
-          dirty = dirty || (tte_ && terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c]);
-          // Curvature is not taken on the region's border rows and columns:
-          // a node that moved onto or off them changed.
-          dirty = dirty || (moved && (rr == 0 || cc == 0 || rr == n_ - 1 || cc == n_ - 1));
-          if (!dirty) continue;
-          estimate_node(hb * stride_h_, rr, cc, s);
-          ++stats_.r2d_estimated;
-        }
-      }
-    }
-    finish_nodes(stale);
-    stats_.ms_r2d = static_cast<float>(ms_since(t0));
-  }
+  });
+  if (!timed(&stats_.ms_dem_kin, [&] { return run_dem_kin(full, stop); })) return false;
+  if (stop()) return false;
+  timed(&stats_.ms_kin_gp_ve, [&] { mark_and_run_kin_gp_ve(full, moved, old_gx0, old_gy0); });
+  if (!timed(&stats_.ms_r2d, [&] { return run_published(full, moved, stale, stop); })) return false;
   utime_ = utime;
   refreshed_ = true;
   full_next_ = false;
@@ -333,7 +349,10 @@ void TraversabilityRegion::mark_dem_kin(bool full) {
   // Once most of the region's cells were taken, every pose is recomputed
   // (and the scatter below skipped).
   const bool all = full || static_cast<size_t>(stats_.cells_taken) > layer / 2;
-  std::fill(dk_dirty_.begin(), dk_dirty_.end(), full ? uint8_t{2} : all ? uint8_t{1} : uint8_t{0});
+  std::fill(dk_dirty_.begin(), dk_dirty_.end(),
+            full  ? uint8_t{kPoseNew}
+            : all ? uint8_t{kPoseReread}
+                  : uint8_t{kPoseClean});
   // Cells new to the region: every heading.
   for (int r = 0; r < n_; ++r)
     for (int c = 0; c < n_; ++c) {
@@ -342,7 +361,8 @@ void TraversabilityRegion::mark_dem_kin(bool full) {
       if (cell_gx_[k] == gx && cell_gy_[k] == gy) continue;
       cell_gx_[k] = gx;
       cell_gy_[k] = gy;
-      for (int b = 0; b < bins_; ++b) dk_dirty_[b * layer + static_cast<size_t>(r) * n_ + c] = 2;
+      for (int b = 0; b < bins_; ++b)
+        dk_dirty_[b * layer + static_cast<size_t>(r) * n_ + c] = kPoseNew;
     }
   if (all) return;
   // Cells taken: every pose a wheel of which reads one.
@@ -354,7 +374,8 @@ void TraversabilityRegion::mark_dem_kin(bool full) {
         uint8_t* d = dk_dirty_.data() + b * layer;
         for (const auto& [dx, dy] : reads_[b]) {
           const int c = cx - dx, r = cy - dy;
-          if (c >= 0 && r >= 0 && c < n_ && r < n_) d[static_cast<size_t>(r) * n_ + c] = 1;
+          if (c >= 0 && r >= 0 && c < n_ && r < n_)
+            d[static_cast<size_t>(r) * n_ + c] = kPoseReread;
         }
       }
     }
@@ -435,7 +456,8 @@ void TraversabilityRegion::mark_and_run_kin_gp_ve(bool full, bool moved, int64_t
             moved_here |= r2 >= 0 && c2 >= 0 && r2 < n_ && c2 < n_ &&
                           dl[static_cast<size_t>(r2) * n_ + c2] != 0;
           }
-        bool same = !full && support == support_[k] && own != 2 && !(sd_terms_ && moved_here);
+        bool same =
+            !full && support == support_[k] && own != kPoseNew && !(sd_terms_ && moved_here);
         for (int a = 0; a < kNumAngles && same; ++a)
           same = before[a] == mean_[a][k] && before[kNumAngles + a] == var_[a][k];
         if (same) gd[static_cast<size_t>(r) * n_ + c] = 0;
@@ -487,7 +509,7 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
   if (support_[k] == kSupportNone || !dem_ok_[k]) {
     e = NodeEstimate{};
     kind_[s] = kNodeUnknown;
-    feat_ok_[s] = 2;
+    feat_ok_[s] = kNoFeatures;
     return;
   }
   RigidFeatures rf;
@@ -544,14 +566,14 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
     e.deform_sd = e.rigid_sd;
     e.p_deform = 0;
     kind_[s] = kNodeRigidOnly;
-    feat_ok_[s] = 2;
+    feat_ok_[s] = kNoFeatures;
     return;
   }
   // Re-evaluate only where the inputs moved by more than the tolerance since
   // the last evaluation (new depth mostly refines heights a little); a reused
   // node keeps its correction, σ and P(deform) on top of the fresh rigid mean.
   // With no tolerance, only identical inputs reuse (so the result is exact).
-  bool same = feat_ok_[s] == 1;
+  bool same = feat_ok_[s] == kFeaturesHeld;
   for (int d = 0; d < inputs_ && same; ++d)
     same = reuse_tol_[d] > 0 ? std::fabs(x[d] - feat_[s][d]) <= reuse_tol_[d] : x[d] == feat_[s][d];
   if (same) {
@@ -565,7 +587,7 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
     }
     off_p_[s] = static_cast<float>(p.p_deform);
     feat_[s] = x;
-    feat_ok_[s] = 1;
+    feat_ok_[s] = kFeaturesHeld;
     ++stats_.r2d_evaluated;
   }
   // The offline estimate on the fresh rigid mean (experience comes after).
@@ -589,7 +611,7 @@ void TraversabilityRegion::finish_nodes(bool stale) {
         e.status = kind_[s] == kNodeUnknown ? uint8_t{kNodeUnknown}
                    : stale                  ? uint8_t{kNodeStale}
                                             : kind_[s];
-        if (feat_ok_[s] == 1) ++stats_.r2d_nodes;
+        if (feat_ok_[s] == kFeaturesHeld) ++stats_.r2d_nodes;
         if (!cond_[s]) continue;
         for (int a = 0; a < kNumAngles; ++a) {
           e.deform[a] = e.rigid[a] + corr_[s][a];
@@ -614,7 +636,7 @@ void TraversabilityRegion::condition_on_experience() {
       const double y = (static_cast<double>(gy) + 0.5) * res_;
       for (int hb = 0; hb < pub_b_; ++hb) {
         const size_t s = slot(hb, gx, gy);
-        if (feat_ok_[s] != 1) continue;  // unknown or rigid only: no offline estimate
+        if (feat_ok_[s] != kFeaturesHeld) continue;  // unknown or rigid only: no offline estimate
         NodeEstimate& e = est_[s];
         ExperienceCorrection ec;
         if (!experience_->condition(x, y, hb * stride_h_ * 2.0 * M_PI / bins_, &ec)) continue;

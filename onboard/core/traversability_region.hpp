@@ -29,7 +29,6 @@
 #include "core/kinematics/kin_gp_ve.hpp"
 #include "core/kinematics/terrain_descriptors.hpp"
 #include "core/mapping/elevation_grid.hpp"
-#include "core/perf_counter.hpp"
 #include "core/r2d_tte.hpp"
 
 namespace r2d {
@@ -49,8 +48,12 @@ struct RegionStats {
   long long dem_kin = 0;        // DEM-Kin poses computed
   long long r2d_estimated = 0;  // published nodes re-estimated (the others kept as they were)
   bool full = false;            // recomputed from scratch
-  // Milliseconds per stage of the last refresh.
+  // Milliseconds per stage of the last refresh (each stage timed once).
   float ms_take = 0, ms_dem_kin = 0, ms_kin_gp_ve = 0, ms_r2d = 0;
+  // The rigid layers (taking cells, DEM-Kin, Kin-GP-VE) and the published
+  // nodes (curvature, R2D-TTE, experience), as status reports them.
+  float rigid_ms() const { return ms_take + ms_dem_kin + ms_kin_gp_ve; }
+  float r2d_ms() const { return ms_r2d; }
   long long conditioned = 0;  // R2D-TTE nodes the rover's experience moved
   long long r2d_nodes = 0;    // published nodes with an R2D-TTE estimate
   // Of the R2D-TTE nodes, the share experience conditioned.
@@ -103,8 +106,6 @@ class TraversabilityRegion {
 
   bool has_model() const { return tte_ != nullptr; }
   const RegionStats& last_stats() const { return stats_; }
-  const PerfCounter& rigid_perf() const { return rigid_perf_; }
-  const PerfCounter& r2d_perf() const { return r2d_perf_; }
   size_t bytes() const;
 
  private:
@@ -117,6 +118,19 @@ class TraversabilityRegion {
   }
   // Storage slot of a published node by its global cell (circular).
   size_t slot(int hb, int64_t gx, int64_t gy) const;
+  // What a DEM-Kin pose needs: nothing (it stands as computed), a fresh
+  // placement since a cell it reads was taken (recomputed, and what depends
+  // on it only if it changed), or everything (new to the region).
+  enum PoseDirty : uint8_t { kPoseClean = 0, kPoseReread = 1, kPoseNew = 2 };
+  // Whether a published node holds R2D-TTE inputs it was evaluated on (a
+  // later refresh may reuse that evaluation).
+  enum Features : uint8_t { kNoFeatures = 0, kFeaturesHeld = 1 };
+
+  // The layers, in refresh order; false if stop() said abort.
+  template <typename Stop>
+  bool run_dem_kin(bool full, const Stop& stop);
+  template <typename Stop>
+  bool run_published(bool full, bool moved, bool stale, const Stop& stop);
   void place(double x, double y, double yaw);
   void take_cells(const ElevationGrid& grid, bool full);
   void mark_dem_kin(bool full);
@@ -161,7 +175,7 @@ class TraversabilityRegion {
   // Region-relative work lists of a refresh: DEM-Kin poses to compute
   // (bins x n x n), Kin-GP-VE nodes to compute (published headings, n x n),
   // and a scratch plane with a margin of the window's half-size.
-  std::vector<uint8_t> dk_dirty_, gp_dirty_, plane_, plane2_;
+  std::vector<uint8_t> dk_dirty_, gp_dirty_, plane_, plane2_;  // dk_dirty_: PoseDirty
   int plane_side_ = 0, plane_pad_ = 0;
   int row0_ = 0, col0_ = 0;  // storage row/column of the region's first cell
   bool full_next_ = true;
@@ -178,7 +192,7 @@ class TraversabilityRegion {
   std::vector<std::array<float, kNumAngles>> off_sd_;
   std::vector<float> off_p_;
   ExperienceMemory* experience_ = nullptr;  // during a refresh
-  std::vector<uint8_t> feat_ok_;
+  std::vector<uint8_t> feat_ok_;            // Features
   // Terrain descriptors per published cell (extended models only).
   std::vector<std::array<double, kTerrainDescriptors>> terrain_;
   std::vector<uint8_t> terrain_ok_, terrain_dirty_;
@@ -188,7 +202,6 @@ class TraversabilityRegion {
   int64_t utime_ = 0;
   bool refreshed_ = false;
   RegionStats stats_;
-  PerfCounter rigid_perf_, r2d_perf_;
   NodeEstimate unknown_;
 };
 

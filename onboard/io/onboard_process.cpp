@@ -175,8 +175,8 @@ bool OnboardProcess::traversability_due(int64_t now_utime) const {
 }
 
 void OnboardProcess::note_refresh() {
-  rigid_perf_.record(front_->region().rigid_perf().last_ms);
-  r2d_perf_.record(front_->region().r2d_perf().last_ms);
+  rigid_perf_.record(front_->region().last_stats().rigid_ms());
+  r2d_perf_.record(front_->region().last_stats().r2d_ms());
 }
 
 EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
