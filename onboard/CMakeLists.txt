@@ -18,6 +18,7 @@ add_library(r2d_core
   core/gp/pitc_evaluator.cpp
   core/model/r2d_model.cpp
   core/r2d_tte.cpp
+  core/region_map_copy.cpp
   core/traversability_region.cpp
   core/mapping/depth_image.cpp
   core/mapping/elevation_grid.cpp

@@ -398,6 +398,34 @@ TEST(TraversabilityRegion, IncrementalRefreshEqualsARefreshFromScratch) {
   against_scratch(m2, 0.5, 0.3, 0.3, "after a refresh with no change");
 }
 
+// A model that also takes the terrain descriptors: they are recomputed only
+// where a cell of their window (with its ring) was taken, and the result is
+// still, bit for bit, a refresh from scratch, through a change and moves.
+TEST(TraversabilityRegion, ExtendedInputsIncrementalEqualsARefreshFromScratch) {
+  r2d::Config c = cfg();
+  c.traversability.height_tolerance = 0;
+  c.traversability.reuse_tolerance = 0;
+  r2d::ElevationGrid g = terrain();
+  const r2d::R2dModel m = r2d::test::small_model(2, c, 12, r2d::R2dInputSet::kExtended);
+  r2d::TraversabilityRegion inc(c, m.rigid.params, &m);
+  auto against_scratch = [&](double x, double y, double yaw, const char* when) {
+    r2d::TraversabilityRegion scratch(c, m.rigid.params, &m);
+    ASSERT_TRUE(scratch.refresh(g, x, y, yaw, 1, false));
+    EXPECT_GT(expect_same_nodes(inc, scratch, when), 10000) << when;
+  };
+  ASSERT_TRUE(inc.refresh(g, 0.0, 0.0, 0.0, 1, false));
+  const long long all = inc.last_stats().r2d_estimated;
+  against_scratch(0.0, 0.0, 0.0, "first refresh");
+  disturb(&g, 2.3, -0.4, 0.04f);
+  ASSERT_TRUE(inc.refresh(g, 0.0, 0.0, 0.0, 1, false));
+  EXPECT_EQ(inc.last_stats().cells_taken, 25);
+  EXPECT_GT(inc.last_stats().r2d_estimated, 0);
+  EXPECT_LT(inc.last_stats().r2d_estimated, all / 10);
+  against_scratch(0.0, 0.0, 0.0, "after a rock moved");
+  ASSERT_TRUE(inc.refresh(g, 0.35, 0.22, 0.3, 1, false));
+  against_scratch(0.35, 0.22, 0.3, "after moving diagonally and turning");
+}
+
 // With a height tolerance the region takes a cell only once it moved by
 // more than it: its copy of the map stays within the tolerance of the
 // grid, and its values are, bit for bit, those of a refresh from scratch

@@ -22,6 +22,15 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// What a pose reads around its cell: its wheels' footprints at any heading
+// (DEM-Kin) and the terrain descriptors' window with its ring (extended
+// models).
+int pose_reach(const DemKin& kin, const TerrainDescriptors& descriptors, int bins) {
+  int reach = 2 * descriptors.half_cells() + 1;
+  for (int b = 0; b < bins; ++b) reach = std::max(reach, kin.plan(b * 2.0 * M_PI / bins).reach);
+  return reach;
+}
+
 // Runs stage() and stores its duration in *ms; returns what it returns.
 template <typename Stage>
 auto timed(float* ms, Stage&& stage) {
@@ -52,11 +61,9 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       descriptors_(cfg.rover, cfg.map.resolution),
       gp_(std::make_unique<KinGpVe>(gp, cfg.map.resolution, cfg.heading_bins)),
       gp_params_(gp),
-      snap_(cfg.map.resolution, cfg.map.size_cells),
-      height_tol_(static_cast<float>(cfg.traversability.height_tolerance)) {
-  // What a pose reads around its cell: its wheels' footprints (DEM-Kin) and
-  // the terrain descriptors' window with its ring (extended models).
-  reach_ = 2 * descriptors_.half_cells() + 1;
+      reach_(pose_reach(kin_, descriptors_, bins_)),
+      map_(cfg.map.resolution, cfg.map.size_cells, n_, reach_,
+           static_cast<float>(cfg.traversability.height_tolerance)) {
   sd_terms_ = has_sd_terms(gp);
   for (int b = 0; b < bins_; ++b) {
     plans_.push_back(kin_.plan(b * 2.0 * M_PI / bins_));
@@ -65,13 +72,7 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       for (const auto& o : w)
         if (std::find(u.begin(), u.end(), o) == u.end()) u.push_back(o);
     reads_.push_back(std::move(u));
-    reach_ = std::max(reach_, plans_.back().reach);
   }
-  side_ = n_ + 2 * reach_;
-  taken_.assign(static_cast<size_t>(side_) * side_, 0);
-  win_row_.assign(side_, -1);
-  win_col_.assign(side_, -1);
-  taken_sum_.assign(static_cast<size_t>(side_ + 1) * (side_ + 1), 0);
   const size_t layer = static_cast<size_t>(n_) * n_, all = layer * bins_;
   cell_gx_.assign(layer, INT64_MIN);
   cell_gy_.assign(layer, INT64_MIN);
@@ -139,14 +140,13 @@ void TraversabilityRegion::set_model(const KinGpVeParams& gp, const R2dModel* mo
 
 size_t TraversabilityRegion::bytes() const {
   size_t b = dem_ok_.size() + support_.size() + dk_dirty_.size() + gp_dirty_.size() +
-             plane_.size() + plane2_.size() + taken_.size() + taken_sum_.size() * sizeof(int32_t) +
+             plane_.size() + plane2_.size() + map_.bytes() +
              (cell_gx_.size() + cell_gy_.size()) * sizeof(int64_t);
   for (int a = 0; a < kNumAngles; ++a)
     b += (dem_[a].size() + dem_sd_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
   b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) +
                       sizeof(corr_[0]) + sizeof(off_sd_[0]) + sizeof(float) + 3);
   b += terrain_.size() * (sizeof(terrain_[0]) + 2);
-  b += ElevationGrid::bytes_for(snap_.size());
   return b + gp_->bytes() + (tte_ ? tte_->bytes() : 0);
 }
 
@@ -177,8 +177,8 @@ bool TraversabilityRegion::run_dem_kin(bool full, const Stop& stop) {
         uint8_t& dirty = dk_dirty_[base + static_cast<size_t>(r) * n_ + c];
         if (dirty == kPoseClean) continue;
         DemKinResult d;
-        kin_.wheels_at_cell(snap_, plans_[b], win_row_.data() + r + reach_,
-                            win_col_.data() + c + reach_, &d);
+        kin_.wheels_at_cell(map_.map(), plans_[b], map_.row_storage() + r + reach_,
+                            map_.col_storage() + c + reach_, &d);
         const size_t k = local(b, r, c);
         const uint8_t ok = d.valid ? 1 : 0;
         const float v[kNumAngles] = {static_cast<float>(d.roll), static_cast<float>(d.pitch),
@@ -254,7 +254,7 @@ bool TraversabilityRegion::run_published(bool full, bool moved, bool stale, cons
 bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
                                    int64_t utime, bool stale, const std::atomic<bool>* abort,
                                    ExperienceMemory* experience) {
-  if (grid.size() != snap_.size() || grid.resolution() != snap_.resolution())
+  if (grid.size() != map_.map().size() || grid.resolution() != map_.map().resolution())
     throw std::invalid_argument("TraversabilityRegion::refresh: a grid of another shape");
   experience_ = experience;
   auto stop = [&] {
@@ -276,7 +276,7 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
   timed(&stats_.ms_take, [&] {
     place(x, y, yaw);
     moved = !full && (gx0_ != old_gx0 || gy0_ != old_gy0);
-    take_cells(grid, full);
+    stats_.cells_taken = map_.take(grid, gx0_, gy0_, full);
   });
   if (!timed(&stats_.ms_dem_kin, [&] { return run_dem_kin(full, stop); })) return false;
   if (stop()) return false;
@@ -304,46 +304,6 @@ void TraversabilityRegion::place(double x, double y, double yaw) {
   row0_ = static_cast<int>(floor_mod(gy0_, n_));
 }
 
-void TraversabilityRegion::take_cells(const ElevationGrid& grid, bool full) {
-  if (snap_.origin_gx() != grid.origin_gx() || snap_.origin_gy() != grid.origin_gy())
-    snap_.recenter_origin(grid.origin_gx(), grid.origin_gy());
-  const int64_t wx0 = gx0_ - reach_, wy0 = gy0_ - reach_;
-  const int64_t size = snap_.size();
-  for (int i = 0; i < side_; ++i) {
-    const int64_t gx = wx0 + i, gy = wy0 + i;
-    const bool in_x = gx >= snap_.origin_gx() && gx < snap_.origin_gx() + size;
-    const bool in_y = gy >= snap_.origin_gy() && gy < snap_.origin_gy() + size;
-    // ElevationGrid::index(gx, gy) = wrap(gy) * size + wrap(gx).
-    win_col_[i] = in_x ? floor_mod(gx, size) : -1;
-    win_row_[i] = in_y ? floor_mod(gy, size) * size : -1;
-  }
-  long long taken = 0;
-  for (int j = 0; j < side_; ++j) {
-    const int64_t gy = wy0 + j;
-    for (int i = 0; i < side_; ++i) {
-      const int64_t gx = wx0 + i;
-      uint8_t t = 0;
-      if (grid.inside(gx, gy)) {  // snap_ has the grid's window
-        const size_t k = grid.index(gx, gy);
-        bool differ = full;
-        if (!differ && height_tol_ <= 0) {
-          differ = !snap_.same_cell(grid, k);
-        } else if (!differ) {
-          const bool kg = grid.known(k), ks = snap_.known(k);
-          differ = kg != ks || (kg && std::fabs(grid.height(k) - snap_.height(k)) > height_tol_);
-        }
-        if (differ) {
-          snap_.copy_cell(grid, k);
-          t = 1;
-          ++taken;
-        }
-      }
-      taken_[static_cast<size_t>(j) * side_ + i] = t;
-    }
-  }
-  stats_.cells_taken = taken;
-}
-
 void TraversabilityRegion::mark_dem_kin(bool full) {
   const size_t layer = static_cast<size_t>(n_) * n_;
   // Once most of the region's cells were taken, every pose is recomputed
@@ -366,9 +326,9 @@ void TraversabilityRegion::mark_dem_kin(bool full) {
     }
   if (all) return;
   // Cells taken: every pose a wheel of which reads one.
-  for (int j = 0; j < side_; ++j)
-    for (int i = 0; i < side_; ++i) {
-      if (!taken_[static_cast<size_t>(j) * side_ + i]) continue;
+  for (int j = 0; j < map_.side(); ++j)
+    for (int i = 0; i < map_.side(); ++i) {
+      if (!map_.taken(i, j)) continue;
       const int cx = i - reach_, cy = j - reach_;  // region-relative
       for (int b = 0; b < bins_; ++b) {
         uint8_t* d = dk_dirty_.data() + b * layer;
@@ -475,14 +435,7 @@ void TraversabilityRegion::mark_published(bool full) {
   // (with its ring) was taken.
   std::fill(terrain_dirty_.begin(), terrain_dirty_.end(), uint8_t{0});
   if (!tte_ || tte_->model().inputs != R2dInputSet::kExtended) return;
-  const int S = side_ + 1;
-  for (int j = 0; j < side_; ++j)
-    for (int i = 0; i < side_; ++i)
-      taken_sum_[static_cast<size_t>(j + 1) * S + i + 1] =
-          taken_[static_cast<size_t>(j) * side_ + i] +
-          taken_sum_[static_cast<size_t>(j) * S + i + 1] +
-          taken_sum_[static_cast<size_t>(j + 1) * S + i] -
-          taken_sum_[static_cast<size_t>(j) * S + i];
+  map_.sum_taken();
   const int w = 2 * descriptors_.half_cells() + 1;  // the ring's reach
   for (int r = 0; r < pub_n_; ++r)
     for (int c = 0; c < pub_n_; ++c) {
@@ -491,13 +444,10 @@ void TraversabilityRegion::mark_published(bool full) {
       const size_t s0 = slot(0, gx, gy), i = s0;  // heading 0's slot: one per cell
       const int wc = c * stride_ + reach_, wr = r * stride_ + reach_;
       const int lo_c = wc - w, hi_c = wc + w + 1, lo_r = wr - w, hi_r = wr + w + 1;
-      const int32_t box = taken_sum_[static_cast<size_t>(hi_r) * S + hi_c] -
-                          taken_sum_[static_cast<size_t>(lo_r) * S + hi_c] -
-                          taken_sum_[static_cast<size_t>(hi_r) * S + lo_c] +
-                          taken_sum_[static_cast<size_t>(lo_r) * S + lo_c];
+      const int32_t box = map_.taken_in(lo_c, lo_r, hi_c, hi_r);
       const bool fresh = full || key_gx_[s0] != gx || key_gy_[s0] != gy;
       if (box == 0 && !fresh) continue;
-      terrain_ok_[i] = descriptors_.at_cell(snap_, gx, gy, terrain_[i].data()) ? 1 : 0;
+      terrain_ok_[i] = descriptors_.at_cell(map_.map(), gx, gy, terrain_[i].data()) ? 1 : 0;
       terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c] = 1;
     }
 }

@@ -30,6 +30,7 @@
 #include "core/kinematics/terrain_descriptors.hpp"
 #include "core/mapping/elevation_grid.hpp"
 #include "core/r2d_tte.hpp"
+#include "core/region_map_copy.hpp"
 
 namespace r2d {
 
@@ -85,7 +86,7 @@ class TraversabilityRegion {
   void set_model(const KinGpVeParams& gp, const R2dModel* model);
   // The map as the region last took it (for tests: a refresh from scratch
   // on it gives this region's values).
-  const ElevationGrid& map_copy() const { return snap_; }
+  const ElevationGrid& map_copy() const { return map_.map(); }
 
   bool valid() const { return refreshed_; }
   int64_t utime() const { return utime_; }
@@ -132,7 +133,6 @@ class TraversabilityRegion {
   template <typename Stop>
   bool run_published(bool full, bool moved, bool stale, const Stop& stop);
   void place(double x, double y, double yaw);
-  void take_cells(const ElevationGrid& grid, bool full);
   void mark_dem_kin(bool full);
   void mark_and_run_kin_gp_ve(bool full, bool moved, int64_t old_gx0, int64_t old_gy0);
   void mark_published(bool full);
@@ -152,16 +152,9 @@ class TraversabilityRegion {
   std::unique_ptr<KinGpVe> gp_;
   KinGpVeParams gp_params_;
   std::unique_ptr<R2dTte> tte_;
+  int reach_ = 0;  // cells a pose reads around its own (wheels; descriptors)
   // The map cells the region rests on, as it last took them from the grid.
-  ElevationGrid snap_;
-  float height_tol_;
-  int reach_ = 0;               // cells a pose reads around its own (wheels; descriptors)
-  int side_ = 0;                // of the window of cells taken: region + reach on each side
-  std::vector<uint8_t> taken_;  // side_ x side_: taken this refresh
-  // Storage of the window's cells in the map copy: row * size per window
-  // row, column per window column (-1: outside the grid), for DEM-Kin.
-  std::vector<int64_t> win_row_, win_col_;
-  std::vector<int32_t> taken_sum_;  // its summed-area table, (side_ + 1)^2
+  RegionMapCopy map_;
   // Full-resolution region lattice, by global cell: what each column of
   // storage holds (per cell, all headings), the DEM-Kin angles and validity,
   // Kin-GP-VE's mean, variance and support.
