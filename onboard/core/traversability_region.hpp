@@ -119,9 +119,9 @@ class TraversabilityRegion {
   }
   // Storage slot of a published node by its global cell (circular).
   size_t slot(int hb, int64_t gx, int64_t gy) const;
-  // What a DEM-Kin pose needs: nothing (it stands as computed), a fresh
-  // placement since a cell it reads was taken (recomputed, and what depends
-  // on it only if it changed), or everything (new to the region).
+  // What a DEM-Kin pose needs this refresh: nothing, to be placed again
+  // because a cell it reads was taken (what depends on it follows only if
+  // it changed), or everything (new to the region).
   enum PoseDirty : uint8_t { kPoseClean = 0, kPoseReread = 1, kPoseNew = 2 };
   // Whether a published node holds R2D-TTE inputs it was evaluated on (a
   // later refresh may reuse that evaluation).
