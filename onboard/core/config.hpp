@@ -63,8 +63,8 @@ struct MapConfig {
   double publish_rate;   // Hz; 0 = never
   int publish_cells;     // side of the published window, centred on the rover
   // Hz; 0 = every frame. A 30 Hz camera on a rover at 0.2 m/s sees the same
-  // ground from 7 mm further on each frame: fusing each costs a core's tenth
-  // and adds views the pose error correlates, not new ground.
+  // ground from 7 mm further on each frame: fusing each costs 13 % of a core
+  // and adds views that share the pose error, not new ground.
   double max_fusion_rate = 10.0;
   RegistrationConfig registration;
 };

@@ -4,15 +4,6 @@
 
 namespace r2d {
 
-namespace {
-
-int64_t floor_mod(int64_t g, int64_t n) {
-  const int64_t m = g % n;
-  return m < 0 ? m + n : m;
-}
-
-}  // namespace
-
 RegionMapCopy::RegionMapCopy(double resolution, int grid_cells, int region_cells, int reach,
                              float height_tolerance)
     : snap_(resolution, grid_cells),

@@ -13,11 +13,6 @@ namespace r2d {
 
 namespace {
 
-int64_t floor_mod(int64_t g, int64_t n) {
-  const int64_t m = g % n;
-  return m < 0 ? m + n : m;
-}
-
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -25,10 +20,17 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // What a pose reads around its cell: its wheels' footprints at any heading
 // (DEM-Kin) and the terrain descriptors' window with its ring (extended
 // models).
-int pose_reach(const DemKin& kin, const TerrainDescriptors& descriptors, int bins) {
+int pose_reach(const std::vector<DemKinPlan>& plans, const TerrainDescriptors& descriptors) {
   int reach = 2 * descriptors.half_cells() + 1;
-  for (int b = 0; b < bins; ++b) reach = std::max(reach, kin.plan(b * 2.0 * M_PI / bins).reach);
+  for (const DemKinPlan& p : plans) reach = std::max(reach, p.reach);
   return reach;
+}
+
+// DEM-Kin's wheel plan at each heading bin.
+std::vector<DemKinPlan> heading_plans(const DemKin& kin, int bins) {
+  std::vector<DemKinPlan> plans;
+  for (int b = 0; b < bins; ++b) plans.push_back(kin.plan(b * 2.0 * M_PI / bins));
+  return plans;
 }
 
 // Runs stage() and stores its duration in *ms; returns what it returns.
@@ -58,17 +60,17 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       pub_n_(n_ / stride_),
       pub_b_(bins_ / stride_h_),
       kin_(cfg.rover, cfg.map.resolution),
+      plans_(heading_plans(kin_, bins_)),
       descriptors_(cfg.rover, cfg.map.resolution),
       gp_(std::make_unique<KinGpVe>(gp, cfg.map.resolution, cfg.heading_bins)),
       gp_params_(gp),
-      reach_(pose_reach(kin_, descriptors_, bins_)),
+      reach_(pose_reach(plans_, descriptors_)),
       map_(cfg.map.resolution, cfg.map.size_cells, n_, reach_,
            static_cast<float>(cfg.traversability.height_tolerance)) {
   sd_terms_ = has_sd_terms(gp);
-  for (int b = 0; b < bins_; ++b) {
-    plans_.push_back(kin_.plan(b * 2.0 * M_PI / bins_));
+  for (const DemKinPlan& plan : plans_) {
     std::vector<std::pair<int, int>> u;
-    for (const auto& w : plans_.back().wheel)
+    for (const auto& w : plan.wheel)
       for (const auto& o : w)
         if (std::find(u.begin(), u.end(), o) == u.end()) u.push_back(o);
     reads_.push_back(std::move(u));

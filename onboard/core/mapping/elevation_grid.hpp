@@ -11,6 +11,13 @@
 
 namespace r2d {
 
+// g mod n in [0, n), for negative g too: where a global index lands in a
+// circular buffer of n.
+inline int64_t floor_mod(int64_t g, int64_t n) {
+  const int64_t m = g % n;
+  return m < 0 ? m + n : m;
+}
+
 class ElevationGrid {
  public:
   ElevationGrid(double resolution, int size);
@@ -83,10 +90,7 @@ class ElevationGrid {
   size_t cells_known() const;
 
  private:
-  int64_t wrap(int64_t g) const {
-    const int64_t m = g % n_;
-    return m < 0 ? m + n_ : m;
-  }
+  int64_t wrap(int64_t g) const { return floor_mod(g, n_); }
   static constexpr uint8_t kFrozen = 0x80;  // in outliers_, beside the disagreement count
   void clear_column(int64_t gx);
   void clear_row(int64_t gy);
