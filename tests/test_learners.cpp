@@ -9,6 +9,7 @@
 // is planted.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -323,4 +324,38 @@ TEST(LengthPrior, KeepsIrrelevantInputsOffTheirBoundAndTheSignalRecovered) {
   // signal (0.85 -> 0.80), where on the simulator's logs it gained (README).
   EXPECT_GE(rb, 0.75);
   EXPECT_GE(rb, ra - 0.10);
+}
+
+// Inputs chosen on held-out folds, pooled over the outputs (select=union):
+// the planted function's two inputs are among those kept for every output,
+// the deformation label is given none, and the signal is recovered.
+TEST(SelectUnion, KeepsThePlantedInputsAndRecoversTheSignal) {
+  const r2d::TrainingData d = planted_data(7, r2d::PlantKind::kBogie, 2);
+  r2d::TrainSpec spec = small_spec(r2d::Learner::kGp);
+  spec.select_inputs = r2d::InputChoice::kUnion;
+  spec.selection.max_points = 200;
+  spec.selection.max_scored = 800;
+  const r2d::RowModel m = r2d::train_row(d, spec, {});
+  const auto& dropped = m.gp.dropped;
+  auto is_dropped = [&](const char* n) {
+    return std::find(dropped.begin(), dropped.end(), n) != dropped.end();
+  };
+  EXPECT_FALSE(is_dropped("pitch"));
+  EXPECT_FALSE(is_dropped("pitch_curv"));
+  ASSERT_EQ(m.gp.selection.outputs.size(), 5u);
+  const auto& left = m.gp.selection.outputs[2].inputs;
+  EXPECT_NE(std::find(left.begin(), left.end(), 2), left.end());  // pitch
+  EXPECT_NE(std::find(left.begin(), left.end(), 3), left.end());  // pitch_curv
+  EXPECT_TRUE(m.gp.selection.outputs[4].inputs.empty());          // the label: nothing planted
+  // The model itself holds the dropped inputs constant, as onboard reads it.
+  int held = 0;
+  for (const auto& s : m.gp.model.scaling) held += r2d::dropped_input(s);
+  EXPECT_EQ(held, static_cast<int>(dropped.size()));
+  const Outcome o = score(d, m);
+  const Outcome all = score(d, r2d::train_row(d, small_spec(r2d::Learner::kGp), {}));
+  std::printf("dropped %zu of 8 inputs; recovered %.3f (every input: %.3f)\n", dropped.size(),
+              o.recovered, all.recovered);
+  EXPECT_GE(o.recovered, 0.75);
+  EXPECT_GE(o.recovered, all.recovered - 0.02);
+  for (int a : {0, 1, 3}) EXPECT_LE(o.ratio[a], 1.02) << a;
 }

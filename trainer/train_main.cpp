@@ -70,6 +70,8 @@ const char* kUsage =
     "              learner=gp|trees (trees: the reference learner, trainer only)\n"
     "              noise-floor=SHARE (smallest noise variance of each output, default 0.02)\n"
     "              length-prior=SD (log-normal prior on the length scales, MAP; default 0)\n"
+    "              select=off|greedy|union (each output's inputs chosen on the held-out\n"
+    "              folds, held per output; union: those pooled, the rest dropped for all)\n"
     "              rows always run: paper, extended, extended+experience@H for each\n"
     "              horizon H, oracle (unless --no-oracle), trees (unless --no-trees)\n"
     "              --plant: a known left-bogie signal of pitch and its curvature\n"

@@ -327,7 +327,7 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
     }
     R2dModel mk = *m;
     // The linear part too is refitted without the fold.
-    if (!m->linear.empty()) mk.linear = fit_linear_mean(ds.data, keep);
+    if (!m->linear.empty()) mk.linear = fit_linear_mean(ds.data, keep, 1.0, o.input_mask);
     mk.posterior = posterior_on_rows(residual_of(ds.data, mk.linear), keep, m->posterior.params,
                                      m->posterior.Z, o.threads);
     mk.calibration = {};

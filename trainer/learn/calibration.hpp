@@ -19,6 +19,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,9 @@ struct CalibrationOptions {
   // one share for every state, as format 3 models had).
   int share_bins = 3;
   int threads = 2;
+  // The fit's input mask (R2dFitOptions::input_mask): each fold's linear
+  // part is refitted with it.
+  std::vector<uint8_t> input_mask;
 };
 
 // Per fold, what the held-out prediction did (degrees; ratios against

@@ -11,6 +11,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 
 #include "core/gp/conv_mogp.hpp"
 
@@ -133,14 +134,16 @@ struct Objective {
   bool exact = false;
   double prior_sd = 0, prior_mu = 0;  // on the log length scales (x), 0: none
   // The optimiser's variables: full parameter i is variable map[i] (tied
-  // parameters share one); rep[j] is the first full parameter of variable j.
+  // parameters share one; -1: held at fixed[i]); rep[j] is the first full
+  // parameter of variable j.
   std::vector<int> map, rep;
+  std::vector<double> fixed;
 };
 
 gp::ConvParams params_of(const Objective& o, const double* x) {
   gp::ConvParams p = o.base;
   std::vector<double> v(o.map.size());
-  for (size_t i = 0; i < v.size(); ++i) v[i] = x[o.map[i]];
+  for (size_t i = 0; i < v.size(); ++i) v[i] = o.map[i] < 0 ? o.fixed[i] : x[o.map[i]];
   for (size_t i = 0; i < o.s0.size(); ++i) v[p.off_S() + i] *= o.s0[i];
   p.from_vector(v);
   return p;
@@ -148,15 +151,23 @@ gp::ConvParams params_of(const Objective& o, const double* x) {
 
 // Variable j of the optimiser for every full parameter: each its own, or
 // with `tie`, one smoothing length per (latent, input) shared by every
-// output (the latent lengths, S and noises stay their own).
-void variables_of(const gp::ConvParams& p, bool tie, std::vector<int>* map, std::vector<int>* rep) {
+// output (the latent lengths, S and noises stay their own); a smoothing
+// length of an input the mask switches off for its output is no variable
+// (-1: held where the start put it).
+void variables_of(const gp::ConvParams& p, bool tie, const std::vector<uint8_t>& mask,
+                  std::vector<int>* map, std::vector<int>* rep) {
   const int n = p.size(), RD = p.R * p.D;
   map->assign(n, 0);
   rep->clear();
   for (int i = 0; i < n; ++i) {
-    if (tie && i >= p.off_len() && i < p.off_lat()) {
+    if (i >= p.off_len() && i < p.off_lat()) {
       const int k = i - p.off_len(), rd = k % RD;  // k = (q R + r) D + d
-      if (k >= RD) {
+      const int q = k / RD, d = k % p.D;
+      if (!mask.empty() && !mask[static_cast<size_t>(q) * p.D + d]) {
+        (*map)[i] = -1;
+        continue;
+      }
+      if (tie && k >= RD) {
         (*map)[i] = (*map)[p.off_len() + rd];
         continue;
       }
@@ -185,7 +196,8 @@ double nlopt_f(unsigned n, const double* x, double* grad, void* data) {
     for (double& v : g) v = -v * scale;
     for (size_t i = 0; i < o->s0.size(); ++i) g[p.off_S() + i] *= o->s0[i];
     std::fill(grad, grad + n, 0.0);
-    for (size_t i = 0; i < g.size(); ++i) grad[o->map[i]] += g[i];
+    for (size_t i = 0; i < g.size(); ++i)
+      if (o->map[i] >= 0) grad[o->map[i]] += g[i];
   }
   double prior = 0;
   if (o->prior_sd > 0) {
@@ -215,8 +227,8 @@ double nlopt_f(unsigned n, const double* x, double* grad, void* data) {
 
 }  // namespace
 
-std::vector<double> fit_linear_mean(const gp::MoData& d, const std::vector<int>& rows,
-                                    double ridge) {
+std::vector<double> fit_linear_mean(const gp::MoData& d, const std::vector<int>& rows, double ridge,
+                                    const std::vector<uint8_t>& mask) {
   const int D = static_cast<int>(d.X.cols()), Q = static_cast<int>(d.Y.cols());
   std::vector<int> all;
   if (rows.empty()) {
@@ -224,21 +236,32 @@ std::vector<double> fit_linear_mean(const gp::MoData& d, const std::vector<int>&
     std::iota(all.begin(), all.end(), 0);
   }
   const std::vector<int>& rs = rows.empty() ? all : rows;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D + 1, D + 1), B = Eigen::MatrixXd::Zero(D + 1, Q);
-  Eigen::VectorXd f(D + 1);
-  for (int i : rs) {
-    f[0] = 1;
-    for (int k = 0; k < D; ++k) f[1 + k] = d.X(i, k);
-    const double w = d.count[i];
-    A.noalias() += w * f * f.transpose();
-    B.noalias() += w * f * d.Y.row(i);
+  if (!mask.empty() && mask.size() != static_cast<size_t>(Q) * D)
+    throw std::runtime_error("linear mean: the input mask is not outputs x inputs");
+  // One normal system for every output, or one per output with its own
+  // inputs (a switched-off input's feature is 0, so the ridge keeps its
+  // coefficient at 0).
+  const int systems = mask.empty() ? 1 : Q;
+  std::vector<double> out(static_cast<size_t>(Q) * (D + 1), 0.0);
+  for (int s = 0; s < systems; ++s) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D + 1, D + 1), B = Eigen::MatrixXd::Zero(D + 1, Q);
+    Eigen::VectorXd f(D + 1);
+    for (int i : rs) {
+      f[0] = 1;
+      for (int k = 0; k < D; ++k)
+        f[1 + k] = mask.empty() || mask[static_cast<size_t>(s) * D + k] ? d.X(i, k) : 0.0;
+      const double w = d.count[i];
+      A.noalias() += w * f * f.transpose();
+      B.noalias() += w * f * d.Y.row(i);
+    }
+    for (int k = 1; k <= D; ++k) A(k, k) += ridge;
+    A(0, 0) += 1e-9;
+    const Eigen::MatrixXd beta = A.ldlt().solve(B);
+    for (int q = 0; q < Q; ++q) {
+      if (systems > 1 && q != s) continue;
+      for (int k = 0; k <= D; ++k) out[static_cast<size_t>(q) * (D + 1) + k] = beta(k, q);
+    }
   }
-  for (int k = 1; k <= D; ++k) A(k, k) += ridge;
-  A(0, 0) += 1e-9;
-  const Eigen::MatrixXd beta = A.ldlt().solve(B);
-  std::vector<double> out(static_cast<size_t>(Q) * (D + 1));
-  for (int q = 0; q < Q; ++q)
-    for (int k = 0; k <= D; ++k) out[static_cast<size_t>(q) * (D + 1) + k] = beta(k, q);
   return out;
 }
 
@@ -334,6 +357,26 @@ std::vector<int> optimisation_subset(const std::vector<double>& row_time, int N,
   return idx;
 }
 
+std::vector<double> input_relevance(const gp::ConvParams& p) {
+  std::vector<double> rel(static_cast<size_t>(p.Q) * p.D, 0.0);
+  const std::vector<double> zero(p.D, 0.0);
+  for (int q = 0; q < p.Q; ++q) {
+    double wsum = 0;
+    for (int r = 0; r < p.R; ++r) {
+      const std::vector<double> v = gp::var_ff(p, q, q, r);  // 2 len^2 + lat^2 per input
+      const double S = p.S[static_cast<size_t>(q) * p.R + r];
+      const double w = S * S * gp::gauss_diag(zero.data(), v.data(), p.D);
+      wsum += w;
+      for (int d = 0; d < p.D; ++d) rel[static_cast<size_t>(q) * p.D + d] += w / v[d];
+    }
+    for (int d = 0; d < p.D; ++d) {
+      double& x = rel[static_cast<size_t>(q) * p.D + d];
+      x = wsum > 0 ? std::sqrt(x / wsum) : 0.0;
+    }
+  }
+  return rel;
+}
+
 gp::PitcPosterior posterior_on_rows(const gp::MoData& d, const std::vector<int>& rows,
                                     const gp::ConvParams& p, const gp::Matrix& Z, int threads) {
   gp::MoData sub;
@@ -395,6 +438,17 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
   for (auto& l : p0.log_len) l = std::log(0.7);
   for (auto& l : p0.log_lat) l = std::log(1.0);
   for (int q = 0; q < Q; ++q) p0.log_noise[q] = std::log(0.3);
+  if (!opt.input_mask.empty()) {
+    if (opt.input_mask.size() != static_cast<size_t>(Q) * D)
+      throw std::runtime_error("fit: the input mask is not outputs x inputs");
+    if (opt.tie_smoothing)
+      throw std::runtime_error("fit: tied smoothing lengths and an input mask cannot be combined");
+    for (int q = 0; q < Q; ++q)
+      for (int r = 0; r < R; ++r)
+        for (int k = 0; k < D; ++k)
+          if (!opt.input_mask[static_cast<size_t>(q) * D + k])
+            p0.log_len[static_cast<size_t>((q * R + r) * D + k)] = std::log(opt.max_length);
+  }
   Objective ob;
   ob.d = &sub;
   ob.Z = &Z;
@@ -423,7 +477,8 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
   ob.log = [&](const std::string& s) {
     if (progress) progress("[fit] " + s);
   };
-  variables_of(p0, opt.tie_smoothing, &ob.map, &ob.rep);
+  variables_of(p0, opt.tie_smoothing, opt.input_mask, &ob.map, &ob.rep);
+  ob.fixed = p0.to_vector();
   const int n = static_cast<int>(ob.rep.size());
   const bool too_few =
       static_cast<long long>(n_opt) < static_cast<long long>(kStatesPerHyperparameter) * n;
@@ -527,6 +582,7 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
       }
       report->pinned.push_back(ph);
     }
+    report->relevance = input_relevance(best);
     report->lml_per_point = -best_f;
     report->evaluations = ob.evals;
     report->optimised_on = n_opt;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <random>
 #include <string>
@@ -59,6 +60,11 @@ struct R2dFitOptions {
   // 47 hyperparameters with the paper's inputs), for data too few for the
   // full model. Each output still picks its latent processes through S.
   bool tie_smoothing = false;
+  // Which inputs each output may depend on, Q x D, [q * D + d] (empty:
+  // every input; input_selection.hpp chooses it): an input switched off for
+  // an output has its smoothing lengths fixed at max_length (the output's
+  // covariance is flat along it) and no linear coefficient.
+  std::vector<uint8_t> input_mask;
 };
 
 // A hyperparameter the optimiser left at one of its bounds.
@@ -82,7 +88,15 @@ struct R2dFitReport {
   // per hyperparameter: the marginal likelihood cannot pin them all, and
   // the ones it leaves at a bound are the symptom (warned on progress).
   bool too_few = false;
+  // Q x D, [q * D + d]: how fast output q's covariance falls along input d,
+  // the inverse of an effective length (normalised input units), its latent
+  // processes weighted by the variance each gives the output. What ARD says
+  // of each input's relevance.
+  std::vector<double> relevance;
 };
+
+// The relevance above for fitted parameters.
+std::vector<double> input_relevance(const gp::ConvParams& p);
 
 // The rule the warning above applies: a subset this many times the number
 // of hyperparameters.
@@ -117,9 +131,10 @@ std::vector<int> optimisation_subset(const std::vector<double>& row_time, int N,
 
 // Ridge regression of every output on the inputs (intercept unpenalised),
 // weighted by each row's count, over `rows` (empty: all): Q * (D + 1)
-// coefficients, intercept first.
+// coefficients, intercept first. mask (Q x D, empty: all): the inputs each
+// output may use (the others' coefficients are 0).
 std::vector<double> fit_linear_mean(const gp::MoData& d, const std::vector<int>& rows,
-                                    double ridge = 1.0);
+                                    double ridge = 1.0, const std::vector<uint8_t>& mask = {});
 // d with each output's linear part taken off its targets.
 gp::MoData residual_of(const gp::MoData& d, const std::vector<double>& linear);
 

@@ -1,8 +1,11 @@
 #include "learn/train.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
+#include <random>
 
 namespace r2d {
 
@@ -19,6 +22,101 @@ void describe_inputs(R2dModel* m, const R2dDataset& ds, const KinGpVeFile& rigid
   m->training.unique_inputs = ds.unique;
   m->training.deformed = ds.deformed;
 }
+
+std::vector<uint8_t> choose_inputs(const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
+                                   const TrainSpec& spec, const std::vector<std::string>& logs,
+                                   const std::vector<std::string>& input_names,
+                                   InputSelectionReport* report, const FitProgress& progress) {
+  // The folds the calibration holds out, and the decorrelated states the
+  // fit would optimise on: the candidates see what the fit will.
+  std::vector<std::string> fold_names;
+  const std::vector<int> fold = assign_folds(recs, ds, spec.calibration.folds, &fold_names, logs);
+  R2dFitOptions so = spec.fit;
+  if (so.opt_spacing < 0) {
+    const double tau = decorrelation_time(ds.row_time, ds.data, kNumAngles, 10.0);
+    so.opt_spacing = std::isfinite(tau) ? std::clamp(tau, 0.1, 5.0) : 2.0;
+  }
+  std::mt19937 rng(spec.fit.seed);
+  const std::vector<int> rows =
+      optimisation_subset(ds.row_time, static_cast<int>(ds.data.X.rows()), so, rng);
+  InputSelectionOptions o = spec.selection;
+  o.min_length = spec.fit.min_length;
+  o.max_length = spec.fit.max_length;
+  o.seed = spec.fit.seed;
+  o.threads = spec.fit.threads;
+  const std::vector<uint8_t> mask =
+      select_inputs(ds.data, fold, spec.calibration.folds, rows, o, report, progress);
+  if (progress) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "[select] inputs chosen on %d held-out folds, candidates fitted on %d states: "
+                  "%d fits, %.1f s (held-out error / the training mean's after each input)",
+                  report->folds, report->points, report->candidates, report->seconds);
+    progress(b);
+    for (size_t q = 0; q < report->outputs.size(); ++q)
+      progress("[select]   " + std::string(kR2dOutputNames[q]) + ": " +
+               selection_text(report->outputs[q], input_names));
+  }
+  return mask;
+}
+
+namespace {
+
+// Every output on the inputs any output chose (choose_inputs): the others
+// dropped from the data (held constant), so the latent processes too are
+// flat along them. Rebuilds t->ds; t->dropped names every dropped input.
+void drop_unchosen(const std::vector<ExperienceRecord>& recs, const TrainSpec& spec,
+                   const std::vector<std::string>& logs, const std::vector<std::string>& in_names,
+                   TrainedModel* t, const FitProgress& progress) {
+  const std::vector<uint8_t> mask =
+      choose_inputs(t->ds, recs, spec, logs, in_names, &t->selection, progress);
+  const int D = static_cast<int>(in_names.size()), Q = static_cast<int>(mask.size()) / D;
+  std::vector<std::string> drop = spec.data.drop;
+  std::string kept;
+  for (int d = 0; d < D; ++d) {
+    if (std::find(drop.begin(), drop.end(), in_names[d]) != drop.end()) continue;
+    bool any = false;
+    for (int q = 0; q < Q; ++q) any |= mask[static_cast<size_t>(q) * D + d] != 0;
+    if (any) {
+      kept += " " + in_names[d];
+    } else {
+      drop.push_back(in_names[d]);
+    }
+  }
+  if (kept.empty()) {
+    if (progress)
+      progress(
+          "[select] no input holds out for any output: every input kept, the calibration "
+          "decides");
+    return;
+  }
+  DatasetOptions dopt = spec.data;
+  dopt.drop = drop;
+  t->ds = build_dataset(recs, dopt);
+  t->dropped = drop;
+  if (progress) progress("[select] inputs kept for every output:" + kept);
+}
+
+// Each output's inputs, most relevant first, as ARD left them.
+void say_relevance(const R2dFitReport& fit, const std::vector<std::string>& in_names,
+                   const std::vector<std::string>& out_names, const FitProgress& progress) {
+  const int D = static_cast<int>(in_names.size());
+  for (size_t q = 0; q < out_names.size(); ++q) {
+    std::vector<int> order(D);
+    std::iota(order.begin(), order.end(), 0);
+    const double* rel = &fit.relevance[q * static_cast<size_t>(D)];
+    std::sort(order.begin(), order.end(), [&](int i, int j) { return rel[i] > rel[j]; });
+    std::string line = "[fit] relevance (1 / length) " + out_names[q] + ":";
+    for (int d : order) {
+      char item[64];
+      std::snprintf(item, sizeof item, " %s %.2f", in_names[d].c_str(), rel[d]);
+      line += item;
+    }
+    progress(line);
+  }
+}
+
+}  // namespace
 
 TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeFile& rigid,
                        const TrainSpec& spec, const std::vector<std::string>& logs,
@@ -39,18 +137,27 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
       spec.data.label == LabelSource::kTruth ? "simulator" : "paper's", t.ds.without_features);
   say(b);
   if (t.ds.unique < 2) throw std::runtime_error("fit: fewer than two training states with inputs");
-  const std::vector<double> floor(t.ds.noise_floor.begin(), t.ds.noise_floor.end());
   std::vector<std::string> in_names, out_names(kR2dOutputNames.begin(), kR2dOutputNames.end());
   for (int d = 0; d < r2d_input_count(spec.data.inputs); ++d)
     in_names.push_back(r2d_input_name(spec.data.inputs, d));
+  t.dropped = spec.data.drop;
+  if (spec.select_inputs == InputChoice::kUnion)
+    drop_unchosen(recs, spec, logs, in_names, &t, progress);
+  const std::vector<double> floor(t.ds.noise_floor.begin(), t.ds.noise_floor.end());
   R2dModel& m = t.model;
-  if (spec.fit.linear_mean) m.linear = fit_linear_mean(t.ds.data, {});
-  const gp::MoData gp_data = residual_of(t.ds.data, m.linear);
-  m.posterior =
-      fit_r2d(gp_data, spec.fit, &t.fit, progress, floor, in_names, out_names, t.ds.row_time);
+  R2dFitOptions fit = spec.fit;
+  CalibrationOptions cal = spec.calibration;
+  if (spec.select_inputs == InputChoice::kGreedy) {
+    t.input_mask = choose_inputs(t.ds, recs, spec, logs, in_names, &t.selection, progress);
+    fit.input_mask = cal.input_mask = t.input_mask;
+  }
+  if (fit.linear_mean) m.linear = fit_linear_mean(t.ds.data, {}, 1.0, fit.input_mask);
+  m.posterior = fit_r2d(residual_of(t.ds.data, m.linear), fit, &t.fit, progress, floor, in_names,
+                        out_names, t.ds.row_time);
   describe_inputs(&m, t.ds, rigid, spec, logs);
+  if (progress) say_relevance(t.fit, in_names, out_names, progress);
   std::vector<R2dGpOutputs> oof;
-  calibrate_model(&m, t.ds, recs, spec.calibration, logs, &t.calibration, progress, &oof);
+  calibrate_model(&m, t.ds, recs, cal, logs, &t.calibration, progress, &oof);
   if (!oof.empty()) {
     // The residuals the rover will see: experienced minus the calibrated
     // prediction for states held out of the fit.

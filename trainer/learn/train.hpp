@@ -13,6 +13,7 @@
 #include "learn/calibration.hpp"
 #include "learn/experience_learning.hpp"
 #include "learn/fit.hpp"
+#include "learn/input_selection.hpp"
 #include "learn/tree_learner.hpp"
 
 namespace r2d {
@@ -21,12 +22,22 @@ namespace r2d {
 // reference trees (trainer only).
 enum class Learner { kGp, kTrees };
 
+// Which inputs each output's correction may use: all, or chosen on the
+// held-out folds (input_selection.hpp) per output by a greedy search and
+// held per output by the fit's mask (kGreedy), or those choices pooled and
+// the other inputs dropped from the data for every output (kUnion).
+enum class InputChoice { kAll, kGreedy, kUnion };
+
 struct TrainSpec {
   Learner learner = Learner::kGp;
   R2dFitOptions fit;
   TreeOptions trees;
   DatasetOptions data;
   CalibrationOptions calibration;
+  // Each output's inputs chosen on the calibration's held-out folds before
+  // the fit (input_selection.hpp); false: every output on every input.
+  InputChoice select_inputs = InputChoice::kAll;
+  InputSelectionOptions selection;
   // The rover's experience layer (the configuration's), for the shares of
   // the experience kernel: replayed on the training logs as onboard.
   ExperienceSpec experience;
@@ -38,6 +49,9 @@ struct TrainedModel {
   R2dModel model;
   R2dDataset ds;
   R2dFitReport fit;
+  InputSelectionReport selection;    // empty without spec.select_inputs
+  std::vector<uint8_t> input_mask;   // outputs x inputs (empty: all)
+  std::vector<std::string> dropped;  // inputs the data held constant (kUnion's too)
   CalibrationReport calibration;
   ExperienceLearnReport experience;
   ExperienceShareReport experience_shares;
@@ -48,6 +62,13 @@ struct TrainedModel {
 // label's threshold, and the training summary's logs and counts.
 void describe_inputs(R2dModel* m, const R2dDataset& ds, const KinGpVeFile& rigid,
                      const TrainSpec& spec, const std::vector<std::string>& logs);
+
+// Each output's inputs (outputs x inputs mask), chosen on the calibration's
+// folds of the training states before the fit (input_selection.hpp).
+std::vector<uint8_t> choose_inputs(const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
+                                   const TrainSpec& spec, const std::vector<std::string>& logs,
+                                   const std::vector<std::string>& input_names,
+                                   InputSelectionReport* report, const FitProgress& progress);
 
 // recs: experienced states with Kin-GP-VE features (collected with `rigid`'s
 // kernel); logs: their names (record log_index), recorded in the model.

@@ -100,6 +100,8 @@ std::string study_fit_key(const TrainSpec& s) {
   if (s.learner == Learner::kTrees) key += "/trees/" + std::to_string(s.calibration.folds);
   if (s.fit.length_prior_sd > 0) key += "/prior" + std::to_string(s.fit.length_prior_sd);
   if (s.fit.tie_smoothing) key += "/tied";
+  if (s.select_inputs != InputChoice::kAll)
+    key += "/select" + std::to_string(static_cast<int>(s.select_inputs));
   if (s.data.noise_floor_share != DatasetOptions{}.noise_floor_share)
     key += "/noise" + std::to_string(s.data.noise_floor_share);
   return key;
@@ -469,6 +471,11 @@ bool parse_study_row(const std::string& text, const TrainSpec& base, StudyRow* r
         at = plus + 1;
       }
       ok = !v.empty();
+    } else if (k == "select") {
+      ok = v == "off" || v == "greedy" || v == "union";
+      t.select_inputs = v == "greedy"  ? InputChoice::kGreedy
+                        : v == "union" ? InputChoice::kUnion
+                                       : InputChoice::kAll;
     } else if (k == "length-prior") {
       ok = to_double(v, 0, 10, &t.fit.length_prior_sd);
     } else if (k == "noise-floor") {
@@ -615,6 +622,10 @@ std::vector<StudyRowResult> fit_rows(const TrainingData& d, const std::vector<St
       rr.deformed = base.deformed;
       rr.noise_floor = base.noise_floor;
       rr.shared_fit = true;
+      rr.selection = base.selection;
+      rr.input_mask = base.input_mask;
+      spec.calibration.input_mask = base.input_mask;
+      spec.data.drop = base.dropped;
       const R2dDataset ds = build_dataset(d.train, spec.data);
       calibrate_model(&rr.model, ds, d.train, spec.calibration, d.train_logs, &rr.calibration,
                       progress);
@@ -623,6 +634,9 @@ std::vector<StudyRowResult> fit_rows(const TrainingData& d, const std::vector<St
       rr.model = std::move(t.gp.model);
       rr.fit = t.gp.fit;
       rr.calibration = t.gp.calibration;
+      rr.selection = t.gp.selection;
+      rr.input_mask = t.gp.input_mask;
+      rr.dropped = t.gp.dropped;
       rr.states = t.gp.ds.states;
       rr.unique = t.gp.ds.unique;
       rr.deformed = t.gp.ds.deformed;

@@ -507,6 +507,13 @@ void criteria_section(const StudyResult& r, const std::vector<std::string>& st,
                              : "not met in " + std::to_string(c.harm.size()))
      << ".\n";
   for (const std::string& s : c.harm) md << "  - " << s << "\n";
+  md << "- Do no harm, every row (cells missed of those checked, worst ratio, worst upper end):";
+  for (size_t k = 0; k < r.rows.size(); ++k) {
+    const Criteria rc = check(r, r.rows[k].row.name);
+    md << (k ? ";" : "") << " `" << r.rows[k].row.name << "` " << rc.harm.size() << " of "
+       << rc.harm_checked << ", " << f2(rc.worst_ratio, "%.3f") << ", " << f2(rc.worst_hi, "%.3f");
+  }
+  md << ".\n";
   md << "- **Calibration** (1 sigma 62-74 %, 2 sigma 92-98 %) on " << c.cal_checked
      << " cells: 1 sigma " << (c.cal_checked ? pct(c.cover1_lo) : "–") << " to "
      << (c.cal_checked ? pct(c.cover1_hi) : "–") << ", 2 sigma "
@@ -704,6 +711,23 @@ void diagnosis_section(const StudyResult& r, const StudyOptions& o, std::ostring
            << f2(rr.fit.pinned[k].value, "%.3g") << (rr.fit.pinned[k].at_upper ? " (upper)" : "");
     }
     md << "\n";
+    if (!rr.selection.outputs.empty()) {
+      // select=...: what the held-out folds let each output use.
+      std::vector<std::string> names;
+      for (int d = 0; d < r2d_input_count(rr.row.train.data.inputs); ++d)
+        names.push_back(r2d_input_name(rr.row.train.data.inputs, d));
+      md << "  - inputs chosen on " << rr.selection.folds << " held-out folds (candidates on "
+         << rr.selection.points << " states, " << f2(rr.selection.seconds, "%.0f")
+         << " s; held-out error / the training mean's after each input):";
+      for (size_t q = 0; q < rr.selection.outputs.size(); ++q)
+        md << (q ? ";" : "") << " " << kR2dOutputNames[q] << ": "
+           << selection_text(rr.selection.outputs[q], names);
+      if (!rr.dropped.empty()) {
+        md << "; held constant for every output:";
+        for (const std::string& n : rr.dropped) md << " " << n;
+      }
+      md << "\n";
+    }
   }
   md << "\n### Held-out folds of the training logs (what the correction is worth on ground the "
         "fit did not see; the calibration is fitted on these)\n\n"

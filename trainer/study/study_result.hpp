@@ -27,6 +27,9 @@ struct StudyRowResult {
   StudyRow row;
   R2dModel model;
   R2dFitReport fit;
+  InputSelectionReport selection;    // with select=on
+  std::vector<uint8_t> input_mask;   // outputs x inputs (empty: all)
+  std::vector<std::string> dropped;  // inputs held constant (the row's and select=union's)
   CalibrationReport calibration;
   long long states = 0, unique = 0, deformed = 0;
   std::array<double, kR2dOutputs> noise_floor{};  // normalised
