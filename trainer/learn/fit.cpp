@@ -227,6 +227,25 @@ double nlopt_f(unsigned n, const double* x, double* grad, void* data) {
 
 }  // namespace
 
+Eigen::MatrixXd ridge_coefficients(const gp::MoData& d, const std::vector<int>& rows,
+                                   const std::vector<int>& inputs, const std::vector<int>& outputs,
+                                   double ridge) {
+  const int k = static_cast<int>(inputs.size()), P = static_cast<int>(outputs.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(k + 1, k + 1), B = Eigen::MatrixXd::Zero(k + 1, P);
+  Eigen::VectorXd f(k + 1), y(P);
+  for (int i : rows) {
+    f[0] = 1;
+    for (int j = 0; j < k; ++j) f[1 + j] = d.X(i, inputs[j]);
+    for (int j = 0; j < P; ++j) y[j] = d.Y(i, outputs[j]);
+    const double w = d.count[i];
+    A.noalias() += w * f * f.transpose();
+    B.noalias() += w * f * y.transpose();
+  }
+  for (int j = 1; j <= k; ++j) A(j, j) += ridge;
+  A(0, 0) += 1e-9;
+  return A.ldlt().solve(B);
+}
+
 std::vector<double> fit_linear_mean(const gp::MoData& d, const std::vector<int>& rows, double ridge,
                                     const std::vector<uint8_t>& mask) {
   const int D = static_cast<int>(d.X.cols()), Q = static_cast<int>(d.Y.cols());
@@ -238,29 +257,27 @@ std::vector<double> fit_linear_mean(const gp::MoData& d, const std::vector<int>&
   const std::vector<int>& rs = rows.empty() ? all : rows;
   if (!mask.empty() && mask.size() != static_cast<size_t>(Q) * D)
     throw std::runtime_error("linear mean: the input mask is not outputs x inputs");
-  // One normal system for every output, or one per output with its own
-  // inputs (a switched-off input's feature is 0, so the ridge keeps its
-  // coefficient at 0).
-  const int systems = mask.empty() ? 1 : Q;
   std::vector<double> out(static_cast<size_t>(Q) * (D + 1), 0.0);
-  for (int s = 0; s < systems; ++s) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D + 1, D + 1), B = Eigen::MatrixXd::Zero(D + 1, Q);
-    Eigen::VectorXd f(D + 1);
-    for (int i : rs) {
-      f[0] = 1;
-      for (int k = 0; k < D; ++k)
-        f[1 + k] = mask.empty() || mask[static_cast<size_t>(s) * D + k] ? d.X(i, k) : 0.0;
-      const double w = d.count[i];
-      A.noalias() += w * f * f.transpose();
-      B.noalias() += w * f * d.Y.row(i);
-    }
-    for (int k = 1; k <= D; ++k) A(k, k) += ridge;
-    A(0, 0) += 1e-9;
-    const Eigen::MatrixXd beta = A.ldlt().solve(B);
-    for (int q = 0; q < Q; ++q) {
-      if (systems > 1 && q != s) continue;
+  std::vector<int> every_input(D), every_output(Q);
+  std::iota(every_input.begin(), every_input.end(), 0);
+  std::iota(every_output.begin(), every_output.end(), 0);
+  if (mask.empty()) {
+    // One normal system for every output.
+    const Eigen::MatrixXd beta = ridge_coefficients(d, rs, every_input, every_output, ridge);
+    for (int q = 0; q < Q; ++q)
       for (int k = 0; k <= D; ++k) out[static_cast<size_t>(q) * (D + 1) + k] = beta(k, q);
-    }
+    return out;
+  }
+  // One per output, on its own inputs (the others' coefficients stay 0).
+  for (int q = 0; q < Q; ++q) {
+    std::vector<int> kept;
+    for (int k = 0; k < D; ++k)
+      if (mask[static_cast<size_t>(q) * D + k]) kept.push_back(k);
+    const Eigen::MatrixXd beta = ridge_coefficients(d, rs, kept, {q}, ridge);
+    out[static_cast<size_t>(q) * (D + 1)] = beta(0, 0);
+    for (size_t j = 0; j < kept.size(); ++j)
+      out[static_cast<size_t>(q) * (D + 1) + 1 + kept[j]] =
+          beta(1 + static_cast<Eigen::Index>(j), 0);
   }
   return out;
 }
@@ -377,6 +394,18 @@ std::vector<double> input_relevance(const gp::ConvParams& p) {
   return rel;
 }
 
+std::vector<int> decorrelated_subset(const std::vector<double>& row_time, const gp::MoData& d,
+                                     const R2dFitOptions& opt, std::mt19937& rng,
+                                     double* used_spacing, double* tau) {
+  const int Q = static_cast<int>(d.Y.cols());
+  const double t =
+      decorrelation_time(row_time, d, std::max(1, Q - 1), 10.0);  // the angles, not the label
+  if (tau) *tau = t;
+  R2dFitOptions sopt = opt;
+  if (opt.opt_spacing < 0) sopt.opt_spacing = std::isfinite(t) ? std::clamp(t, 0.1, 5.0) : 2.0;
+  return optimisation_subset(row_time, static_cast<int>(d.X.rows()), sopt, rng, used_spacing);
+}
+
 gp::PitcPosterior posterior_on_rows(const gp::MoData& d, const std::vector<int>& rows,
                                     const gp::ConvParams& p, const gp::Matrix& Z, int threads) {
   gp::MoData sub;
@@ -407,12 +436,8 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
   if (N < 2) throw std::runtime_error("fit: fewer than two training inputs");
   std::mt19937 rng(opt.seed);
   // The subset's spacing: given, or the residuals' decorrelation time.
-  const double tau =
-      decorrelation_time(row_time, d, std::max(1, Q - 1), 10.0);  // the angles, not the label
-  R2dFitOptions sopt = opt;
-  if (opt.opt_spacing < 0) sopt.opt_spacing = std::isfinite(tau) ? std::clamp(tau, 0.1, 5.0) : 2.0;
-  double spacing = 0;
-  const std::vector<int> idx = optimisation_subset(row_time, N, sopt, rng, &spacing);
+  double spacing = 0, tau = NAN;
+  const std::vector<int> idx = decorrelated_subset(row_time, d, opt, rng, &spacing, &tau);
   const int n_opt = static_cast<int>(idx.size());
   gp::MoData sub;
   sub.X.resize(n_opt, D);

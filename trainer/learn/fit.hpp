@@ -129,6 +129,21 @@ std::vector<int> optimisation_subset(const std::vector<double>& row_time, int N,
                                      const R2dFitOptions& opt, std::mt19937& rng,
                                      double* used_spacing = nullptr);
 
+// The rows the hyperparameters are optimised on, as fit_r2d chooses them:
+// optimisation_subset with opt.opt_spacing, or (kAutoSpacing) the
+// residuals' decorrelation time (of the first Q - 1 targets) within [0.1,
+// 5] s, 2 s without times. tau (optional): that decorrelation time.
+std::vector<int> decorrelated_subset(const std::vector<double>& row_time, const gp::MoData& d,
+                                     const R2dFitOptions& opt, std::mt19937& rng,
+                                     double* used_spacing = nullptr, double* tau = nullptr);
+
+// Weighted ridge regression of `outputs` on `inputs` (columns of d) over
+// `rows`, the intercept unpenalised: (inputs + 1) x outputs coefficients,
+// intercept first.
+Eigen::MatrixXd ridge_coefficients(const gp::MoData& d, const std::vector<int>& rows,
+                                   const std::vector<int>& inputs, const std::vector<int>& outputs,
+                                   double ridge);
+
 // Ridge regression of every output on the inputs (intercept unpenalised),
 // weighted by each row's count, over `rows` (empty: all): Q * (D + 1)
 // coefficients, intercept first. mask (Q x D, empty: all): the inputs each

@@ -13,6 +13,7 @@
 #include <random>
 
 #include "core/gp/exact_gp.hpp"
+#include "learn/fit.hpp"
 
 namespace r2d {
 
@@ -63,18 +64,8 @@ double lml_objective(unsigned n, const double* x, double* grad, void* data) {
 double fold_error(const gp::MoData& d, int q, const std::vector<int>& A, const FoldRows& f,
                   const InputSelectionOptions& o) {
   const int k = static_cast<int>(A.size());
-  // Linear part (intercept unpenalised), weighted by the rows' counts.
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k + 1, k + 1);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(k + 1), feat(k + 1);
-  for (int i : f.linear) {
-    feat[0] = 1;
-    for (int j = 0; j < k; ++j) feat[1 + j] = d.X(i, A[j]);
-    G.noalias() += d.count[i] * feat * feat.transpose();
-    b.noalias() += d.count[i] * d.Y(i, q) * feat;
-  }
-  for (int j = 1; j <= k; ++j) G(j, j) += 1.0;
-  G(0, 0) += 1e-9;
-  const Eigen::VectorXd beta = G.ldlt().solve(b);
+  // Linear part on the fold's complement, as the fit's linear mean is.
+  const Eigen::VectorXd beta = ridge_coefficients(d, f.linear, A, {q}, 1.0).col(0);
   auto linear_at = [&](int i) {
     double v = beta[0];
     for (int j = 0; j < k; ++j) v += beta[1 + j] * d.X(i, A[j]);

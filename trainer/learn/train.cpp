@@ -31,14 +31,8 @@ std::vector<uint8_t> choose_inputs(const R2dDataset& ds, const std::vector<Exper
   // fit would optimise on: the candidates see what the fit will.
   std::vector<std::string> fold_names;
   const std::vector<int> fold = assign_folds(recs, ds, spec.calibration.folds, &fold_names, logs);
-  R2dFitOptions so = spec.fit;
-  if (so.opt_spacing < 0) {
-    const double tau = decorrelation_time(ds.row_time, ds.data, kNumAngles, 10.0);
-    so.opt_spacing = std::isfinite(tau) ? std::clamp(tau, 0.1, 5.0) : 2.0;
-  }
   std::mt19937 rng(spec.fit.seed);
-  const std::vector<int> rows =
-      optimisation_subset(ds.row_time, static_cast<int>(ds.data.X.rows()), so, rng);
+  const std::vector<int> rows = decorrelated_subset(ds.row_time, ds.data, spec.fit, rng);
   InputSelectionOptions o = spec.selection;
   o.min_length = spec.fit.min_length;
   o.max_length = spec.fit.max_length;
