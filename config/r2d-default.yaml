@@ -8,6 +8,7 @@
 rover:
   wheel_radius: 0.06          # m
   wheel_width: 0.05           # m
+  wheel_contact: "rim"        # how DEM-Kin rests a wheel on the cells: rim (the wheel's rim) or patch (a flat patch, as before)
   half_track: 0.28            # m, body centre to each wheel's mid-plane
   # Joint and axle positions at the nominal pose (flat ground, all joints 0),
   # x along the body, z relative to the rocker pivot.

@@ -290,3 +290,31 @@ TEST(Config, FusionRateIsOptionalButCheckedWhenPresent) {
   ASSERT_EQ(load_error(replace(text, line, "  max_fusion_rate: 0 "), &every), "");
   EXPECT_EQ(r2d::load_config(every).map.max_fusion_rate, 0.0);
 }
+
+// DEM-Kin's wheel contact: optional (a file without it gets the rim),
+// checked when present, and part of the model hash - a model fitted on the
+// flat patch keeps the hash it was written with only under `patch`
+// (0x88b5a05c4f8a1570: every model written for the default configuration
+// before the rim carries it).
+TEST(Config, WheelContactIsOptionalCheckedAndHashed) {
+  const std::string text = default_text();
+  const std::string line = "  wheel_contact: \"rim\" ";
+  const size_t from = text.find(line);
+  ASSERT_NE(from, std::string::npos);
+  std::string without = text;
+  without.erase(from, text.find('\n', from) + 1 - from);
+  std::string path, patch;
+  ASSERT_EQ(load_error(without, &path), "");
+  const r2d::Config rim = r2d::load_config(kDefault);
+  EXPECT_EQ(rim.rover.contact, r2d::WheelContact::kRim);
+  EXPECT_EQ(r2d::load_config(path).rover.contact, r2d::WheelContact::kRim);
+  ASSERT_EQ(load_error(replace(text, line, "  wheel_contact: \"patch\" "), &patch), "");
+  const r2d::Config flat = r2d::load_config(patch);
+  EXPECT_EQ(flat.rover.contact, r2d::WheelContact::kPatch);
+  EXPECT_NE(r2d::model_relevant_hash(flat), r2d::model_relevant_hash(rim));
+  EXPECT_EQ(r2d::model_relevant_hash(flat), 0x88b5a05c4f8a1570ull);
+  for (const char* bad : {"  wheel_contact: \"round\" ", "  wheel_contact: 1 "}) {
+    EXPECT_NE(load_error(replace(text, line, bad)).find("rover.wheel_contact"), std::string::npos)
+        << bad;
+  }
+}

@@ -2,8 +2,10 @@
 // contact solver on rigid ground sampled on the grid.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <random>
 #include <vector>
@@ -119,21 +121,12 @@ TEST(DemKin, UnknownGroundIsNeverFilledIn) {
   EXPECT_LT(r.known_fraction, 1.0);
 }
 
-TEST(DemKin, AgreesWithTheSimulatorsContactSolverOnRigidGround) {
-  // Rigid rolling terrain with embedded bumps at 1 cm; DEM-Kin sees it as a
-  // 5 cm grid of cell means, the simulator's solver works on the 1 cm field.
-  // Per-angle RMSE over many poses and headings <= 1 degree.
-  r2d::sim::GridSpec s;
-  s.resolution = 0.01;
-  s.nx = s.ny = 601;
-  s.origin_x = s.origin_y = -3.0;
-  r2d::sim::HeightGrid fine(s);
-  auto f = [](double x, double y) {
-    return 0.04 * r2d::sim::fractal_noise(7, x, y, 1.5, 3) + 0.02 * std::sin(2.1 * x + 0.5 * y);
-  };
-  for (int j = 0; j < s.ny; ++j) {
-    for (int i = 0; i < s.nx; ++i) fine.at(i, j) = static_cast<float>(f(s.x_of(i), s.y_of(j)));
-  }
+namespace {
+
+// A fine field as the map would hold it if it were exact: a 5 cm grid of
+// the means of the 1 cm heights in each cell.
+ElevationGrid cell_means(const r2d::sim::HeightGrid& fine) {
+  const r2d::sim::GridSpec& s = fine.spec();
   ElevationGrid g(0.05, 128);
   g.recenter(0, 0);
   for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy) {
@@ -152,15 +145,24 @@ TEST(DemKin, AgreesWithTheSimulatorsContactSolverOnRigidGround) {
       if (n) g.fuse(g.index(gx, gy), static_cast<float>(sum / n), 1e-6f, 1, 3, 3, 1e-8f);
     }
   }
-  const DemKin k(cfg().rover, 0.05);
-  const r2d::sim::ContactSolver solver(cfg().rover);
-  double e2[4] = {};
+  return g;
+}
+
+// Per-angle RMSE (degrees) of DEM-Kin on the cell means against the
+// simulator's contact solver on the fine field, over a lattice of poses
+// and eight headings.
+std::array<double, 4> rmse_against_solver(const r2d::RoverGeometry& rover,
+                                          const r2d::sim::HeightGrid& fine, int* poses) {
+  const ElevationGrid g = cell_means(fine);
+  const DemKin k(rover, 0.05);
+  const r2d::sim::ContactSolver solver(rover);
+  std::array<double, 4> e2{};
   int n = 0;
   for (double x = -1.5; x <= 1.5; x += 0.37) {
     for (double y = -1.5; y <= 1.5; y += 0.41) {
       for (double yaw = 0; yaw < 2 * M_PI; yaw += M_PI / 4) {
         const auto d = k.at(g, x, y, yaw);
-        ASSERT_TRUE(d.valid);
+        EXPECT_TRUE(d.valid);
         const auto t = solver.solve(fine, x, y, yaw);
         const double e[4] = {d.roll - t.state.roll, d.pitch - t.state.pitch,
                              d.bogie_left - t.state.joints.bogie_left,
@@ -170,14 +172,102 @@ TEST(DemKin, AgreesWithTheSimulatorsContactSolverOnRigidGround) {
       }
     }
   }
+  for (double& v : e2) v = std::sqrt(v / n) * 180 / M_PI;
+  *poses = n;
+  return e2;
+}
+
+r2d::sim::HeightGrid fine_field(const std::function<double(double, double)>& f) {
+  r2d::sim::GridSpec s;
+  s.resolution = 0.01;
+  s.nx = s.ny = 601;
+  s.origin_x = s.origin_y = -3.0;
+  r2d::sim::HeightGrid fine(s);
+  for (int j = 0; j < s.ny; ++j) {
+    for (int i = 0; i < s.nx; ++i) fine.at(i, j) = static_cast<float>(f(s.x_of(i), s.y_of(j)));
+  }
+  return fine;
+}
+
+const char* const kNames[4] = {"roll", "pitch", "bogie_left", "bogie_right"};
+
+}  // namespace
+
+TEST(DemKin, AgreesWithTheSimulatorsContactSolverOnRigidGround) {
+  // Rigid rolling terrain with embedded bumps at 1 cm; DEM-Kin sees it as a
+  // 5 cm grid of cell means, the simulator's solver works on the 1 cm field.
+  // Per-angle RMSE over many poses and headings <= 1 degree.
+  const auto fine = fine_field([](double x, double y) {
+    return 0.04 * r2d::sim::fractal_noise(7, x, y, 1.5, 3) + 0.02 * std::sin(2.1 * x + 0.5 * y);
+  });
+  int n = 0;
+  const std::array<double, 4> rmse = rmse_against_solver(cfg().rover, fine, &n);
   ASSERT_GT(n, 500);
-  const char* names[4] = {"roll", "pitch", "bogie_left", "bogie_right"};
   for (int a = 0; a < 4; ++a) {
-    const double rmse_deg = std::sqrt(e2[a] / n) * 180 / M_PI;
-    EXPECT_LE(rmse_deg, 1.0) << names[a];
-    std::printf("DEM-Kin vs contact solver, %s RMSE %.3f deg over %d poses\n", names[a], rmse_deg,
+    EXPECT_LE(rmse[a], 1.0) << kNames[a];
+    std::printf("DEM-Kin vs contact solver, %s RMSE %.3f deg over %d poses\n", kNames[a], rmse[a],
                 n);
   }
+}
+
+// A rock a few centimetres ahead of the axle lifts a rigid wheel before the
+// axle is over it, by the rock's height less the rim's rise above its lowest
+// point at the rock's edge: r - sqrt(r^2 - d^2) at a distance d. A flat
+// patch under the axle does not see it until it is under the patch.
+TEST(DemKin, TheRimMeetsAStepAheadOfTheAxle) {
+  const r2d::RoverGeometry& rg = cfg().rover;
+  r2d::RoverGeometry patch = rg;
+  patch.contact = r2d::WheelContact::kPatch;
+  const double h = 0.03, edge = 0.50, r = rg.wheel_radius;  // the step: x >= 0.50 (a cell edge)
+  const ElevationGrid g = grid_of([&](double x, double) { return x >= edge ? h : 0.0; });
+  const DemKin rim(rg, 0.05), flat(patch, 0.05);
+  for (double d : {0.004, 0.012, 0.021, 0.033, 0.045, 0.057}) {
+    const double x = edge - d - rg.front_wheel_x;  // the front axles d behind the edge
+    const auto a = rim.at(g, x, 0.0, 0.0), b = flat.at(g, x, 0.0, 0.0);
+    ASSERT_TRUE(a.valid && b.valid);
+    const double lift = std::max(0.0, h - (r - std::sqrt(r * r - d * d)));
+    for (int w : {0, 3}) {  // the front wheels
+      EXPECT_NEAR(a.contact_z[w], lift, 1e-6) << d;
+      if (d >= r / 3) {
+        EXPECT_NEAR(b.contact_z[w], 0.0, 1e-9) << d;
+      }
+    }
+    // Nothing else under the rover changes.
+    for (int w : {1, 2, 4, 5}) EXPECT_NEAR(a.contact_z[w], 0.0, 1e-9) << d;
+  }
+}
+
+// Over rigid rocks (steep-sided, 2-8 cm high, as the simulator's are), the
+// rim follows the contact solver more closely than the patch did (measured:
+// pitch 1.25 -> 1.03 deg, bogies 3.8 -> 3.0 deg; what is left is the cell
+// means' loss of the rocks' shape).
+TEST(DemKin, TheRimFollowsTheContactSolverOverRocks) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> pos(-2.2, 2.2), height(0.02, 0.08), radius(0.03, 0.10);
+  struct Rock {
+    double x, y, h, a;
+  };
+  std::vector<Rock> rocks;
+  for (int i = 0; i < 260; ++i) rocks.push_back({pos(rng), pos(rng), height(rng), radius(rng)});
+  const auto fine = fine_field([&](double x, double y) {
+    double z = 0.01 * std::sin(1.7 * x + 0.4 * y);
+    for (const Rock& k : rocks) {
+      const double q = ((x - k.x) * (x - k.x) + (y - k.y) * (y - k.y)) / (k.a * k.a);
+      if (q < 1) z = std::max(z, k.h * std::sqrt(1 - q * q * q));  // a flattened dome
+    }
+    return z;
+  });
+  r2d::RoverGeometry patch = cfg().rover;
+  patch.contact = r2d::WheelContact::kPatch;
+  int n = 0;
+  const std::array<double, 4> with_rim = rmse_against_solver(cfg().rover, fine, &n);
+  const std::array<double, 4> with_patch = rmse_against_solver(patch, fine, &n);
+  for (int a = 0; a < 4; ++a) {
+    std::printf("over rocks, %s RMSE: patch %.3f, rim %.3f deg (%d poses)\n", kNames[a],
+                with_patch[a], with_rim[a], n);
+    EXPECT_LE(with_rim[a], with_patch[a] * 1.02) << kNames[a];
+  }
+  for (int a : {1, 2, 3}) EXPECT_LE(with_rim[a], 0.9 * with_patch[a]) << kNames[a];
 }
 
 TEST(DemKin, HeadingLayerEqualsPosePerPose) {

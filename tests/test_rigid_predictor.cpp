@@ -138,8 +138,13 @@ TEST(RigidPredictor, BinsRoundToTheNearestHeading) {
 // chassis pitches with the chord of its wheels, whose slope changes by κ per
 // metre (a parabola's chords all do), and nothing changes along y or in
 // roll. The same with and without a kernel (the trainer's two passes).
+// The chord is that of the wheels' contact points under their axles: the
+// flat patch's (a rim meets the cells beside the axle on the trough's
+// walls and lifts the outer wheels a little more).
 TEST(RigidPredictor, FieldGradientOnATroughIsItsCurvature) {
   const double kappa = 0.4;
+  r2d::Config c = cfg();
+  c.rover.contact = r2d::WheelContact::kPatch;
   r2d::ElevationGrid g(0.05, 128);
   g.recenter(0, 0);
   for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy)
@@ -147,7 +152,7 @@ TEST(RigidPredictor, FieldGradientOnATroughIsItsCurvature) {
       const double x = (static_cast<double>(gx) + 0.5) * 0.05;
       g.fuse(g.index(gx, gy), static_cast<float>(0.5 * kappa * x * x), 1e-6f, 1, 3, 3, 1e-8f);
     }
-  r2d::RigidPredictor with(cfg(), params()), without(cfg(), std::nullopt);
+  r2d::RigidPredictor with(c, params()), without(c, std::nullopt);
   for (double x : {-0.3, 0.0, 0.45}) {
     r2d::RigidFeatures a, b;
     with.at(g, x + 0.025, 0.025, 0.0, &a);

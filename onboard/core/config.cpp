@@ -147,6 +147,17 @@ static Config read_config(const std::string& path) {
   RoverGeometry& g = c.rover;
   g.wheel_radius = r.number("rover.wheel_radius", 0.01, 1.0);
   g.wheel_width = r.number("rover.wheel_width", 0.005, 1.0);
+  // Optional (configs written before it get the rim).
+  if (r.has("rover.wheel_contact")) {
+    const std::string w = r.text("rover.wheel_contact", false);
+    if (w == "rim") {
+      g.contact = WheelContact::kRim;
+    } else if (w == "patch") {
+      g.contact = WheelContact::kPatch;
+    } else {
+      r.fail("rover.wheel_contact", "expected rim or patch, got '" + w + "'");
+    }
+  }
   g.half_track = r.number("rover.half_track", 0.05, 3.0);
   g.front_wheel_x = r.number("rover.front_wheel_x", 0.0, 5.0);
   g.bogie_pivot_x = r.number("rover.bogie_pivot_x", -5.0, 5.0);
@@ -291,6 +302,9 @@ uint64_t model_relevant_hash(const Config& c) {
                    g.body_width, g.belly_z, g.mass}) {
     f.num(v);
   }
+  // Only the rim enters, so that models fitted before it existed (on the
+  // patch) keep their hash under `wheel_contact: patch`.
+  if (g.contact == WheelContact::kRim) f.num(1.0);
   const CameraConfig& k = c.camera;
   f.num(k.width);
   f.num(k.height);

@@ -10,7 +10,19 @@ namespace r2d {
 
 // Rocker-bogie geometry. x along the body, z relative to the rocker pivot,
 // both at the nominal pose (flat ground, every joint at zero).
+// How DEM-Kin rests a wheel on the grid's cells.
+enum class WheelContact : uint8_t {
+  // The rim over the wheel's whole length: each cell under it lifts the
+  // wheel by its height less the rim's rise above the lowest point there,
+  // as a rigid wheel of that radius meets a step ahead of its axle.
+  kRim,
+  // A flat ground patch a third of a diameter long under the axle (models
+  // trained before the rim keep their config hash with it).
+  kPatch,
+};
+
 struct RoverGeometry {
+  WheelContact contact = WheelContact::kRim;
   double wheel_radius;
   double wheel_width;
   double half_track;

@@ -131,8 +131,9 @@ void stage_counters(benchmark::State& state, const r2d::TraversabilityRegion& re
 // invalidates the region each time: everything recomputed and re-evaluated,
 // as on the first refresh.
 void refresh_after_change(benchmark::State& state, double height_tolerance, bool scratch,
-                          bool sigma = false) {
+                          bool sigma = false, r2d::WheelContact contact = r2d::WheelContact::kRim) {
   r2d::Config c = cfg();
+  c.rover.contact = contact;
   c.traversability.height_tolerance = height_tolerance;
   r2d::TraversabilityService s(c, sigma ? &fx().with_sigma : &fx().model);
   int k = 0;
@@ -151,6 +152,10 @@ void BM_RegionRefreshAfterSmallMapChangeNoHeightTolerance(benchmark::State& stat
 }
 void BM_RegionRefreshFromScratch(benchmark::State& state) {
   refresh_after_change(state, cfg().traversability.height_tolerance, true);
+}
+void BM_RegionRefreshFromScratchPatch(benchmark::State& state) {
+  refresh_after_change(state, cfg().traversability.height_tolerance, true, false,
+                       r2d::WheelContact::kPatch);
 }
 void BM_RegionRefreshFromScratchSigmaModel(benchmark::State& state) {
   refresh_after_change(state, cfg().traversability.height_tolerance, true, true);
@@ -265,9 +270,11 @@ struct InputStream {
 };
 
 void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false,
-                  bool sigma = false, bool every_frame = false) {
+                  bool sigma = false, bool every_frame = false,
+                  r2d::WheelContact contact = r2d::WheelContact::kRim) {
   static InputStream in;
   r2d::Config c = cfg();
+  c.rover.contact = contact;
   c.traversability.refresh_rate = refresh_rate;
   if (every_frame) c.map.max_fusion_rate = 0;
   r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr,
@@ -338,6 +345,10 @@ void BM_OnboardPipeline10sRefresh1HzSigmaModel(benchmark::State& state) {
   run_pipeline(state, 1.0, false, true);
 }
 void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
+// DEM-Kin's wheel as the flat patch it was before the rim (the baseline).
+void BM_OnboardPipeline10sRefresh1HzPatch(benchmark::State& state) {
+  run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kPatch);
+}
 // The same with every 30 Hz frame fused (map.max_fusion_rate 0): the
 // baseline of the fusion rate.
 void BM_OnboardPipeline10sRefresh1HzEveryFrame(benchmark::State& state) {
@@ -359,6 +370,7 @@ void BM_OnboardPipeline10sRefresh1HzExperience(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzPatch)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzSigmaModel)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh5Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);
@@ -374,6 +386,7 @@ BENCHMARK(BM_RegionRefreshAfterSmallMapChangeNoHeightTolerance)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_RegionRefreshFromScratchPatch)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchSigmaModel)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchNoExperience)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_RegionRefreshFromScratchExperienceEverywhere)

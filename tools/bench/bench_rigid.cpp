@@ -41,9 +41,12 @@ const r2d::ElevationGrid& grid() {
   return g;
 }
 
-// One heading layer of a 6 m x 6 m region (120 x 120 cells).
+// One heading layer of a 6 m x 6 m region (120 x 120 cells); the rim, and
+// the flat patch it replaced (state.range(0) = 1).
 void BM_DemKinHeadingLayer(benchmark::State& state) {
-  const r2d::DemKin k(cfg().rover, 0.05);
+  r2d::RoverGeometry rover = cfg().rover;
+  if (state.range(0) == 1) rover.contact = r2d::WheelContact::kPatch;
+  const r2d::DemKin k(rover, 0.05);
   std::vector<r2d::DemKinResult> out(120 * 120);
   int h = 0;
   for (auto _ : state) {
@@ -280,7 +283,7 @@ BENCHMARK(BM_KinGpVeRefreshMeanOnly)->Unit(benchmark::kMillisecond)->MinTime(2.0
 BENCHMARK(BM_KinGpVeDenseWindowSolve)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CurvatureLayer)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_CurvatureLeastSquaresFit)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_DemKinHeadingLayer)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DemKinHeadingLayer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ContactSolverPoses)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {

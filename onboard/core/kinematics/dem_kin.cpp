@@ -9,16 +9,33 @@
 namespace r2d {
 
 DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(grid_resolution) {
-  // The footprint: the wheel's width across, its ground patch (a third of a
-  // diameter) along, sampled at half a cell.
   const double step = 0.5 * res_;
-  const double half_w = 0.5 * g.wheel_width, half_l = g.wheel_radius / 3.0;
+  const double half_w = 0.5 * g.wheel_width, r = g.wheel_radius;
   // A millimetre off the half-cell lattice, so that no sample sits exactly
   // on a cell boundary (where rounding would pick either cell).
   const double nudge = 1e-3;
-  for (double a = -half_l; a <= half_l + 1e-9; a += step) {
-    for (double c = -half_w; c <= half_w + 1e-9; c += step)
-      offsets_.emplace_back(a + nudge, c + nudge);
+  if (g.contact == WheelContact::kPatch) {
+    // A flat ground patch a third of a diameter long, the wheel's width.
+    const double half_l = r / 3.0;
+    for (double a = -half_l; a <= half_l + 1e-9; a += step) {
+      for (double c = -half_w; c <= half_w + 1e-9; c += step) {
+        offsets_.emplace_back(a + nudge, c + nudge);
+      }
+    }
+  } else {
+    // The rim over the wheel's whole length (its width across), sampled at
+    // half a cell: a rock a few centimetres ahead of the axle lifts the
+    // wheel before the axle is over it, by its height less the rim's rise
+    // there. On a 5 cm grid over steep-sided rocks this took a fifth off
+    // DEM-Kin's bogie error against the simulator's contact solver (3.8 ->
+    // 3.0 deg; the README's "DEM-Kin's wheel as a rim").
+    const int along = static_cast<int>(std::floor(r / step - 1e-9));
+    for (int k = -along; k <= along; ++k) {
+      const double a = k * step;
+      for (double c = -half_w; c <= half_w + 1e-9; c += step) {
+        offsets_.emplace_back(a + nudge, c + nudge);
+      }
+    }
   }
   if (offsets_.size() > kMaxFootprintSamples)
     throw std::invalid_argument("DemKin: a wheel footprint wider than " +
@@ -33,14 +50,15 @@ DemKin::DemKin(const RoverGeometry& g, double grid_resolution) : g_(g), res_(gri
 
 namespace {
 
-// Running moments of the known cells under one footprint, and the highest.
+// Running moments of the known cells under one footprint, and the height
+// the wheel rests on: the highest cell less the rim's rise over it.
 struct Footprint {
   double best = -std::numeric_limits<double>::infinity(), best_var = 0;
   double sum = 0, sum2 = 0;
   int n = 0;
-  void add(double h, double v) {
-    if (h > best) {
-      best = h;
+  void add(double h, double drop, double v) {
+    if (h - drop > best) {
+      best = h - drop;
       best_var = v;
     }
     sum += h;
@@ -52,15 +70,33 @@ struct Footprint {
 
 }  // namespace
 
-bool DemKin::footprint_max(const ElevationGrid& grid, double x, double y, double c, double s,
-                           double* h, double* var, double* spread, int* known, int* total) const {
+double DemKin::rim_drop(double ex, double ey, double c, double s) const {
+  if (g_.contact == WheelContact::kPatch) return 0.0;
+  const double r = g_.wheel_radius;
+  // A cell holds its mean height over its whole face: the rim meets it at
+  // the face's nearest edge along the wheel (the cell's half extent on the
+  // heading). Taking the centre instead fitted the training log's rigid
+  // truth worse (bogies 1.78 / 1.95 against 1.68 / 1.89 deg).
+  const double along = std::fabs(ex * c + ey * s);
+  const double d = std::max(0.0, along - 0.5 * res_ * (std::fabs(c) + std::fabs(s)));
+  return d >= r ? r : r - std::sqrt(r * r - d * d);
+}
+
+bool DemKin::footprint_max(const ElevationGrid& grid, double x, double y, double ax, double ay,
+                           double c, double s, double* h, double* var, double* spread, int* known,
+                           int* total) const {
   Footprint f;
   // Samples are half a cell apart, so most cells are met more than once;
-  // the moments count each cell once, as layer()'s plans do.
+  // each counts once, as plan() does. The rim's drop over a cell is
+  // reckoned from the pose's cell, as plan() does for cell-centred poses.
   std::array<size_t, kMaxFootprintSamples> met;
   int n_met = 0;
+  const int64_t pgx = grid.gx_of(x), pgy = grid.gy_of(y);
+  const double fx = (static_cast<double>(pgx) + 0.5) * res_ - x;
+  const double fy = (static_cast<double>(pgy) + 0.5) * res_ - y;
+  const double wx = x + ax, wy = y + ay;
   for (const Eigen::Vector2d& o : offsets_) {
-    const double px = x + c * o.x() - s * o.y(), py = y + s * o.x() + c * o.y();
+    const double px = wx + c * o.x() - s * o.y(), py = wy + s * o.x() + c * o.y();
     const int64_t gx = grid.gx_of(px), gy = grid.gy_of(py);
     ++*total;
     if (!grid.inside(gx, gy)) continue;
@@ -69,7 +105,9 @@ bool DemKin::footprint_max(const ElevationGrid& grid, double x, double y, double
     ++*known;
     if (std::find(met.begin(), met.begin() + n_met, i) != met.begin() + n_met) continue;
     met[static_cast<size_t>(n_met++)] = i;
-    f.add(grid.height(i), grid.variance(i));
+    const double drop = rim_drop(static_cast<double>(gx - pgx) * res_ + fx - ax,
+                                 static_cast<double>(gy - pgy) * res_ + fy - ay, c, s);
+    f.add(grid.height(i), drop, grid.variance(i));
   }
   *h = f.best;
   *var = f.best_var;
@@ -84,9 +122,9 @@ DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double ya
   int known = 0, total = 0;
   bool all = true;
   for (int i = 0; i < kNumWheels; ++i) {
-    const double wx = x + c * axles[i].x() - s * axles[i].y();
-    const double wy = y + s * axles[i].x() + c * axles[i].y();
-    all &= footprint_max(grid, wx, wy, c, s, &r.contact_z[i], &r.contact_var[i],
+    const double ax = c * axles[i].x() - s * axles[i].y();
+    const double ay = s * axles[i].x() + c * axles[i].y();
+    all &= footprint_max(grid, x, y, ax, ay, c, s, &r.contact_z[i], &r.contact_var[i],
                          &r.footprint_var[i], &known, &total);
   }
   r.known_fraction = total ? static_cast<double>(known) / total : 0;
@@ -204,6 +242,8 @@ DemKinPlan DemKin::plan(double yaw) const {
   const auto axles = axle_centres_body(g_, Joints{});
   DemKinPlan p;
   for (int i = 0; i < kNumWheels; ++i) {
+    const double ax = c * axles[i].x() - s * axles[i].y();
+    const double ay = s * axles[i].x() + c * axles[i].y();
     for (const Eigen::Vector2d& o : offsets_) {
       const double dx = c * (axles[i].x() + o.x()) - s * (axles[i].y() + o.y());
       const double dy = s * (axles[i].x() + o.x()) + c * (axles[i].y() + o.y());
@@ -211,6 +251,7 @@ DemKinPlan DemKin::plan(double yaw) const {
                                      static_cast<int>(std::floor(0.5 + dy / res_))};
       if (std::find(p.wheel[i].begin(), p.wheel[i].end(), cell) == p.wheel[i].end()) {
         p.wheel[i].push_back(cell);
+        p.drop[i].push_back(rim_drop(cell.first * res_ - ax, cell.second * res_ - ay, c, s));
         p.reach = std::max({p.reach, std::abs(cell.first), std::abs(cell.second)});
       }
     }
@@ -226,14 +267,15 @@ void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, c
   bool all = true;
   for (int i = 0; i < kNumWheels; ++i) {
     Footprint f;
-    for (const auto& [dx, dy] : plan.wheel[i]) {
+    for (size_t j = 0; j < plan.wheel[i].size(); ++j) {
+      const auto& [dx, dy] = plan.wheel[i][j];
       ++total;
       const int64_t rb = row[dy], cb = col[dx];
       if (rb < 0 || cb < 0) continue;
       const size_t k = static_cast<size_t>(rb + cb);
       if (!grid.known(k)) continue;
       ++known;
-      f.add(grid.height(k), grid.variance(k));
+      f.add(grid.height(k), plan.drop[i][j], grid.variance(k));
     }
     all &= std::isfinite(f.best);
     r.contact_z[i] = f.best;
@@ -252,7 +294,7 @@ void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows
   // and the belly cover the same cells relative to the pose's cell: work
   // those out once, then each pose is lookups and the closed form.
   const double c = std::cos(yaw), s = std::sin(yaw);
-  plan_wheel_ = plan(yaw).wheel;
+  plan_ = plan(yaw);
   plan_belly_.clear();
   for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
     for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
@@ -282,12 +324,14 @@ void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows
       bool all = true;
       for (int i = 0; i < kNumWheels; ++i) {
         Footprint f;
-        for (const auto& [dx, dy] : plan_wheel_[i]) {
+        for (size_t j = 0; j < plan_.wheel[i].size(); ++j) {
+          const auto& [dx, dy] = plan_.wheel[i][j];
           ++total;
           const long k = local(lx + dx, ly + dy);
           if (k < 0 || !grid.known(static_cast<size_t>(k))) continue;
           ++known;
-          f.add(grid.height(static_cast<size_t>(k)), grid.variance(static_cast<size_t>(k)));
+          f.add(grid.height(static_cast<size_t>(k)), plan_.drop[i][j],
+                grid.variance(static_cast<size_t>(k)));
         }
         all &= std::isfinite(f.best);
         r.contact_z[i] = f.best;

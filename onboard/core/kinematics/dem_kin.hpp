@@ -1,6 +1,8 @@
 // DEM-Kin: the rocker-bogie chassis placed on the rigid elevation grid, in
-// closed form (after Tarokh & McDermott). Each wheel rests on the highest
-// known cell under its footprint; each bogie takes the inclination its two
+// closed form (after Tarokh & McDermott). Each wheel rests on the known
+// cells under it: the highest cell less the rim's rise over it, a rigid
+// circle on the cells' mean heights (or, `rover.wheel_contact: patch`, the
+// highest cell under a flat patch); each bogie takes the inclination its two
 // wheels give it, each rocker the one its front wheel and bogie pivot give
 // it, and the body sits between the rockers (the differential) with the
 // roll their pivot heights give. Horizontal wheel positions are those of the
@@ -49,6 +51,9 @@ using DemKinJacobian = std::array<std::array<double, 6>, 4>;
 // every pose at that heading).
 struct DemKinPlan {
   std::array<std::vector<std::pair<int, int>>, kNumWheels> wheel;
+  // Per cell of `wheel`, how far below the axle's lowest point the rim
+  // passes over it (m): the wheel rests on the highest height - drop.
+  std::array<std::vector<double>, kNumWheels> drop;
   int reach = 0;  // the largest |offset| in x or y, cells
 };
 
@@ -97,10 +102,16 @@ class DemKin {
     int dgx, dgy;  // cell offset from the pose's cell
     double a, b;   // body-frame position (along, across)
   };
-  // Highest known cell under a wheel footprint centred at (x, y), heading yaw.
-  // Also the chosen cell's variance and the footprint's height spread.
-  bool footprint_max(const ElevationGrid& g, double x, double y, double c, double s, double* h,
-                     double* var, double* spread, int* known, int* total) const;
+  // The height a wheel centred at (x, y), heading yaw, rests on (the
+  // highest known cell less the rim's rise there); also that cell's
+  // variance and the spread of the footprint's cell heights.
+  // (x, y): the pose; (ax, ay): the wheel's axle from it, world frame.
+  bool footprint_max(const ElevationGrid& g, double x, double y, double ax, double ay, double c,
+                     double s, double* h, double* var, double* spread, int* known,
+                     int* total) const;
+  // The rim's rise above its lowest point over a cell whose centre lies
+  // (ex, ey) from the axle, heading (c, s); 0 for the patch.
+  double rim_drop(double ex, double ey, double c, double s) const;
 
   static constexpr size_t kMaxFootprintSamples = 1024;
   RoverGeometry g_;
@@ -109,7 +120,7 @@ class DemKin {
   // Fixed lengths and nominal inclinations of the links.
   double bogie_len_;                // rear axle -> middle axle (level at the nominal pose)
   double front_len_, front_incl0_;  // bogie pivot -> front axle
-  mutable std::array<std::vector<std::pair<int, int>>, kNumWheels> plan_wheel_;
+  mutable DemKinPlan plan_;
   mutable std::vector<BellyCell> plan_belly_;
 };
 
