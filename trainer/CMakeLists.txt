@@ -6,7 +6,7 @@
 # study) and output (the report and the plots both draw with).
 add_library(r2d_trainer
             data/log_states.cpp data/dataset.cpp data/state_table.cpp data/planted_signal.cpp
-            learn/kernel_learning.cpp learn/fit.cpp learn/input_selection.cpp learn/calibration.cpp learn/train.cpp
+            learn/bounded_minimiser.cpp learn/kernel_learning.cpp learn/fit.cpp learn/input_selection.cpp learn/calibration.cpp learn/train.cpp
             learn/tree_learner.cpp learn/experience_learning.cpp learn/experience_replay.cpp
             learn/pipeline.cpp
             eval/r2d_eval.cpp eval/rigid_eval.cpp eval/bootstrap.cpp

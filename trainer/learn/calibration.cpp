@@ -1,7 +1,5 @@
 #include "learn/calibration.hpp"
 
-#include <nlopt.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +8,7 @@
 
 #include "core/r2d_tte.hpp"
 #include "eval/r2d_eval.hpp"
+#include "learn/bounded_minimiser.hpp"
 
 namespace r2d {
 
@@ -116,16 +115,9 @@ std::array<double, 4> fit_variance_model(const std::vector<double>& e,
     double th[4];
     for (int j = 0; j < 4; ++j) th[j] = std::log(start < 0 ? 0.25 : (j == start ? 0.9 : 0.03));
     const double lb[4] = {-30, -30, -30, -30}, ub[4] = {5, 5, 5, 5};
-    nlopt_opt o = nlopt_create(NLOPT_LD_LBFGS, 4);
-    nlopt_set_lower_bounds(o, lb);
-    nlopt_set_upper_bounds(o, ub);
-    nlopt_set_min_objective(o, var_nll, &P);
-    nlopt_set_maxeval(o, 400);
-    nlopt_set_ftol_rel(o, 1e-10);
-    double fv = 0;
-    const nlopt_result r = nlopt_optimize(o, th, &fv);
-    nlopt_destroy(o);
-    if (r < 0 && r != NLOPT_ROUNDOFF_LIMITED) continue;
+    const MinimiserResult m = minimise_bounded(var_nll, &P, 4, th, lb, ub, {400, 1e-10, 0});
+    if (!m.usable()) continue;
+    const double fv = m.f;
     if (std::isfinite(fv) && fv < best_f) {
       best_f = fv;
       for (int j = 0; j < 4; ++j) best[j] = std::exp(th[j]) * P.unit[j];

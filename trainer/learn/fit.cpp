@@ -1,6 +1,5 @@
 #include "learn/fit.hpp"
 
-#include <nlopt.h>
 #include <omp.h>
 
 #include <Eigen/Core>
@@ -14,6 +13,7 @@
 #include <stdexcept>
 
 #include "core/gp/conv_mogp.hpp"
+#include "learn/bounded_minimiser.hpp"
 
 namespace r2d {
 
@@ -553,15 +553,10 @@ gp::PitcPosterior fit_r2d(const gp::MoData& d, const R2dFitOptions& opt, R2dFitR
       }
     }
     for (int j = 0; j < n; ++j) x[j] = std::clamp(x[j], lb[j], ub[j]);
-    nlopt_opt o = nlopt_create(NLOPT_LD_LBFGS, static_cast<unsigned>(n));
-    nlopt_set_lower_bounds(o, lb.data());
-    nlopt_set_upper_bounds(o, ub.data());
-    nlopt_set_min_objective(o, nlopt_f, &ob);
-    nlopt_set_maxeval(o, opt.max_evals);
-    nlopt_set_ftol_rel(o, 1e-7);
-    double f = 0;
-    const nlopt_result res = nlopt_optimize(o, x.data(), &f);
-    nlopt_destroy(o);
+    const MinimiserResult m = minimise_bounded(nlopt_f, &ob, static_cast<unsigned>(n), x.data(),
+                                               lb.data(), ub.data(), {opt.max_evals, 1e-7, 0});
+    const double f = m.f;
+    const nlopt_result res = m.status;
     if (progress) {
       char b[160];
       std::snprintf(b, sizeof b,

@@ -1,6 +1,5 @@
 #include "learn/input_selection.hpp"
 
-#include <nlopt.h>
 #include <omp.h>
 
 #include <Eigen/Cholesky>
@@ -13,6 +12,7 @@
 #include <random>
 
 #include "core/gp/exact_gp.hpp"
+#include "learn/bounded_minimiser.hpp"
 #include "learn/fit.hpp"
 
 namespace r2d {
@@ -96,15 +96,8 @@ double fold_error(const gp::MoData& d, int q, const std::vector<int>& A, const F
     lb[k + 1] = std::log(1e-3 * var);
     ub[k + 1] = std::log(10 * var);
     LmlProblem P{&Xg, &y};
-    nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, static_cast<unsigned>(x.size()));
-    nlopt_set_lower_bounds(opt, lb.data());
-    nlopt_set_upper_bounds(opt, ub.data());
-    nlopt_set_min_objective(opt, lml_objective, &P);
-    nlopt_set_maxeval(opt, o.max_evals);
-    nlopt_set_ftol_rel(opt, 1e-6);
-    double fv = 0;
-    nlopt_optimize(opt, x.data(), &fv);
-    nlopt_destroy(opt);
+    minimise_bounded(lml_objective, &P, static_cast<unsigned>(x.size()), x.data(), lb.data(),
+                     ub.data(), {o.max_evals, 1e-6, 0});
     best = gp::ArdSe::from_vector(x);
     Xr = Xg;
     Matrix K(Xr.rows(), Xr.rows());

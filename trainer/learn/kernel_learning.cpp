@@ -8,6 +8,8 @@
 #include <random>
 #include <unordered_map>
 
+#include "learn/bounded_minimiser.hpp"
+
 namespace r2d {
 
 namespace {
@@ -166,16 +168,10 @@ StateKernel fit_state_kernel(const EmpiricalCovariance& c, int angle, const Kern
     } else {
       for (int i = 0; i < 3; ++i) x[i] = lb[i] + u(rng) * (ub[i] - lb[i]);
     }
-    nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, 3);
-    nlopt_set_lower_bounds(opt, lb);
-    nlopt_set_upper_bounds(opt, ub);
-    nlopt_set_min_objective(opt, nlopt_objective, &ctx);
-    nlopt_set_xtol_rel(opt, 1e-7);
-    nlopt_set_ftol_rel(opt, 1e-12);
-    nlopt_set_maxeval(opt, 400);
-    double f = 0;
-    const nlopt_result res = nlopt_optimize(opt, x, &f);
-    nlopt_destroy(opt);
+    const MinimiserResult m =
+        minimise_bounded(nlopt_objective, &ctx, 3, x, lb, ub, {400, 1e-12, 1e-7});
+    const double f = m.f;
+    const nlopt_result res = m.status;
     if (res > 0) ++converged;
     if (res > 0 && f < best) {
       best = f;
