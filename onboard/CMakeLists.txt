@@ -10,6 +10,7 @@ add_library(r2d_core
   core/kinematics/kin_gp_ve.cpp
   core/kinematics/rigid_predictor.cpp
   core/kinematics/terrain_descriptors.cpp
+  core/appearance/appearance_descriptors.cpp
   core/experience/experience_kernel.cpp
   core/experience/experience_memory.cpp
   core/experience/experience_residual.cpp

@@ -56,7 +56,7 @@ set_tests_properties(sim_tiny_log PROPERTIES FIXTURES_SETUP tiny_log TIMEOUT ${R
 # SIGKILL; a private mount namespace gives a full and a read-only tmpfs).
 set(_fault_opts)
 if(R2D_SANITIZE)
-  set(_fault_opts --quick)  # one kill point per writer: the sanitized programs are slow
+  set(_fault_opts --quick)  # the kill at the first rename only: the sanitized programs are slow
 endif()
 add_test(NAME fault_injection
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection.py --build ${CMAKE_BINARY_DIR}
@@ -123,5 +123,6 @@ target_link_libraries(test_learners PRIVATE r2d_trainer)
 r2d_test(test_input_selection test_input_selection.cpp)
 target_link_libraries(test_input_selection PRIVATE r2d_trainer)
 r2d_test(test_terrain_descriptors test_terrain_descriptors.cpp)
+r2d_test(test_appearance_descriptors test_appearance_descriptors.cpp)
 r2d_test(test_experience test_experience.cpp support/alloc_counter.cpp)
 add_subdirectory(fuzz)

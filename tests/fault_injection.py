@@ -17,6 +17,7 @@ without one they are reported as skipped and the script exits 77 after the
 kill cases, so ctest shows SKIPPED rather than a pass.
 
   fault_injection.py --build BUILD_DIR --tiny TINY.LOG [--only NAME] [--quick]
+(--quick: the kill at the first rename only, for the sanitized build.)
 Prints a table of every fault and its outcome; exits 1 on any wrong outcome.
 """
 import argparse
@@ -27,6 +28,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 SKIP = 77
 
@@ -170,16 +172,20 @@ def kill_cases(w, work, table, quick):
         table.add(w.name, "clean run", "failed: " + r.stdout[-300:], False)
         return
     before = current = digest(out)
-    writes = write_writes_count(w.make_cmd(os.path.join(d, "count" + EXT[w.name])), work)
-    for extra in os.listdir(d):
-        if extra.startswith("count"):
-            p = os.path.join(d, extra)
-            shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
-    points = sorted({1, max(1, writes // 4), max(1, writes // 2), max(1, writes - 2), writes})
-    if quick:
-        points = [max(1, writes // 2)]
-    faults = [(f"SIGKILL at write {k} of {writes}", ["-e", f"inject=write:signal=KILL:when={k}"])
-              for k in points]
+    # Quick (the sanitized build): the kill at the first rename only. A
+    # killed process runs nothing after the kill for a sanitizer to check;
+    # what does run (the clean run, the next run's clean-up of a temporary,
+    # the full and read-only cases) still runs sanitized.
+    faults = []
+    if not quick:
+        writes = write_writes_count(w.make_cmd(os.path.join(d, "count" + EXT[w.name])), work)
+        for extra in os.listdir(d):
+            if extra.startswith("count"):
+                p = os.path.join(d, extra)
+                shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
+        points = sorted({1, max(1, writes // 4), max(1, writes // 2), max(1, writes - 2), writes})
+        faults = [(f"SIGKILL at write {k} of {writes}", ["-e", f"inject=write:signal=KILL:when={k}"])
+                  for k in points]
     faults.append(("SIGKILL at the first rename", ["-e", "inject=rename,renameat2:signal=KILL:when=1"]))
     companions = [os.path.basename(out) + c for c in w.companions]
     for label, inject in faults:
@@ -188,6 +194,8 @@ def kill_cases(w, work, table, quick):
         now = digest(out) if os.path.exists(out) else None
         problems = []
         state = "previous output intact"
+        if not killed:
+            problems.append("strace did not kill it")
         if now is None:
             problems.append("the output is gone")
         elif w.deterministic and now != before:
@@ -279,7 +287,7 @@ def main():
     ap.add_argument("--build", required=True)
     ap.add_argument("--tiny", required=True)
     ap.add_argument("--only", default="")
-    ap.add_argument("--quick", action="store_true", help="one kill point per writer")
+    ap.add_argument("--quick", action="store_true", help="the kill at the first rename only")
     ap.add_argument("--in-namespace", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if shutil.which("strace") is None:
@@ -308,12 +316,17 @@ def main():
                 "--out", model, "--inducing", "12", "--opt-points", "100", "--restarts", "1",
                 "--max-evals", "10", "--threads", "1", "--quiet"])
         assert r.returncode == 0, r.stdout
-        # A short drive for the simulator: its tiny preset with a 0.3 m route.
+        # A short drive for the simulator: its tiny preset, 0.3 m straight
+        # ahead of the start (the route is most of the simulator's time).
         spec = os.path.join(work, "tiny.scenario.yaml")
         r = sh([f"{b}/tools/r2d-sim", "--scenario", "tiny", "--dump-scenario", spec])
         assert r.returncode == 0, r.stdout
         text = open(spec).read()
-        text = re.sub(r"route:.*", "route:\n   -\n      goto: [ 0.3, 0.0 ]\n", text, flags=re.S)
+        x0 = float(re.search(r"^start_x: (\S+)", text, re.M).group(1))
+        y0 = float(re.search(r"^start_y: (\S+)", text, re.M).group(1))
+        assert re.search(r"^start_heading: 0\.?$", text, re.M), "tiny no longer starts facing +x"
+        text = re.sub(r"route:.*", f"route:\n   -\n      goto: [ {x0 + 0.3}, {y0} ]\n", text,
+                      flags=re.S)
         open(short, "w").write(text)
         table = Table()
         skipped = False
@@ -321,9 +334,11 @@ def main():
         for w in ws:
             if a.only and a.only != w.name:
                 continue
+            t0 = time.monotonic()
             kill_cases(w, work, table, a.quick)
             if fs_cases(w, work, table) == SKIP:
                 skipped = True
+            print(f"  {w.name}: {time.monotonic() - t0:.1f} s", flush=True)
         print(f"fault_injection: {len(table.rows)} cases, {table.bad} wrong")
         if table.bad:
             return 1

@@ -247,6 +247,60 @@ TEST(ColorGrid, StatisticsEqualABruteForceOverTheirWeightedPixels) {
   EXPECT_EQ(cg.cells_known(), 1u);
 }
 
+// The window's reference colour follows every change of its cells - fused,
+// cleared, left behind as the window moves - and equals the cells'
+// statistics summed from scratch.
+TEST(ColorGrid, ReferenceEqualsItsCellsSummedFromScratch) {
+  r2d::ElevationGrid grid(0.05, 16);
+  grid.recenter(0, 0);
+  r2d::ColorGrid cg(grid);
+  EXPECT_EQ(cg.reference().pixels, 0.0);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const size_t cells = 16 * 16;
+  for (int step = 0; step < 3000; ++step) {
+    const double what = u01(rng);
+    if (what < 0.02) {
+      // Move the window a few cells: those entering start empty.
+      grid.recenter(static_cast<double>(rng() % 7) * 0.05 - 0.15,
+                    static_cast<double>(rng() % 7) * 0.05 - 0.15);
+      cg.follow(grid);
+    } else if (what < 0.1) {
+      cg.clear(rng() % cells);
+    } else {
+      r2d::ColorSums s;
+      const int n = 1 + static_cast<int>(rng() % 400);
+      for (int k = 0; k < n; ++k) {
+        const double r = 0.3 + 0.2 * u01(rng), g = 0.3 + 0.1 * u01(rng), e = 0.5 + u01(rng);
+        s.n += 1;
+        s.r += r;
+        s.g += g;
+        s.e += e;
+        s.rg2 += r * r + g * g;
+        s.e2 += e * e;
+      }
+      cg.fuse(rng() % cells, s);
+    }
+    if (step % 100 != 99) continue;
+    double n = 0, r = 0, g = 0, m2 = 0;
+    for (size_t i = 0; i < cells; ++i) {
+      const r2d::ColorCell& c = cg.cell(i);
+      n += c.count;
+      r += c.count * static_cast<double>(c.r);
+      g += c.count * static_cast<double>(c.g);
+      m2 += c.m2_e;
+    }
+    const r2d::ColorReference ref = cg.reference();
+    ASSERT_NEAR(ref.pixels, n, 1e-6) << step;
+    if (n == 0) continue;
+    EXPECT_NEAR(ref.r, r / n, 1e-9) << step;
+    EXPECT_NEAR(ref.g, g / n, 1e-9) << step;
+    EXPECT_NEAR(ref.texture, std::sqrt(m2 / n), 1e-9) << step;
+  }
+  for (size_t i = 0; i < cells; ++i) cg.clear(i);
+  EXPECT_EQ(cg.reference().pixels, 0.0);
+}
+
 TEST(MapperColor, ColourGoesWhereItsDepthPixelsWent) {
   for (bool png : {false, true}) {
     SCOPED_TRACE(png ? "png" : "raw");

@@ -80,6 +80,10 @@ TEST(Config, OutOfRangeNamesFieldAndValue) {
   const std::string inputs =
       load_error(replace(default_text(), "inputs: \"paper\"", "inputs: \"sonar\""));
   EXPECT_NE(inputs.find("model.inputs: must be paper or extended"), std::string::npos) << inputs;
+  // The trainer's sets, named and refused with the reason.
+  const std::string app =
+      load_error(replace(default_text(), "inputs: \"paper\"", "inputs: \"appearance\""));
+  EXPECT_NE(app.find("onboard region does not compute their inputs"), std::string::npos) << app;
 }
 
 TEST(Config, WrongTypeIsRefused) {

@@ -252,6 +252,39 @@ TEST(R2dModel, InputSetMustMatchTheConfiguration) {
   EXPECT_TRUE(p.valid);
 }
 
+// An appearance model is the trainer's until the onboard region computes
+// the descriptors: r2d-onboard refuses it with the reason; the trainer loads
+// it and predicts only where a state has them.
+TEST(R2dModel, AnAppearanceModelIsTheTrainersAndNeedsTheDescriptors) {
+  const std::string dir = temp_dir("appearance") + "/m";
+  r2d::R2dModel m = r2d::test::small_model(9, cfg(), 12, r2d::R2dInputSet::kAppearance);
+  r2d::write_r2d_model(dir, &m, cfg(), false);
+  expect_refused(dir, "appearance descriptors", cfg());
+  const r2d::R2dModel l = r2d::load_r2d_model(dir, cfg(), /*for_onboard=*/false);
+  EXPECT_EQ(l.inputs, r2d::R2dInputSet::kAppearance);
+  EXPECT_EQ(l.input_count(), r2d::kR2dPaperInputs + r2d::kAppearanceDescriptors);
+  EXPECT_STREQ(r2d::r2d_input_name(l.inputs, r2d::kR2dPaperInputs), "left_r");
+  EXPECT_STREQ(r2d::r2d_input_name(l.inputs, l.input_count() - 1), "chassis_texture");
+  r2d::RigidFeatures rf;
+  rf.gp.samples = 40;
+  rf.curv_valid = true;
+  double x[r2d::kR2dMaxInputs];
+  EXPECT_FALSE(r2d::onboard_features(rf, l.inputs, x));
+  rf.appearance_valid = true;
+  for (int k = 0; k < r2d::kAppearanceDescriptors; ++k)
+    rf.appearance[static_cast<size_t>(k)] = 0.1 * k;
+  ASSERT_TRUE(r2d::onboard_features(rf, l.inputs, x));
+  for (int k = 0; k < r2d::kAppearanceDescriptors; ++k)
+    EXPECT_EQ(x[r2d::kR2dPaperInputs + k], 0.1 * k);
+  r2d::R2dTte tte(l);
+  r2d::R2dPrediction p;
+  tte.predict(rf, true, &p);  // onboard's path: never for this set
+  EXPECT_FALSE(p.valid);
+  tte.predict_inputs(x, rf, true, &p);  // the trainer's
+  EXPECT_TRUE(p.valid);
+  EXPECT_TRUE(std::isfinite(p.deform[1]));
+}
+
 // Do no harm: inside the range training covered, the calibrated
 // correction; beyond it, towards Kin-GP-VE with a sigma that widens with
 // the distance, and P(deform) towards the training base rate.

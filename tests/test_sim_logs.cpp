@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
 #include <r2d/chassis_t.hpp>
@@ -242,6 +243,50 @@ TEST(SimLogs, ColourBesideEveryDepthFrameLeavesTheOtherStreamsAsTheyWere) {
   EXPECT_GT(sep.balanced_accuracy, 0.25);  // better than chance over four classes
   EXPECT_LE(sep.balanced_accuracy, 1.0);
   EXPECT_THROW(r2d::evaluate_color_separability(cfg, tiny().log), std::runtime_error);  // no colour
+}
+
+// The trainer's states see the ground's colour (the appearance descriptors,
+// appearance_descriptors.hpp) only where the log has colour; colour changes
+// nothing else a state holds.
+TEST(SimLogs, TheTrainersStatesSeeColourOnlyWhereTheLogHasIt) {
+  ASSERT_EQ(tiny().rc, 0);
+  const std::string& log = tiny_color();
+  ASSERT_FALSE(log.empty());
+  const r2d::Config cfg = r2d::load_config(kConfig);
+  const auto with =
+      r2d::collect_experience(cfg, std::nullopt, log, 0, r2d::ExperienceOptions{}, nullptr, {});
+  const auto without = r2d::collect_experience(cfg, std::nullopt, tiny().log, 0,
+                                               r2d::ExperienceOptions{}, nullptr, {});
+  ASSERT_EQ(with.size(), without.size());
+  ASSERT_GT(with.size(), 200u);
+  size_t seen = 0;
+  for (size_t i = 0; i < with.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_FALSE(without[i].rigid.appearance_valid);
+    ASSERT_EQ(with[i].utime, without[i].utime);
+    EXPECT_EQ(with[i].rigid.dem.valid, without[i].rigid.dem.valid);
+    EXPECT_EQ(with[i].rigid.dem.pitch, without[i].rigid.dem.pitch);
+    EXPECT_EQ(with[i].rigid.terrain_valid, without[i].rigid.terrain_valid);
+    if (!with[i].rigid.appearance_valid) continue;
+    ++seen;
+    for (int a = 0; a < r2d::kAppearanceAreas; ++a) {
+      const double* d = with[i].rigid.appearance.data() + a * r2d::kAppearancePerArea;
+      // Chromaticities within a few hundredths of the map's (the materials'
+      // red/blue ratios differ by tens of per cent), the intensity about its
+      // frame's mean, a grain within a few times the map's.
+      EXPECT_LT(std::fabs(d[0]), 0.05);
+      EXPECT_LT(std::fabs(d[1]), 0.05);
+      EXPECT_GT(d[2], 0.2);
+      EXPECT_LT(d[2], 3.0);
+      EXPECT_GE(d[3], 0.0);
+      EXPECT_LT(d[3], 6.0);
+    }
+  }
+  // The camera looks ahead, so the ground under most states was seen first.
+  EXPECT_GT(seen, with.size() / 2);
+  // The onboard region does not compute them yet: r2d-onboard says so.
+  EXPECT_FALSE(r2d::r2d_input_set_onboard(r2d::R2dInputSet::kAppearance));
+  EXPECT_NE(std::string(r2d::r2d_input_set_not_onboard(r2d::R2dInputSet::kAppearance)), "");
 }
 
 TEST(SimLogs, StreamsHaveTheirRatesAndTruthIsConsistent) {
@@ -1262,20 +1307,27 @@ struct LoggedEvent {
 }  // namespace
 
 // Fixed memory, proven over a long replay: the tiny log with its colour
-// stream played back to back (utimes shifted, so the streams run on) for 30
-// minutes of simulated time through the whole onboard pipeline with a model,
-// a 1 000-pose query every second. After the first lap: zero heap
-// allocations, resident memory flat. (Region refresh at 0.2 Hz to keep the
-// run short; under the sanitizers, 3 minutes.)
+// stream played back to back (utimes shifted, so the streams run on) through
+// the whole onboard pipeline with a model, a 1 000-pose query every second.
+// After the first lap: zero heap allocations, resident memory flat. (Region
+// refresh at 0.2 Hz to keep the run short.) In the suite, 10 minutes of
+// simulated time (2 under the sanitizers); R2D_SOAK_MINUTES sets it, and
+// tools/soak.sh runs the long one.
 TEST(SimLogs, LongReplayAllocatesNothingAndKeepsResidentMemoryFlat) {
   ASSERT_EQ(tiny().rc, 0);
   const std::string& tiny_log = tiny_color();
   ASSERT_FALSE(tiny_log.empty());
 #ifdef R2D_SANITIZED
-  const double minutes = 3;
+  double minutes = 2;
 #else
-  const double minutes = 30;
+  double minutes = 10;
 #endif
+  if (const char* env = std::getenv("R2D_SOAK_MINUTES")) {
+    char* end = nullptr;
+    minutes = std::strtod(env, &end);
+    ASSERT_TRUE(end != env && *end == '\0' && minutes >= 1 && minutes <= 24 * 60)
+        << "R2D_SOAK_MINUTES=" << env << ": want minutes of simulated time, 1 to 1440";
+  }
   r2d::Config cfg = r2d::load_config(tiny_config());
   cfg.traversability.refresh_rate = 0.2;
   // With an experience kernel: the rover's own experience is taken in and

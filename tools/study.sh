@@ -56,6 +56,17 @@ drops=()
 for d in plane_residual texture max_step relief log_count disagreement; do
   drops+=(--row "ext-no-$d:inputs=extended,drop=$d")
 done
+# What the appearance descriptors carry (the rows appearance and
+# trees-appearance run by themselves when every log has colour): without the
+# geometry, without the grain, without the chassis window; with the truth's
+# deformation label.
+paper_in=roll+roll_curv+pitch+pitch_curv+bogie_left+bogie_left_curv+bogie_right+bogie_right_curv
+app=(
+  --row "appearance-only:inputs=appearance,drop=$paper_in"
+  --row "appearance-no-texture:inputs=appearance,drop=left_texture_rel+right_texture_rel+chassis_texture_rel"
+  --row "appearance-no-chassis:inputs=appearance,drop=chassis_r_rel+chassis_g_rel+chassis_e+chassis_texture_rel"
+  --row "appearance-truth-label:inputs=appearance,label=truth"
+)
 sens=()
 for deg in 0.25 0.5; do
   d="$data/sens"
@@ -76,7 +87,7 @@ done
   --row "oracle-no-fallback:inputs=oracle,fallback=off" \
   --row "one-share:share-bins=1" --row "spacing-2s:opt-spacing=2" \
   --row "tied:tie=outputs" \
-  "${drops[@]}" "${sens[@]}"
+  "${drops[@]}" "${app[@]}" "${sens[@]}"
 # As the rover sees ground it drove before: its map shows the ruts.
 say "r2d-train study --no-freeze"
 "$bin/trainer/r2d-train" study --train "$data/train.log" \

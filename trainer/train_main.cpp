@@ -41,7 +41,7 @@ const char* kUsage =
     "              --log LOG (repeatable) --config C --out MODEL_DIR [--force]\n"
     "              [--latent N] [--inducing M] [--opt-points K] [--opt-spacing S]\n"
     "              [--min-length L] [--restarts R]\n"
-    "              [--max-evals E] [--threads T] [--inputs paper|extended|oracle]\n"
+    "              [--max-evals E] [--threads T] [--inputs paper|extended|oracle|appearance]\n"
     "              [--folds K]\n"
     "              [--no-calibration] [--no-fallback]\n"
     "  eval        DEM-Kin, Kin-GP-VE and R2D-TTE against experience on a held-out log\n"
@@ -60,7 +60,8 @@ const char* kUsage =
     "              [--no-trees] [--plant bogie[:RMS_DEG]|noise[:SIGMA_DEG]]\n"
     "              [fit options: the reference row]\n"
     "              row keys: latent inducing opt-points opt-spacing min-length restarts\n"
-    "              max-evals folds inputs=paper|extended|oracle scaling=robust|std\n"
+    "              max-evals folds inputs=paper|extended|oracle|appearance\n"
+    "              scaling=robust|std\n"
     "              calibration=on|off fallback=on|off label=paper|truth\n"
     "              linear=on|off objective=pitc|exact shrink=robust|pooled\n"
     "              share-bins=K (shares per bin of the GP's confidence, 1-3, default 3)\n"
@@ -73,7 +74,8 @@ const char* kUsage =
     "              select=off|greedy|union (each output's inputs chosen on the held-out\n"
     "              folds, held per output; union: those pooled, the rest dropped for all)\n"
     "              rows always run: paper, extended, extended+experience@H for each\n"
-    "              horizon H, oracle (unless --no-oracle), trees (unless --no-trees)\n"
+    "              horizon H, oracle (unless --no-oracle), trees (unless --no-trees);\n"
+    "              appearance and trees-appearance when every log has colour\n"
     "              --plant: a known left-bogie signal of pitch and its curvature\n"
     "              (default RMS 2 deg where planted), or pure noise (default 1 deg),\n"
     "              added to every training and held-out state: does the fit find it?\n"
@@ -99,7 +101,9 @@ const char* kUsage =
     "                 decorrelate; 0: a random subset) --min-length 0.3\n"
     "                 (normalised input units)\n"
     "                 (--inputs oracle adds the simulator's truth under the wheels: a\n"
-    "                 study's ceiling, which r2d-onboard refuses to load)\n"
+    "                 study's ceiling, which r2d-onboard refuses to load; --inputs\n"
+    "                 appearance adds the colour under the wheels and the chassis,\n"
+    "                 which the onboard region does not compute yet)\n"
     "\n"
     "Every log is replayed in-process through the rover's own mapper; each\n"
     "state's prediction uses only depth seen before the wheels got there.\n";
@@ -230,7 +234,7 @@ Args parse(int argc, char** argv) {
     } else if (o == "--inputs") {
       const std::string v = value();
       if (!r2d::parse_r2d_input_set(v, &a.inputs))
-        usage_error("--inputs must be paper, extended or oracle");
+        usage_error("--inputs must be paper, extended, oracle or appearance");
       a.inputs_given = true;
     } else if (o == "--folds") {
       a.folds = std::atoi(value().c_str());

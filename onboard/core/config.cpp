@@ -283,7 +283,9 @@ static Config read_config(const std::string& path) {
   c.model_path = r.text("model.path", true);
   c.model_inputs = r.text("model.inputs", false);
   if (c.model_inputs != "paper" && c.model_inputs != "extended")
-    r.fail("model.inputs", "must be paper or extended");
+    r.fail("model.inputs",
+           "must be paper or extended (appearance and oracle models are the trainer's: the "
+           "onboard region does not compute their inputs)");
   ExperienceConfig& e = c.experience;
   e.enabled = r.integer("experience.enabled", 0, 1) != 0;
   e.site = r.number("experience.site", 0.01, 2.0);

@@ -18,6 +18,11 @@ bool r2d_features(const RigidFeatures& rf, double* x) {
 bool onboard_features(const RigidFeatures& rf, R2dInputSet set, double* x) {
   if (!r2d_features(rf, x)) return false;
   if (set == R2dInputSet::kPaper) return true;
+  if (set == R2dInputSet::kAppearance) {
+    if (!rf.appearance_valid) return false;
+    for (int k = 0; k < kAppearanceDescriptors; ++k) x[kR2dPaperInputs + k] = rf.appearance[k];
+    return true;
+  }
   if (set != R2dInputSet::kExtended || !rf.terrain_valid) return false;
   for (int k = 0; k < kTerrainDescriptors; ++k) x[kR2dPaperInputs + k] = rf.terrain[k];
   return true;
@@ -40,7 +45,7 @@ void R2dTte::rigid_part(const RigidFeatures& rf, R2dPrediction* out) const {
 }
 
 void R2dTte::predict(const RigidFeatures& rf, bool with_var, R2dPrediction* out) {
-  double x[kR2dMaxOnboardInputs];
+  double x[kR2dMaxInputs];
   out->valid = r2d_input_set_onboard(m_.inputs) && onboard_features(rf, m_.inputs, x);
   if (!out->valid) {
     rigid_part(rf, out);

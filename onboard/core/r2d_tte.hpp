@@ -44,10 +44,10 @@ struct R2dGpOutputs {
 // The paper's inputs of a state (kR2dPaperInputs, in the order the input
 // set names them); false without them.
 bool r2d_features(const RigidFeatures& rf, double* x);
-// The inputs of an input set the onboard process can compute (paper,
-// extended) from a state's rigid features; false without them.
+// The inputs of an input set computed from a state's features (paper,
+// extended, appearance); false without them.
 bool onboard_features(const RigidFeatures& rf, R2dInputSet set, double* x);
-// The most inputs an onboard input set has.
+// The most inputs a set the onboard region computes has (paper, extended).
 constexpr int kR2dMaxOnboardInputs = kR2dPaperInputs + kTerrainDescriptors;
 
 class R2dTte {

@@ -197,6 +197,9 @@ std::vector<ExperienceRecord> collect_experience(const Config& cfg,
   LogReader in(log);
   OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr);
   RigidPredictor pred(cfg, gp);
+  const AppearanceDescriptors appearance(
+      cfg.rover, cfg.map.resolution, cfg.heading_bins,
+      TerrainDescriptors(cfg.rover, cfg.map.resolution).half_cells());
   const DemKin dem_at_truth(cfg.rover, cfg.map.resolution);
   ExperienceStats st;
   std::unique_ptr<ElevationGrid> true_grid;
@@ -242,6 +245,9 @@ std::vector<ExperienceRecord> collect_experience(const Config& cfg,
     } else {
       r.experienced = {att.roll, att.pitch, bl, br};
       pred.at(proc.mapper().grid(), r.x, r.y, r.yaw, &r.rigid);
+      if (const ColorGrid* color = proc.mapper().color())
+        r.rigid.appearance_valid =
+            appearance.at(proc.mapper().grid(), *color, r.x, r.y, r.yaw, r.rigid.appearance.data());
       if (const Truth* t = truth_at(side.truth, pose.utime)) {
         r.has_truth = true;
         r.truth_deformed = t->deformed;

@@ -89,6 +89,9 @@ std::vector<std::string> state_csv_columns() {
   // DEM-Kin's own uncertainty from the map under its wheels (dem_kin.hpp).
   add_angles(&c, "dem_map_sd_");
   add_angles(&c, "dem_footprint_sd_");
+  // What the ground looked like (appearance_descriptors.hpp; empty without colour).
+  c.push_back("appearance_valid");
+  for (const char* n : kAppearanceDescriptorNames) c.push_back(std::string("app_") + n);
   return c;
 }
 
@@ -197,6 +200,9 @@ void write_state_csv(const std::string& path, const std::vector<ExperienceRecord
       }
     angles(map_sd);
     angles(foot_sd);
+    integer(r.rigid.appearance_valid);
+    for (int k = 0; k < kAppearanceDescriptors; ++k)
+      num(r.rigid.appearance_valid ? r.rigid.appearance[k] : NAN);
     o += '\n';
   }
   write_file_atomically(path, o, force);

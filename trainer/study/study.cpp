@@ -23,6 +23,11 @@
 
 namespace r2d {
 
+const char* study_auc_input_name(int d) {
+  return d < kR2dMaxOnboardInputs ? r2d_input_name(R2dInputSet::kExtended, d)
+                                  : kAppearanceDescriptorNames[d - kR2dMaxOnboardInputs];
+}
+
 namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
@@ -300,9 +305,10 @@ PlantScore plant_score(const std::string& log, const std::string& row,
 
 InputAuc input_auc(const std::string& name, const std::vector<ExperienceRecord>& recs,
                    double threshold) {
-  // The extended set: the paper's inputs, then the terrain descriptors
-  // (where a state has them; each column is scored on its own states).
-  constexpr int D = kR2dMaxOnboardInputs;
+  // The extended set: the paper's inputs, then the terrain descriptors,
+  // then the appearance descriptors (where a state has them; each column is
+  // scored on its own states).
+  constexpr int D = kStudyAucInputs;
   InputAuc ia;
   ia.log = name;
   std::array<std::vector<double>, D> v, av;
@@ -311,12 +317,17 @@ InputAuc input_auc(const std::string& name, const std::vector<ExperienceRecord>&
     double x[kR2dMaxInputs];
     if (!r.has_truth || !r.rigid.dem.valid || !r2d_features(r.rigid, x)) continue;
     const int l = truth_label(r, threshold) ? 1 : 0;
-    const int have = record_inputs(r, R2dInputSet::kExtended, x) ? D : kR2dPaperInputs;
-    for (int d = 0; d < have; ++d) {
-      v[d].push_back(x[d]);
-      av[d].push_back(std::fabs(x[d]));
+    const int have =
+        record_inputs(r, R2dInputSet::kExtended, x) ? kR2dMaxOnboardInputs : kR2dPaperInputs;
+    const auto add = [&](int d, double value) {
+      v[d].push_back(value);
+      av[d].push_back(std::fabs(value));
       lab[d].push_back(l);
-    }
+    };
+    for (int d = 0; d < have; ++d) add(d, x[d]);
+    if (r.rigid.appearance_valid)
+      for (int k = 0; k < kAppearanceDescriptors; ++k)
+        add(kR2dMaxOnboardInputs + k, r.rigid.appearance[static_cast<size_t>(k)]);
     ia.positives += l;
     ++ia.states;
   }
@@ -567,7 +578,8 @@ void plant_signal(const StudyOptions& o, TrainingData* d, StudyResult* res, cons
 
 // The rows: the reference, the extended inputs, the oracle (when every log
 // has the truth), the reference learner, the ablations.
-std::vector<StudyRow> study_rows(const StudyOptions& o, bool train_truth, bool eval_truth) {
+std::vector<StudyRow> study_rows(const StudyOptions& o, bool train_truth, bool eval_truth,
+                                 bool colour) {
   std::vector<StudyRow> rows;
   rows.push_back(StudyRow{"paper", "", o.base});
   StudyRow ext{"extended", "inputs=extended", o.base};
@@ -583,6 +595,17 @@ std::vector<StudyRow> study_rows(const StudyOptions& o, bool train_truth, bool e
     trees.train.learner = Learner::kTrees;
     rows.push_back(trees);
   }
+  if (colour) {
+    StudyRow app{"appearance", "inputs=appearance", o.base};
+    app.train.data.inputs = R2dInputSet::kAppearance;
+    rows.push_back(app);
+    if (o.trees) {
+      StudyRow trees{"trees-appearance", "learner=trees,inputs=appearance", o.base};
+      trees.train.learner = Learner::kTrees;
+      trees.train.data.inputs = R2dInputSet::kAppearance;
+      rows.push_back(trees);
+    }
+  }
   for (const StudyRow& r : o.rows) {
     if (!train_truth &&
         (r.train.data.inputs == R2dInputSet::kOracle || r.train.data.label == LabelSource::kTruth))
@@ -591,6 +614,10 @@ std::vector<StudyRow> study_rows(const StudyOptions& o, bool train_truth, bool e
     if (!eval_truth && r.train.data.inputs == R2dInputSet::kOracle)
       throw std::runtime_error("study: row '" + r.name +
                                "' needs the simulator's truth, which a held-out log lacks");
+    if (!colour && r.train.data.inputs == R2dInputSet::kAppearance)
+      throw std::runtime_error("study: row '" + r.name +
+                               "' needs colour, which a training or held-out log lacks "
+                               "(r2d-sim --color on)");
     rows.push_back(r);
   }
   return rows;
@@ -805,7 +832,18 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
       std::all_of(data.train.begin(), data.train.end(), [](const auto& r) { return r.has_truth; });
   const bool eval_truth = std::all_of(res.eval.begin(), res.eval.end(),
                                       [](const StudyLogInfo& l) { return l.has_truth; });
-  const std::vector<StudyRow> rows = study_rows(o, train_truth, eval_truth);
+  // Colour: some state of every log, training and held out, has the
+  // appearance descriptors (a depth-only log has none).
+  const auto has_colour = [](const std::vector<ExperienceRecord>& recs, int log) {
+    return std::any_of(recs.begin(), recs.end(), [&](const ExperienceRecord& r) {
+      return (log < 0 || r.log_index == log) && r.rigid.appearance_valid;
+    });
+  };
+  bool colour = !data.eval.empty();
+  for (size_t i = 0; i < o.train_logs.size(); ++i)
+    colour = colour && has_colour(data.train, static_cast<int>(i));
+  for (const auto& e : data.eval) colour = colour && has_colour(e, -1);
+  const std::vector<StudyRow> rows = study_rows(o, train_truth, eval_truth, colour);
   say("[study 3/5] fitting " + std::to_string(rows.size()) + " rows");
   res.rows = fit_rows(data, rows, o, progress);
   add_experience_rows(o, &res.rows);

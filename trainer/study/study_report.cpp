@@ -757,6 +757,23 @@ void diagnosis_section(const StudyResult& r, const StudyOptions& o, std::ostring
       md << " " << f2(ia.signed_auc[d]) << " (|x| " << f2(ia.abs_auc[d]) << ") |";
     md << "\n";
   }
+  const bool colour = std::any_of(r.input_auc.begin(), r.input_auc.end(), [](const InputAuc& ia) {
+    return std::isfinite(ia.signed_auc[kR2dMaxOnboardInputs]);
+  });
+  if (colour) {
+    md << "\nThe appearance descriptors (logs with colour; the states that have them):\n\n| log |";
+    for (int d = kR2dMaxOnboardInputs; d < kStudyAucInputs; ++d)
+      md << " " << study_auc_input_name(d) << " |";
+    md << "\n|---|";
+    for (int d = kR2dMaxOnboardInputs; d < kStudyAucInputs; ++d) md << "---|";
+    md << "\n";
+    for (const InputAuc& ia : r.input_auc) {
+      md << "| " << ia.log << " |";
+      for (int d = kR2dMaxOnboardInputs; d < kStudyAucInputs; ++d)
+        md << " " << f2(ia.signed_auc[d]) << " |";
+      md << "\n";
+    }
+  }
   md << "\n### Input tails (training inputs as the GP sees them)\n\n| input | kurtosis, plain "
         "scaling | max |u| plain | kurtosis, robust + asinh | max |u| robust "
         "|\n|---|---|---|---|---|\n";

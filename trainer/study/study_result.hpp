@@ -55,10 +55,13 @@ struct PlantScore {
 
 // Per input (the paper's), how well it alone ranks the simulator's
 // deformation label: AUC of the value and of its magnitude.
+// The inputs scored: the extended set's (the paper's first), then the
+// appearance descriptors (NaN for a log without colour).
+constexpr int kStudyAucInputs = kR2dMaxOnboardInputs + kAppearanceDescriptors;
+const char* study_auc_input_name(int d);
 struct InputAuc {
   std::string log;
-  // The extended set's inputs (the paper's first).
-  std::array<double, kR2dMaxOnboardInputs> signed_auc{}, abs_auc{};
+  std::array<double, kStudyAucInputs> signed_auc{}, abs_auc{};
   long long positives = 0, negatives = 0, states = 0;
 };
 

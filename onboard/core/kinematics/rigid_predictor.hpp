@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/appearance/appearance_descriptors.hpp"
 #include "core/config.hpp"
 #include "core/kinematics/dem_kin.hpp"
 #include "core/kinematics/kin_gp_ve.hpp"
@@ -28,6 +29,10 @@ struct RigidFeatures {
   // The terrain descriptors at the state's cell (terrain_descriptors.hpp).
   bool terrain_valid = false;
   std::array<double, kTerrainDescriptors> terrain{};
+  // The appearance descriptors at the state (appearance_descriptors.hpp),
+  // filled by the caller that holds the colour grid.
+  bool appearance_valid = false;
+  std::array<double, kAppearanceDescriptors> appearance{};
   // The lattice node the state falls in.
   int64_t gx = 0, gy = 0;
   int bin = 0;

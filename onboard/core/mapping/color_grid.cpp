@@ -26,9 +26,38 @@ void ColorGrid::follow(const ElevationGrid& grid) {
   oy_ = grid.origin_gy();
 }
 
+void ColorGrid::remove(const ColorCell& c) {
+  const double k = c.count;
+  sum_n_ -= k;
+  sum_r_ -= k * c.r;
+  sum_g_ -= k * c.g;
+  sum_m2_e_ -= c.m2_e;
+}
+
+void ColorGrid::add(const ColorCell& c) {
+  const double k = c.count;
+  sum_n_ += k;
+  sum_r_ += k * c.r;
+  sum_g_ += k * c.g;
+  sum_m2_e_ += c.m2_e;
+}
+
+ColorReference ColorGrid::reference() const {
+  ColorReference ref;
+  // Sums that went to (almost) nothing by removals are empty, not a
+  // rounding residue to divide by.
+  if (sum_n_ < 0.5) return ref;
+  ref.pixels = sum_n_;
+  ref.r = sum_r_ / sum_n_;
+  ref.g = sum_g_ / sum_n_;
+  ref.texture = std::sqrt(std::max(0.0, sum_m2_e_) / sum_n_);
+  return ref;
+}
+
 void ColorGrid::fuse(size_t i, const ColorSums& s) {
   if (s.n <= 0) return;
   ColorCell& c = cells_[i];
+  remove(c);
   // The frame's own means and squared deviations, then the two sets
   // combined (the pairwise update of Chan, Golub and LeVeque).
   const double nb = s.n;
@@ -53,6 +82,7 @@ void ColorGrid::fuse(size_t i, const ColorSums& s) {
   c.m2_rg = static_cast<float>(m2_rg);
   c.m2_e = static_cast<float>(m2_e);
   c.count = static_cast<uint16_t>(std::lround(std::min(n, cap)));
+  add(c);
 }
 
 size_t ColorGrid::cells_known() const {

@@ -7,7 +7,11 @@
 // intensity (intensity over its frame's mean: free of exposure changes),
 // and their spreads across pixels (texture). The statistics forget: past
 // kColorMemory pixels a cell's old pixels weigh less and less, so
-// lighting that changed over a drive is followed. Fixed memory.
+// lighting that changed over a drive is followed. The grid also keeps, as
+// it goes, the pixel-weighted mean chromaticity and pooled texture of all
+// its cells (reference()): what a camera's white balance and the sun shift
+// together for every material, so that a cell can be described against it
+// (the grey-world assumption, over the whole window). Fixed memory.
 #pragma once
 
 #include <cstdint>
@@ -38,6 +42,13 @@ struct ColorCell {
   float texture() const;
 };
 
+// The whole window's colour (ColorGrid::reference()).
+struct ColorReference {
+  double pixels = 0;    // behind it (each cell's count)
+  double r = 0, g = 0;  // pixel-weighted mean chromaticity
+  double texture = 0;   // pooled spread of e within the cells
+};
+
 class ColorGrid {
  public:
   static constexpr int kColorMemory = 1024;  // pixels a cell's statistics remember at full weight
@@ -52,7 +63,12 @@ class ColorGrid {
   void follow(const ElevationGrid& grid);
   // One frame's pixels of cell i (storage index).
   void fuse(size_t i, const ColorSums& s);
-  void clear(size_t i) { cells_[i] = ColorCell{}; }
+  void clear(size_t i) {
+    remove(cells_[i]);
+    cells_[i] = ColorCell{};
+  }
+  // The window's colour now; pixels 0 when no cell has any.
+  ColorReference reference() const;
 
   const ColorCell& cell(size_t i) const { return cells_[i]; }
   bool known(size_t i) const { return cells_[i].count > 0; }
@@ -60,9 +76,15 @@ class ColorGrid {
   size_t bytes() const { return cells_.capacity() * sizeof(ColorCell); }
 
  private:
+  void remove(const ColorCell& c);
+  void add(const ColorCell& c);
+
   int n_;
   int64_t ox_, oy_;
   std::vector<ColorCell> cells_;
+  // Sums over the cells of count, count r, count g and m2_e, kept as cells
+  // change (double: millions of additions and removals).
+  double sum_n_ = 0, sum_r_ = 0, sum_g_ = 0, sum_m2_e_ = 0;
 };
 
 }  // namespace r2d

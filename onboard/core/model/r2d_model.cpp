@@ -10,6 +10,7 @@
 #include <opencv2/core/persistence.hpp>
 #include <sstream>
 
+#include "core/appearance/appearance_descriptors.hpp"
 #include "core/file_output.hpp"
 #include "core/kinematics/terrain_descriptors.hpp"
 
@@ -30,6 +31,7 @@ const char* const kOracleNames[] = {"sinkage_lf",       "sinkage_lm",         "s
 constexpr int kOracleExtra = static_cast<int>(sizeof kOracleNames / sizeof kOracleNames[0]);
 static_assert(kR2dPaperInputs + kOracleExtra <= kR2dMaxInputs, "raise kR2dMaxInputs");
 static_assert(kR2dPaperInputs + kTerrainDescriptors <= kR2dMaxInputs, "raise kR2dMaxInputs");
+static_assert(kR2dPaperInputs + kAppearanceDescriptors <= kR2dMaxInputs, "raise kR2dMaxInputs");
 
 }  // namespace
 
@@ -37,6 +39,7 @@ int r2d_input_count(R2dInputSet s) {
   switch (s) {
     case R2dInputSet::kOracle: return kR2dPaperInputs + kOracleExtra;
     case R2dInputSet::kExtended: return kR2dPaperInputs + kTerrainDescriptors;
+    case R2dInputSet::kAppearance: return kR2dPaperInputs + kAppearanceDescriptors;
     default: return kR2dPaperInputs;
   }
 }
@@ -44,14 +47,28 @@ int r2d_input_count(R2dInputSet s) {
 const char* r2d_input_name(R2dInputSet s, int d) {
   if (d < 0 || d >= r2d_input_count(s)) return "?";
   if (d < kR2dPaperInputs) return kPaperNames[d];
-  return s == R2dInputSet::kOracle ? kOracleNames[d - kR2dPaperInputs]
-                                   : kTerrainDescriptorNames[d - kR2dPaperInputs];
+  switch (s) {
+    case R2dInputSet::kOracle: return kOracleNames[d - kR2dPaperInputs];
+    case R2dInputSet::kAppearance: return kAppearanceDescriptorNames[d - kR2dPaperInputs];
+    default: return kTerrainDescriptorNames[d - kR2dPaperInputs];
+  }
+}
+
+const char* r2d_input_set_not_onboard(R2dInputSet s) {
+  switch (s) {
+    case R2dInputSet::kOracle: return "needs the simulator's truth (a trainer-only study model)";
+    case R2dInputSet::kAppearance:
+      return "needs the appearance descriptors, which the onboard region does not compute yet "
+             "(a trainer-only study model)";
+    default: return "";
+  }
 }
 
 const char* r2d_input_set_name(R2dInputSet s) {
   switch (s) {
     case R2dInputSet::kOracle: return "oracle";
     case R2dInputSet::kExtended: return "extended";
+    case R2dInputSet::kAppearance: return "appearance";
     default: return "paper";
   }
 }
@@ -63,6 +80,8 @@ bool parse_r2d_input_set(const std::string& name, R2dInputSet* out) {
     *out = R2dInputSet::kExtended;
   } else if (name == "oracle") {
     *out = R2dInputSet::kOracle;
+  } else if (name == "appearance") {
+    *out = R2dInputSet::kAppearance;
   } else {
     return false;
   }
@@ -298,9 +317,8 @@ static R2dModel read_r2d_model(const std::string& dir, const Config& cfg, bool f
   if (!parse_r2d_input_set(set, &m.inputs))
     throw ModelError(ypath + ": inputs: unknown input set '" + set + "'");
   if (for_onboard && !r2d_input_set_onboard(m.inputs))
-    throw ModelError(ypath + ": inputs: '" + set +
-                     "' needs the simulator's truth (a trainer-only study model); r2d-onboard "
-                     "cannot compute its inputs");
+    throw ModelError(ypath + ": inputs: '" + set + "' " + r2d_input_set_not_onboard(m.inputs) +
+                     "; r2d-onboard cannot compute its inputs");
   if (for_onboard && set != cfg.model_inputs)
     throw ModelError(ypath + ": inputs: the model takes '" + set + "' inputs, " + cfg.source +
                      " asks for '" + cfg.model_inputs + "' (model.inputs)");
