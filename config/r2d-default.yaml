@@ -92,6 +92,7 @@ traversability:
   max_pose_age: 0.5           # s, predictions resting on an older pose are flagged stale
   reuse_tolerance: 0.02       # a node whose R2D-TTE inputs all moved less than this many input std keeps its correction
   height_tolerance: 0.002     # m, the region recomputes what depends on a map cell once its height moved more than this
+  appearance_reuse_tolerance: 0.25  # as reuse_tolerance, for the appearance descriptors (optional key; appearance models)
 model:
   path: ""                    # model directory; "" runs rigid predictions only
   inputs: "paper"             # the inputs a model takes: "paper" (the paper's) or "extended" (+ terrain descriptors)

@@ -79,11 +79,18 @@ TEST(Config, OutOfRangeNamesFieldAndValue) {
   EXPECT_NE(err.find("outside"), std::string::npos) << err;
   const std::string inputs =
       load_error(replace(default_text(), "inputs: \"paper\"", "inputs: \"sonar\""));
-  EXPECT_NE(inputs.find("model.inputs: must be paper or extended"), std::string::npos) << inputs;
-  // The trainer's sets, named and refused with the reason.
-  const std::string app =
-      load_error(replace(default_text(), "inputs: \"paper\"", "inputs: \"appearance\""));
-  EXPECT_NE(app.find("onboard region does not compute their inputs"), std::string::npos) << app;
+  EXPECT_NE(inputs.find("model.inputs: must be paper, extended or appearance"), std::string::npos)
+      << inputs;
+  // The oracle is the trainer's: refused with the reason.
+  const std::string orc =
+      load_error(replace(default_text(), "inputs: \"paper\"", "inputs: \"oracle\""));
+  EXPECT_NE(orc.find("simulator's truth"), std::string::npos) << orc;
+  // Appearance inputs: with the colour stream, and only with it.
+  const std::string app = replace(default_text(), "inputs: \"paper\"", "inputs: \"appearance\"");
+  EXPECT_EQ(load_error(app), "");
+  const std::string blind = load_error(replace(app, "color: \"R2D_COLOR\"", "color: \"\""));
+  EXPECT_NE(blind.find("model.inputs: appearance needs the colour stream"), std::string::npos)
+      << blind;
 }
 
 TEST(Config, WrongTypeIsRefused) {

@@ -252,19 +252,20 @@ TEST(R2dModel, InputSetMustMatchTheConfiguration) {
   EXPECT_TRUE(p.valid);
 }
 
-// An appearance model is the trainer's until the onboard region computes
-// the descriptors: r2d-onboard refuses it with the reason; the trainer loads
-// it and predicts only where a state has them.
-TEST(R2dModel, AnAppearanceModelIsTheTrainersAndNeedsTheDescriptors) {
+// An appearance model runs where the configuration asks for appearance
+// inputs, and predicts only where a state has the descriptors.
+TEST(R2dModel, AnAppearanceModelNeedsItsConfigurationAndTheDescriptors) {
   const std::string dir = temp_dir("appearance") + "/m";
   r2d::R2dModel m = r2d::test::small_model(9, cfg(), 12, r2d::R2dInputSet::kAppearance);
   r2d::write_r2d_model(dir, &m, cfg(), false);
-  expect_refused(dir, "appearance descriptors", cfg());
-  const r2d::R2dModel l = r2d::load_r2d_model(dir, cfg(), /*for_onboard=*/false);
+  expect_refused(dir, "model.inputs", cfg());
+  r2d::Config app = cfg();
+  app.model_inputs = "appearance";
+  const r2d::R2dModel l = r2d::load_r2d_model(dir, app);
   EXPECT_EQ(l.inputs, r2d::R2dInputSet::kAppearance);
   EXPECT_EQ(l.input_count(), r2d::kR2dPaperInputs + r2d::kAppearanceDescriptors);
-  EXPECT_STREQ(r2d::r2d_input_name(l.inputs, r2d::kR2dPaperInputs), "left_r");
-  EXPECT_STREQ(r2d::r2d_input_name(l.inputs, l.input_count() - 1), "chassis_texture");
+  EXPECT_STREQ(r2d::r2d_input_name(l.inputs, r2d::kR2dPaperInputs), "left_r_rel");
+  EXPECT_STREQ(r2d::r2d_input_name(l.inputs, l.input_count() - 1), "chassis_texture_rel");
   r2d::RigidFeatures rf;
   rf.gp.samples = 40;
   rf.curv_valid = true;
@@ -278,11 +279,15 @@ TEST(R2dModel, AnAppearanceModelIsTheTrainersAndNeedsTheDescriptors) {
     EXPECT_EQ(x[r2d::kR2dPaperInputs + k], 0.1 * k);
   r2d::R2dTte tte(l);
   r2d::R2dPrediction p;
-  tte.predict(rf, true, &p);  // onboard's path: never for this set
-  EXPECT_FALSE(p.valid);
-  tte.predict_inputs(x, rf, true, &p);  // the trainer's
+  tte.predict(rf, true, &p);  // onboard's path
   EXPECT_TRUE(p.valid);
-  EXPECT_TRUE(std::isfinite(p.deform[1]));
+  r2d::R2dPrediction q;
+  tte.predict_inputs(x, rf, true, &q);  // the trainer's
+  EXPECT_TRUE(q.valid);
+  for (int a = 0; a < 4; ++a) EXPECT_EQ(p.deform[a], q.deform[a]);
+  rf.appearance_valid = false;
+  tte.predict(rf, true, &p);
+  EXPECT_FALSE(p.valid);
 }
 
 // Do no harm: inside the range training covered, the calibrated

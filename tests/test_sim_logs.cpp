@@ -245,6 +245,53 @@ TEST(SimLogs, ColourBesideEveryDepthFrameLeavesTheOtherStreamsAsTheyWere) {
   EXPECT_THROW(r2d::evaluate_color_separability(cfg, tiny().log), std::runtime_error);  // no colour
 }
 
+// An appearance model onboard: with the colour stream, the region's nodes
+// carry R2D-TTE estimates; the same model on the depth-only log has none
+// (rigid only, flagged), and the process keeps going.
+TEST(SimLogs, AnAppearanceModelPredictsOnboardFromTheColourStream) {
+  ASSERT_EQ(tiny().rc, 0);
+  ASSERT_FALSE(tiny_color().empty());
+  r2d::Config cfg = r2d::load_config(kConfig);
+  cfg.model_inputs = "appearance";
+  const r2d::R2dModel model = r2d::test::small_model(6, cfg, 12, r2d::R2dInputSet::kAppearance);
+  auto nodes = [&](const std::string& log, long long* rigid_only) {
+    std::FILE* quiet = std::fopen("/dev/null", "w");
+    r2d::OnboardProcess p(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);
+    r2d::LogReader in(log);
+    r2d::LogEvent ev;
+    int64_t now = 0;
+    bool started = false;
+    while (in.next(&ev)) {
+      now = ev.timestamp;
+      if (!started) p.start(now);
+      started = true;
+      p.handle(ev.channel, ev.data, ev.size, now);
+    }
+    EXPECT_GT(p.encode_traversability(now).size, 0u);
+    const r2d::TraversabilityRegion& reg = p.traversability().region();
+    long long ok = 0;
+    *rigid_only = 0;
+    for (int h = 0; h < reg.pub_headings(); ++h)
+      for (int r = 0; r < reg.pub_rows(); ++r)
+        for (int c = 0; c < reg.pub_cols(); ++c) {
+          ok += reg.at(h, r, c).status == r2d::kNodeOk;
+          *rigid_only += reg.at(h, r, c).status == r2d::kNodeRigidOnly;
+        }
+    std::fclose(quiet);
+    return ok;
+  };
+  long long rigid_colour = 0, rigid_depth = 0;
+  const long long with = nodes(tiny_color(), &rigid_colour);
+  const long long without = nodes(tiny().log, &rigid_depth);
+  std::printf(
+      "appearance model: %lld R2D-TTE nodes with colour (%lld rigid only), %lld without "
+      "(%lld rigid only)\n",
+      with, rigid_colour, without, rigid_depth);
+  EXPECT_GT(with, 1000);
+  EXPECT_EQ(without, 0);
+  EXPECT_GT(rigid_depth, 1000);
+}
+
 // The trainer's states see the ground's colour (the appearance descriptors,
 // appearance_descriptors.hpp) only where the log has colour; colour changes
 // nothing else a state holds.
@@ -284,9 +331,6 @@ TEST(SimLogs, TheTrainersStatesSeeColourOnlyWhereTheLogHasIt) {
   }
   // The camera looks ahead, so the ground under most states was seen first.
   EXPECT_GT(seen, with.size() / 2);
-  // The onboard region does not compute them yet: r2d-onboard says so.
-  EXPECT_FALSE(r2d::r2d_input_set_onboard(r2d::R2dInputSet::kAppearance));
-  EXPECT_NE(std::string(r2d::r2d_input_set_not_onboard(r2d::R2dInputSet::kAppearance)), "");
 }
 
 TEST(SimLogs, StreamsHaveTheirRatesAndTruthIsConsistent) {

@@ -501,3 +501,124 @@ TEST(TraversabilityRegion, IncrementalRefreshWithExperienceEqualsFromScratch) {
   ASSERT_TRUE(scratch.refresh(g, 0.2, 0.0, 0.0, 1, false));
   expect_same_nodes(inc, scratch, "experience withdrawn");
 }
+
+namespace {
+
+// Colour over the whole grid, varying with position (a redder, grainier
+// band across the region ahead), each cell a frame of 12 pixels.
+void paint_colour(const r2d::ElevationGrid& g, r2d::ColorGrid* col, double shift = 0) {
+  const double res = g.resolution();
+  for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy)
+    for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
+      const double x = (static_cast<double>(gx) + 0.5) * res,
+                   y = (static_cast<double>(gy) + 0.5) * res;
+      const double band = std::exp(-(y - 0.3 * x) * (y - 0.3 * x) / 0.5);
+      const double r = 0.38 + 0.02 * band + 0.003 * std::sin(7 * x + 3 * y) + shift;
+      const double gg = 0.33 - 0.005 * band;
+      const double e0 = 1.0 + 0.05 * std::cos(5 * x), d = 0.03 + 0.05 * band;
+      r2d::ColorSums s;
+      for (int k = 0; k < 12; ++k) {
+        const double e = e0 + (k % 2 ? d : -d);
+        s.n += 1;
+        s.r += r;
+        s.g += gg;
+        s.i += 0.4 * e;
+        s.e += e;
+        s.rg2 += r * r + gg * gg;
+        s.e2 += e * e;
+      }
+      col->fuse(g.index(gx, gy), s);
+    }
+}
+
+}  // namespace
+
+// A model that also takes the appearance descriptors: at published nodes
+// the region's estimates equal the per-state path with the descriptors
+// from the same colour (AppearanceDescriptors at the node's state), without
+// colour its nodes are rigid only, and an incremental refresh after the
+// colour changed is, bit for bit, a refresh from scratch - allocating
+// nothing.
+TEST(TraversabilityRegion, AppearanceInputsEqualThePerStatePathAndFollowTheColour) {
+  r2d::Config c = cfg();
+  c.model_inputs = "appearance";
+  c.traversability.height_tolerance = 0;
+  c.traversability.reuse_tolerance = 0;
+  const r2d::ElevationGrid g = terrain();
+  r2d::ColorGrid col(g);
+  paint_colour(g, &col);
+  const r2d::R2dModel m = r2d::test::small_model(3, c, 12, r2d::R2dInputSet::kAppearance);
+  r2d::TraversabilityRegion reg(c, m.rigid.params, &m);
+  ASSERT_TRUE(reg.refresh(g, 0.0, 0.0, 0.0, 1000, false, nullptr, nullptr, &col));
+  r2d::RigidPredictor pred(c, m.rigid.params);
+  const r2d::AppearanceDescriptors ad(
+      c.rover, c.map.resolution, c.heading_bins,
+      r2d::TerrainDescriptors(c.rover, c.map.resolution).half_cells());
+  r2d::R2dTte tte(m);
+  const double res = c.map.resolution * c.traversability.publish_stride;
+  long long ok = 0;
+  for (int h : {0, 3, 11}) {
+    for (int r = 1; r < reg.pub_rows() - 1; r += 7) {
+      for (int cc = 1; cc < reg.pub_cols() - 1; cc += 5) {
+        const double x = reg.pub_origin_x() + cc * res + 0.5 * c.map.resolution;
+        const double y = reg.pub_origin_y() + r * res + 0.5 * c.map.resolution;
+        const double yaw = h * 2 * M_PI / reg.pub_headings();
+        r2d::RigidFeatures rf;
+        pred.at(g, x, y, yaw, &rf);
+        rf.appearance_valid = ad.at(g, col, x, y, yaw, rf.appearance.data());
+        const r2d::NodeEstimate& e = reg.at(h, r, cc);
+        if (!rf.dem.valid || rf.gp.samples == 0) continue;
+        r2d::R2dPrediction p;
+        tte.predict(rf, true, &p);
+        ASSERT_TRUE(rf.appearance_valid);
+        ASSERT_TRUE(p.valid) << h << "," << r << "," << cc;
+        ASSERT_EQ(e.status, r2d::kNodeOk);
+        ++ok;
+        for (int a = 0; a < 4; ++a) {
+          EXPECT_NEAR(e.deform[a], p.deform[a], 1e-3 * (1 + std::fabs(p.deform[a])));
+          EXPECT_NEAR(e.deform_sd[a], p.deform_sd[a], 1e-3 * p.deform_sd[a] + 1e-6);
+        }
+        EXPECT_NEAR(e.p_deform, p.p_deform, 1e-3);
+      }
+    }
+  }
+  EXPECT_GT(ok, 100);
+  // Without colour: rigid only.
+  r2d::TraversabilityRegion blind(c, m.rigid.params, &m);
+  ASSERT_TRUE(blind.refresh(g, 0.0, 0.0, 0.0, 1000, false));
+  long long rigid_only = 0, estimated = 0;
+  for (int h = 0; h < blind.pub_headings(); h += 5)
+    for (int r = 0; r < blind.pub_rows(); r += 3)
+      for (int cc = 0; cc < blind.pub_cols(); cc += 3) {
+        const uint8_t s = blind.at(h, r, cc).status;
+        EXPECT_NE(s, r2d::kNodeOk);
+        rigid_only += s == r2d::kNodeRigidOnly;
+        estimated += s != r2d::kNodeUnknown;
+      }
+  EXPECT_EQ(rigid_only, estimated);
+  EXPECT_GT(rigid_only, 1000);
+  // The colour changes (a white-balance shift, and a patch repainted): the
+  // incremental refresh, from scratch's bits; allocation-free.
+  r2d::ColorGrid col2(g);
+  paint_colour(g, &col2, 0.004);
+  for (int dy = -5; dy < 5; ++dy)
+    for (int dx = -5; dx < 5; ++dx) {
+      r2d::ColorSums s{40, 40 * 0.43, 40 * 0.31, 16, 40, 40 * (0.43 * 0.43 + 0.31 * 0.31), 40.4};
+      col2.fuse(g.index(g.gx_of(2.0) + dx, g.gy_of(0.2) + dy), s);
+    }
+  r2d::test::arm_alloc_counter();
+  ASSERT_TRUE(reg.refresh(g, 0.0, 0.0, 0.0, 2000, false, nullptr, nullptr, &col2));
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  r2d::TraversabilityRegion scratch(c, m.rigid.params, &m);
+  ASSERT_TRUE(scratch.refresh(reg.map_copy(), 0.0, 0.0, 0.0, 2000, false, nullptr, nullptr, &col2));
+  EXPECT_GT(expect_same_nodes(reg, scratch, "after the colour changed"), 10000);
+  ASSERT_TRUE(reg.refresh(g, 0.35, 0.22, 0.3, 3000, false, nullptr, nullptr, &col2));
+  r2d::TraversabilityRegion scratch2(c, m.rigid.params, &m);
+  ASSERT_TRUE(
+      scratch2.refresh(reg.map_copy(), 0.35, 0.22, 0.3, 3000, false, nullptr, nullptr, &col2));
+  expect_same_nodes(reg, scratch2, "after moving diagonally and turning");
+  // A region not sized for appearance refuses such a model.
+  EXPECT_THROW(
+      r2d::TraversabilityRegion(cfg(), m.rigid.params, nullptr).set_model(m.rigid.params, &m),
+      std::invalid_argument);
+}

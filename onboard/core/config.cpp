@@ -270,6 +270,8 @@ static Config read_config(const std::string& path) {
   tv.max_pose_age = r.number("traversability.max_pose_age", 0.001, 3600.0);
   tv.reuse_tolerance = r.number("traversability.reuse_tolerance", 0.0, 1.0);
   tv.height_tolerance = r.number("traversability.height_tolerance", 0.0, 0.1);
+  if (r.has("traversability.appearance_reuse_tolerance"))
+    tv.appearance_reuse_tolerance = r.number("traversability.appearance_reuse_tolerance", 0.0, 1.0);
   if (c.heading_bins % tv.publish_heading_stride != 0)
     r.fail("traversability.publish_heading_stride", "must divide headings.bins");
   if (tv.region_cells % tv.publish_stride != 0)
@@ -282,10 +284,12 @@ static Config read_config(const std::string& path) {
 
   c.model_path = r.text("model.path", true);
   c.model_inputs = r.text("model.inputs", false);
-  if (c.model_inputs != "paper" && c.model_inputs != "extended")
+  if (c.model_inputs != "paper" && c.model_inputs != "extended" && c.model_inputs != "appearance")
     r.fail("model.inputs",
-           "must be paper or extended (appearance and oracle models are the trainer's: the "
-           "onboard region does not compute their inputs)");
+           "must be paper, extended or appearance (an oracle model is the trainer's: it needs "
+           "the simulator's truth)");
+  if (c.model_inputs == "appearance" && c.channels.color.empty())
+    r.fail("model.inputs", "appearance needs the colour stream, and channels.color is empty");
   ExperienceConfig& e = c.experience;
   e.enabled = r.integer("experience.enabled", 0, 1) != 0;
   e.site = r.number("experience.site", 0.01, 2.0);

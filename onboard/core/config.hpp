@@ -116,6 +116,9 @@ struct TraversabilityConfig {
   double
       reuse_tolerance;  // R2D-TTE inputs moved less than this (in input std) keep their correction
   double height_tolerance;  // m, a map cell the region uses moved less than this is not recomputed
+  // The same as reuse_tolerance for the appearance descriptors (in input
+  // std): fused colour moves a little with every frame the camera adds.
+  double appearance_reuse_tolerance = 0.25;
 };
 
 // The rover's own experience (core/experience).

@@ -20,6 +20,8 @@ double side_of(const Config& cfg) { return cfg.map.size_cells * cfg.map.resoluti
 ExperienceRecorder::ExperienceRecorder(const Config& cfg, const R2dModel& model,
                                        const ExperienceSpec& spec)
     : predictor_(cfg, model.rigid.params),
+      appearance_(cfg.rover, cfg.map.resolution, cfg.heading_bins,
+                  TerrainDescriptors(cfg.rover, cfg.map.resolution).half_cells()),
       tte_(model),
       memory_(model.experience, spec, side_of(cfg)),
       threshold_(model.deform_threshold) {
@@ -27,21 +29,23 @@ ExperienceRecorder::ExperienceRecorder(const Config& cfg, const R2dModel& model,
     throw std::invalid_argument("the model holds no experience kernel (refit it with folds)");
 }
 
-void ExperienceRecorder::on_pose(const PoseSample& p, const ElevationGrid& grid) {
+void ExperienceRecorder::on_pose(const PoseSample& p, const ElevationGrid& grid,
+                                 const ColorGrid* color) {
   pose_ = p;
   have_pose_ = true;
-  try_pair(grid);
+  try_pair(grid, color);
 }
 
-void ExperienceRecorder::on_chassis(const ChassisSample& c, const ElevationGrid& grid) {
+void ExperienceRecorder::on_chassis(const ChassisSample& c, const ElevationGrid& grid,
+                                    const ColorGrid* color) {
   const int8_t both = ChassisSample::kValidBogieLeft | ChassisSample::kValidBogieRight;
   if ((c.valid & both) != both) return;
   chassis_ = c;
   have_chassis_ = true;
-  try_pair(grid);
+  try_pair(grid, color);
 }
 
-void ExperienceRecorder::try_pair(const ElevationGrid& grid) {
+void ExperienceRecorder::try_pair(const ElevationGrid& grid, const ColorGrid* color) {
   if (!have_pose_ || !have_chassis_) return;
   if (std::llabs(pose_.utime - chassis_.utime) > kPairWindowUs) return;
   const int64_t t = std::max(pose_.utime, chassis_.utime);
@@ -54,6 +58,8 @@ void ExperienceRecorder::try_pair(const ElevationGrid& grid) {
   memory_.recenter(x, y);
   if (!memory_.wants(x, y, att.yaw)) return;
   predictor_.at(grid, x, y, att.yaw, &rf_);
+  rf_.appearance_valid = tte_.model().inputs == R2dInputSet::kAppearance && color != nullptr &&
+                         appearance_.at(grid, *color, x, y, att.yaw, rf_.appearance.data());
   R2dPrediction p;
   if (!rf_.dem.valid) {
     ++stats_.unpredicted;

@@ -29,8 +29,11 @@ class ExperienceRecorder {
   // The model must hold an experience kernel (has_experience).
   ExperienceRecorder(const Config& cfg, const R2dModel& model, const ExperienceSpec& spec);
 
-  void on_pose(const PoseSample& p, const ElevationGrid& grid);
-  void on_chassis(const ChassisSample& c, const ElevationGrid& grid);
+  // color (optional): the grid's colour, for a model that takes the
+  // appearance descriptors (without it, such a model predicts nothing).
+  void on_pose(const PoseSample& p, const ElevationGrid& grid, const ColorGrid* color = nullptr);
+  void on_chassis(const ChassisSample& c, const ElevationGrid& grid,
+                  const ColorGrid* color = nullptr);
 
   ExperienceMemory& memory() { return memory_; }
   const ExperienceMemory& memory() const { return memory_; }
@@ -38,9 +41,10 @@ class ExperienceRecorder {
   size_t bytes() const { return memory_.bytes() + tte_.bytes(); }
 
  private:
-  void try_pair(const ElevationGrid& grid);
+  void try_pair(const ElevationGrid& grid, const ColorGrid* color);
 
   RigidPredictor predictor_;
+  AppearanceDescriptors appearance_;
   R2dTte tte_;
   ExperienceMemory memory_;
   double threshold_;

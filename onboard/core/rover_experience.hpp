@@ -34,9 +34,12 @@ class RoverExperience {
                                                  bool with_snapshot);
   RoverExperience(const Config& cfg, const R2dModel& model, bool with_snapshot);
 
-  void on_pose(const PoseSample& p, const ElevationGrid& grid) { recorder_.on_pose(p, grid); }
-  void on_chassis(const ChassisSample& c, const ElevationGrid& grid) {
-    recorder_.on_chassis(c, grid);
+  void on_pose(const PoseSample& p, const ElevationGrid& grid, const ColorGrid* color = nullptr) {
+    recorder_.on_pose(p, grid, color);
+  }
+  void on_chassis(const ChassisSample& c, const ElevationGrid& grid,
+                  const ColorGrid* color = nullptr) {
+    recorder_.on_chassis(c, grid, color);
   }
 
   // What an in-line refresh conditions on.

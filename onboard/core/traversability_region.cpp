@@ -66,7 +66,8 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
       gp_params_(gp),
       reach_(pose_reach(plans_, descriptors_)),
       map_(cfg.map.resolution, cfg.map.size_cells, n_, reach_,
-           static_cast<float>(cfg.traversability.height_tolerance)) {
+           static_cast<float>(cfg.traversability.height_tolerance)),
+      appearance_(cfg.rover, cfg.map.resolution, cfg.heading_bins, descriptors_.half_cells()) {
   sd_terms_ = has_sd_terms(gp);
   for (const DemKinPlan& plan : plans_) {
     std::vector<std::pair<int, int>> u;
@@ -96,7 +97,20 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   est_.assign(pub, NodeEstimate{});
   key_gx_.assign(pub, INT64_MIN);
   key_gy_.assign(pub, INT64_MIN);
-  feat_.assign(pub, {});
+  // Sized for the configuration's input set (the extended set's at least,
+  // so that a model of either paper or extended fits).
+  R2dInputSet configured = R2dInputSet::kPaper;
+  parse_r2d_input_set(cfg.model_inputs, &configured);
+  appearance_sized_ = configured == R2dInputSet::kAppearance ||
+                      (model && model->inputs == R2dInputSet::kAppearance);
+  feat_stride_ = std::max(r2d_input_count(R2dInputSet::kExtended),
+                          appearance_sized_ ? r2d_input_count(R2dInputSet::kAppearance) : 0);
+  feat_.assign(pub * static_cast<size_t>(feat_stride_), 0.0);
+  if (appearance_sized_) {
+    app_.assign(pub, {});
+    app_ok_.assign(pub, 0);
+    app_dirty_.assign(pub, 0);
+  }
   corr_.assign(pub, {});
   off_sd_.assign(pub, {});
   off_p_.assign(pub, 0.f);
@@ -117,6 +131,11 @@ void TraversabilityRegion::set_model_inputs(const R2dModel* model) {
   if (!model) return;
   if (!r2d_input_set_onboard(model->inputs))
     throw std::invalid_argument("the model's inputs cannot be computed onboard");
+  if (model->input_count() > feat_stride_ ||
+      (model->inputs == R2dInputSet::kAppearance && !appearance_sized_))
+    throw std::invalid_argument(
+        "the model takes appearance inputs and the region was not sized for them "
+        "(model.inputs: appearance)");
   tte_ = std::make_unique<R2dTte>(*model);
   // One unit of the GP's input at the centre of the training range, in the
   // input's own units (squashed inputs change less per unit further out,
@@ -124,7 +143,10 @@ void TraversabilityRegion::set_model_inputs(const R2dModel* model) {
   inputs_ = model->input_count();
   for (int d = 0; d < inputs_; ++d) {
     const R2dInputScaling& c = model->scaling[d];
-    reuse_tol_[d] = static_cast<float>(cfg_.traversability.reuse_tolerance * c.scale * c.sd);
+    const bool looks = model->inputs == R2dInputSet::kAppearance && d >= kR2dPaperInputs;
+    const double tol = looks ? cfg_.traversability.appearance_reuse_tolerance
+                             : cfg_.traversability.reuse_tolerance;
+    reuse_tol_[d] = static_cast<float>(tol * c.scale * c.sd);
   }
 }
 
@@ -146,9 +168,11 @@ size_t TraversabilityRegion::bytes() const {
              (cell_gx_.size() + cell_gy_.size()) * sizeof(int64_t);
   for (int a = 0; a < kNumAngles; ++a)
     b += (dem_[a].size() + dem_sd_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
-  b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(feat_[0]) +
-                      sizeof(corr_[0]) + sizeof(off_sd_[0]) + sizeof(float) + 3);
+  b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(corr_[0]) +
+                      sizeof(off_sd_[0]) + sizeof(float) + 3);
+  b += feat_.size() * sizeof(double);
   b += terrain_.size() * (sizeof(terrain_[0]) + 2);
+  b += app_.size() * (sizeof(app_[0]) + 2);
   return b + gp_->bytes() + (tte_ ? tte_->bytes() : 0);
 }
 
@@ -217,6 +241,7 @@ template <typename Stop>
 bool TraversabilityRegion::run_published(bool full, bool moved, bool stale, const Stop& stop) {
   if (stop()) return false;
   mark_published(full);
+  timed(&stats_.ms_appearance, [&] { mark_appearance(); });
   for (int hb = 0; hb < pub_b_; ++hb) {
     if (stop()) return false;
     for (int r = 0; r < pub_n_; ++r) {
@@ -240,6 +265,7 @@ bool TraversabilityRegion::run_published(bool full, bool moved, bool stale, cons
                     g[static_cast<size_t>(r2) * n_ + c2] != 0;
           }
         dirty = dirty || (tte_ && terrain_dirty_[static_cast<size_t>(r) * pub_n_ + c]);
+        dirty = dirty || (appearance_sized_ && app_dirty_[s]);
         // Curvature is not taken on the region's border rows and columns:
         // a node that moved onto or off them changed.
         dirty = dirty || (moved && (rr == 0 || cc == 0 || rr == n_ - 1 || cc == n_ - 1));
@@ -255,10 +281,14 @@ bool TraversabilityRegion::run_published(bool full, bool moved, bool stale, cons
 
 bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
                                    int64_t utime, bool stale, const std::atomic<bool>* abort,
-                                   ExperienceMemory* experience) {
+                                   ExperienceMemory* experience, const ColorGrid* color) {
   if (grid.size() != map_.map().size() || grid.resolution() != map_.map().resolution())
     throw std::invalid_argument("TraversabilityRegion::refresh: a grid of another shape");
+  if (color && (color->size() != grid.size() || color->origin_gx() != grid.origin_gx() ||
+                color->origin_gy() != grid.origin_gy()))
+    throw std::invalid_argument("TraversabilityRegion::refresh: colour laid out unlike the grid");
   experience_ = experience;
+  color_ = color;
   auto stop = [&] {
     if (abort && abort->load(std::memory_order_relaxed)) {
       refreshed_ = false;
@@ -454,6 +484,54 @@ void TraversabilityRegion::mark_published(bool full) {
     }
 }
 
+void TraversabilityRegion::mark_appearance() {
+  // Every published node, every refresh: the descriptors are relative to
+  // the map's reference colour, which moves with every frame fused. The
+  // chassis window is pooled once per cell for every heading.
+  if (!appearance_sized_) return;
+  const bool use = tte_ && tte_->model().inputs == R2dInputSet::kAppearance && color_ != nullptr;
+  const ColorReference ref = use ? color_->reference() : ColorReference{};
+  const ElevationGrid& grid = map_.map();  // laid out as the grid, and so as the colour
+  for (int r = 0; r < pub_n_; ++r)
+    for (int c = 0; c < pub_n_; ++c) {
+      const int64_t gx = gx0_ + static_cast<int64_t>(c) * stride_,
+                    gy = gy0_ + static_cast<int64_t>(r) * stride_;
+      AppearancePool pools[kAppearanceAreas];
+      if (use) pools[kAreaChassis] = appearance_.pool(grid, *color_, gx, gy, 0, kAreaChassis);
+      for (int hb = 0; hb < pub_b_; ++hb) {
+        const size_t s = slot(hb, gx, gy);
+        std::array<double, kAppearanceDescriptors> d{};
+        bool ok = false;
+        if (use) {
+          const int b = hb * stride_h_;
+          pools[kAreaLeftWheels] = appearance_.pool(grid, *color_, gx, gy, b, kAreaLeftWheels);
+          pools[kAreaRightWheels] = appearance_.pool(grid, *color_, gx, gy, b, kAreaRightWheels);
+          ok = AppearanceDescriptors::finish(pools, ref, d.data());
+        }
+        // Re-estimated where the descriptors appeared, went, or moved beyond
+        // the reuse tolerance from those its correction was evaluated on
+        // (estimate_node would reuse it otherwise; with no tolerance, any
+        // change: the result stays a refresh from scratch's).
+        bool dirty = (ok ? 1 : 0) != app_ok_[s];
+        if (!dirty && ok) {
+          if (feat_ok_[s] == kFeaturesHeld) {
+            const double* held =
+                feat_.data() + s * static_cast<size_t>(feat_stride_) + kR2dPaperInputs;
+            for (int k = 0; k < kAppearanceDescriptors && !dirty; ++k) {
+              const float tol = reuse_tol_[kR2dPaperInputs + k];
+              dirty = tol > 0 ? std::fabs(d[k] - held[k]) > tol : d[k] != held[k];
+            }
+          } else {
+            dirty = d != app_[s];
+          }
+        }
+        app_dirty_[s] = dirty ? 1 : 0;
+        app_ok_[s] = ok ? 1 : 0;
+        if (ok) app_[s] = d;
+      }
+    }
+}
+
 void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
   NodeEstimate& e = est_[s];
   const size_t k = local(b, r, c);
@@ -511,8 +589,12 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
     rf.terrain_valid = terrain_ok_[i] != 0;
     rf.terrain = terrain_[i];
   }
-  std::array<double, kR2dMaxOnboardInputs> x{};
-  const bool have = tte_ && onboard_features(rf, tte_->model().inputs, x.data());
+  if (tte_ && tte_->model().inputs == R2dInputSet::kAppearance) {
+    rf.appearance_valid = app_ok_[s] != 0;
+    rf.appearance = app_[s];
+  }
+  double x[kR2dMaxInputs] = {};
+  const bool have = tte_ && onboard_features(rf, tte_->model().inputs, x);
   if (!have) {
     e.deform = e.rigid;
     e.deform_sd = e.rigid_sd;
@@ -525,9 +607,10 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
   // the last evaluation (new depth mostly refines heights a little); a reused
   // node keeps its correction, σ and P(deform) on top of the fresh rigid mean.
   // With no tolerance, only identical inputs reuse (so the result is exact).
+  double* held = feat_.data() + s * static_cast<size_t>(feat_stride_);
   bool same = feat_ok_[s] == kFeaturesHeld;
   for (int d = 0; d < inputs_ && same; ++d)
-    same = reuse_tol_[d] > 0 ? std::fabs(x[d] - feat_[s][d]) <= reuse_tol_[d] : x[d] == feat_[s][d];
+    same = reuse_tol_[d] > 0 ? std::fabs(x[d] - held[d]) <= reuse_tol_[d] : x[d] == held[d];
   if (same) {
     ++stats_.r2d_reused;
   } else {
@@ -538,7 +621,7 @@ void TraversabilityRegion::estimate_node(int b, int r, int c, size_t s) {
       off_sd_[s][a] = static_cast<float>(p.deform_sd[a]);
     }
     off_p_[s] = static_cast<float>(p.p_deform);
-    feat_[s] = x;
+    std::copy(x, x + inputs_, held);
     feat_ok_[s] = kFeaturesHeld;
     ++stats_.r2d_evaluated;
   }

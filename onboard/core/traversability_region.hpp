@@ -23,6 +23,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/appearance/appearance_descriptors.hpp"
 #include "core/config.hpp"
 #include "core/experience/experience_memory.hpp"
 #include "core/kinematics/dem_kin.hpp"
@@ -51,6 +52,7 @@ struct RegionStats {
   bool full = false;            // recomputed from scratch
   // Milliseconds per stage of the last refresh (each stage timed once).
   float ms_take = 0, ms_dem_kin = 0, ms_kin_gp_ve = 0, ms_r2d = 0;
+  float ms_appearance = 0;  // of ms_r2d: the appearance descriptors (appearance models)
   // The rigid layers (taking cells, DEM-Kin, Kin-GP-VE) and the published
   // nodes (curvature, R2D-TTE, experience), as status reports them.
   float rigid_ms() const { return ms_take + ms_dem_kin + ms_kin_gp_ve; }
@@ -75,9 +77,12 @@ class TraversabilityRegion {
   // abort (optional): checked between layers; returns false if it stopped
   // early (the region is then not valid until the next full refresh).
   // experience (optional): the rover's own, conditioning every R2D-TTE node
-  // with sites near it.
+  // with sites near it. color (optional): the colour laid out as grid, for a
+  // model that takes the appearance descriptors (without it, such a model's
+  // nodes are rigid only).
   bool refresh(const ElevationGrid& grid, double x, double y, double yaw, int64_t utime, bool stale,
-               const std::atomic<bool>* abort = nullptr, ExperienceMemory* experience = nullptr);
+               const std::atomic<bool>* abort = nullptr, ExperienceMemory* experience = nullptr,
+               const ColorGrid* color = nullptr);
 
   // The next refresh recomputes everything (as after construction).
   void invalidate() { full_next_ = true; }
@@ -136,6 +141,7 @@ class TraversabilityRegion {
   void mark_dem_kin(bool full);
   void mark_and_run_kin_gp_ve(bool full, bool moved, int64_t old_gx0, int64_t old_gy0);
   void mark_published(bool full);
+  void mark_appearance();
   void estimate_node(int b, int r, int c, size_t s);
   void finish_nodes(bool stale);
   void condition_on_experience();
@@ -177,7 +183,10 @@ class TraversabilityRegion {
   // Published nodes, stored by global cell: what each was computed for and from.
   std::vector<NodeEstimate> est_;
   std::vector<int64_t> key_gx_, key_gy_;
-  std::vector<std::array<double, kR2dMaxOnboardInputs>> feat_;
+  // The inputs each node was evaluated on, feat_stride_ per node (the most
+  // inputs a model the configuration allows takes).
+  std::vector<double> feat_;
+  int feat_stride_ = 0;
   // R2D-TTE's correction to the rigid mean, kept so that a reused node
   // still follows a fresh Kin-GP-VE.
   std::vector<std::array<float, kNumAngles>> corr_;
@@ -189,9 +198,18 @@ class TraversabilityRegion {
   // Terrain descriptors per published cell (extended models only).
   std::vector<std::array<double, kTerrainDescriptors>> terrain_;
   std::vector<uint8_t> terrain_ok_, terrain_dirty_;
-  std::array<float, kR2dMaxOnboardInputs> reuse_tol_{};  // per input, in its own units
-  int inputs_ = 0;                                       // the model's input count
-  int64_t gx0_ = 0, gy0_ = 0;                            // the region's first cell
+  // Appearance descriptors per published node (appearance models only; sized
+  // when the configuration's model.inputs is appearance), recomputed every
+  // refresh from the colour grid (the map's reference colour moves with
+  // every frame), a node re-estimated where they changed.
+  AppearanceDescriptors appearance_;
+  bool appearance_sized_ = false;
+  const ColorGrid* color_ = nullptr;  // during a refresh
+  std::vector<std::array<double, kAppearanceDescriptors>> app_;
+  std::vector<uint8_t> app_ok_, app_dirty_;
+  std::array<float, kR2dMaxInputs> reuse_tol_{};  // per input, in its own units
+  int inputs_ = 0;                                // the model's input count
+  int64_t gx0_ = 0, gy0_ = 0;                     // the region's first cell
   int64_t utime_ = 0;
   bool refreshed_ = false;
   RegionStats stats_;

@@ -260,9 +260,9 @@ void OnboardProcess::note_refresh() {
 
 EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
   refreshes_skipped_ += front_->periods_overdue(now_utime);
-  EncodedBytes b =
-      front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime), nullptr,
-                      experience_ ? &experience_->memory() : nullptr, last_pose_rx_utime_);
+  EncodedBytes b = front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime),
+                                   nullptr, experience_ ? &experience_->memory() : nullptr,
+                                   last_pose_rx_utime_, mapper_.color());
   note_refresh();
   if (b.size > 0) {
     ++refreshes_;
@@ -276,7 +276,8 @@ void OnboardProcess::start_traversability(int64_t now_utime) {
   // Periods that passed while the previous refresh ran: skipped, counted.
   refreshes_skipped_ += front_->periods_overdue(now_utime);
   worker_->start(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime),
-                 experience_ ? experience_->snapshot() : nullptr, last_pose_rx_utime_);
+                 experience_ ? experience_->snapshot() : nullptr, last_pose_rx_utime_,
+                 mapper_.color());
   front_->schedule_next(now_utime);  // the front keeps the clock
 }
 
@@ -323,9 +324,10 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len, i
     last_pose_ = pose_in_;
     last_pose_rx_utime_ = now_utime > 0 ? now_utime : last_pose_.utime;
     on_pose(last_pose_);
-    if (experience_) experience_->on_pose(last_pose_, mapper_.grid());
+    if (experience_) experience_->on_pose(last_pose_, mapper_.grid(), mapper_.color());
   }
-  if (ch == kChassisChannel && experience_) experience_->on_chassis(last_chassis_, mapper_.grid());
+  if (ch == kChassisChannel && experience_)
+    experience_->on_chassis(last_chassis_, mapper_.grid(), mapper_.color());
   return true;
 }
 

@@ -10,6 +10,8 @@ RefreshWorker::RefreshWorker(const Config& cfg, const R2dModel* model)
     : nice_(cfg.onboard.refresh_nice),
       back_(std::make_unique<TraversabilityService>(cfg, model)),
       grid_(cfg.map.resolution, cfg.map.size_cells) {
+  if (model && model->inputs == R2dInputSet::kAppearance)
+    color_ = std::make_unique<ColorGrid>(grid_);
   sem_init(&wake_, 0, 0);
   thread_ = std::thread([this] { loop(); });
 }
@@ -23,7 +25,8 @@ RefreshWorker::~RefreshWorker() {
 }
 
 size_t RefreshWorker::bytes() const {
-  return back_->bytes() + ElevationGrid::bytes_for(grid_.size());
+  return back_->bytes() + ElevationGrid::bytes_for(grid_.size()) +
+         (color_ ? ColorGrid::bytes_for(grid_.size()) : 0);
 }
 
 void RefreshWorker::loop() {
@@ -35,16 +38,20 @@ void RefreshWorker::loop() {
     }
     if (quit_.load()) return;
     if (state_.load(std::memory_order_acquire) != kQueued) continue;
-    out_ = back_->refresh(grid_, pose_, now_, stale_, &abort_, experience_, inputs_rx_);
+    out_ = back_->refresh(grid_, pose_, now_, stale_, &abort_, experience_, inputs_rx_,
+                          have_color_ ? color_.get() : nullptr);
     state_.store(kDone, std::memory_order_release);
   }
 }
 
 void RefreshWorker::start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
-                          bool stale, ExperienceMemory* experience, int64_t inputs_rx_utime) {
+                          bool stale, ExperienceMemory* experience, int64_t inputs_rx_utime,
+                          const ColorGrid* color) {
   if (!idle()) return;
   // Idle: the thread touches nothing below until it is woken.
   grid_ = grid;  // same size: the vectors reuse their storage
+  have_color_ = color_ && color;
+  if (have_color_) *color_ = *color;
   pose_ = pose;
   now_ = now_utime;
   inputs_rx_ = inputs_rx_utime;

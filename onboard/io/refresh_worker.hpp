@@ -31,8 +31,10 @@ class RefreshWorker {
   // null) is read by the worker until finish() returns true: hand it a
   // copy nobody else writes. Only when idle().
   // inputs_rx_utime: when the pose was received (the map's age counts from it).
+  // color (may be null): copied too when the model takes appearance inputs.
   void start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime, bool stale,
-             ExperienceMemory* experience, int64_t inputs_rx_utime);
+             ExperienceMemory* experience, int64_t inputs_rx_utime,
+             const ColorGrid* color = nullptr);
   // When the refresh is done: swaps the refreshed service into *front (the
   // old one is the worker's next target) and gives its encoded map.
   bool finish(std::unique_ptr<TraversabilityService>* front, EncodedBytes* out);
@@ -45,6 +47,8 @@ class RefreshWorker {
   int nice_;
   std::unique_ptr<TraversabilityService> back_;
   ElevationGrid grid_;
+  std::unique_ptr<ColorGrid> color_;  // an appearance model's (else none)
+  bool have_color_ = false;           // this job's
   PoseSample pose_{};
   int64_t now_ = 0, inputs_rx_ = 0;
   bool stale_ = false;

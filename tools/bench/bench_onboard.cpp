@@ -59,6 +59,21 @@ struct Fixture {
     }
     return m;
   }();
+  // A model that also takes the appearance descriptors (the colour under
+  // the wheels and the chassis): the region computes them at every
+  // published node, every refresh. Their scales are the spreads the train
+  // preset's states show (r2d-train export, 2026-12-22: r_rel 0.0025, g_rel
+  // 0.0012, e 0.027, texture_rel 0.25), which set how far a node's inputs
+  // may move before R2D-TTE is evaluated there again.
+  r2d::R2dModel with_appearance = [] {
+    r2d::Config c = cfg();
+    c.model_inputs = "appearance";
+    r2d::R2dModel m = r2d::test::small_model(1, c, 64, r2d::R2dInputSet::kAppearance);
+    const double spread[r2d::kAppearancePerArea] = {0.0025, 0.0012, 0.027, 0.25};
+    for (int k = 0; k < r2d::kAppearanceDescriptors; ++k)
+      m.scaling[r2d::kR2dPaperInputs + k].scale = spread[k % r2d::kAppearancePerArea];
+    return m;
+  }();
   std::vector<r2d::query_pose_t> poses;
   std::vector<uint8_t> query;
   Fixture() {
@@ -284,23 +299,26 @@ const InputStream& input_stream(bool color) {
 
 void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false,
                   bool sigma = false, bool every_frame = false,
-                  r2d::WheelContact contact = r2d::WheelContact::kRim, bool color = false) {
-  const InputStream& in = input_stream(color);
+                  r2d::WheelContact contact = r2d::WheelContact::kRim, bool color = false,
+                  bool appearance = false) {
+  const InputStream& in = input_stream(color || appearance);
   r2d::Config c = cfg();
+  if (appearance) c.model_inputs = "appearance";
   c.rover.contact = contact;
   c.traversability.refresh_rate = refresh_rate;
   if (every_frame) c.map.max_fusion_rate = 0;
   r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr,
-                        experience ? &fx().with_experience
-                        : sigma    ? &fx().with_sigma
-                                   : &fx().model);
+                        appearance   ? &fx().with_appearance
+                        : experience ? &fx().with_experience
+                        : sigma      ? &fx().with_sigma
+                                     : &fx().model);
   p.start(in.stamp.front());
   // Each run shifts its own copy: a run after another must not start from
   // the utimes that one left.
   std::vector<std::vector<uint8_t>> bytes = in.bytes;
   int64_t lap = 0, frames = 0;
   // Per refresh, on average: what it took and recomputed, and its stages.
-  double refreshes = 0, sum[10] = {}, ms_refresh = 0;
+  double refreshes = 0, sum[10] = {}, ms_refresh = 0, ms_appearance = 0;
   for (auto _ : state) {
     for (size_t i = 0; i < bytes.size(); ++i) {
       if (lap > 0) r2d::test::shift_message_utime(&bytes[i], in.span);
@@ -324,6 +342,7 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
         sum[7] += st.ms_kin_gp_ve;
         sum[8] += st.ms_r2d;
         sum[9] += st.ms_take;
+        ms_appearance += st.ms_appearance;
       }
       p.handle(in.channel[i].c_str(), bytes[i].data(), bytes[i].size(), now);
     }
@@ -331,6 +350,7 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
   }
   frames = p.frames_fused();
   if (color) state.counters["color_fused"] = static_cast<double>(p.color_frames_fused());
+  if (appearance) state.counters["ms_appearance"] = ms_appearance / std::max(1.0, refreshes);
   if (p.experience() != nullptr) {
     state.counters["experience_states"] =
         static_cast<double>(p.experience()->memory().stats().states);
@@ -363,6 +383,11 @@ void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(sta
 void BM_OnboardPipeline10sRefresh1HzColour(benchmark::State& state) {
   run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kRim, true);
 }
+// The same colour with a model that takes the appearance descriptors: what
+// they add (against ...Colour, side by side).
+void BM_OnboardPipeline10sRefresh1HzColourAppearance(benchmark::State& state) {
+  run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kRim, true, true);
+}
 // DEM-Kin's wheel as the flat patch it was before the rim (the baseline).
 void BM_OnboardPipeline10sRefresh1HzPatch(benchmark::State& state) {
   run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kPatch);
@@ -390,6 +415,9 @@ void BM_OnboardPipeline10sRefresh1HzExperience(benchmark::State& state) {
 BENCHMARK(BM_OnboardPipeline10sRefresh1Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzPatch)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzColour)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzColourAppearance)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzSigmaModel)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh5Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -44,39 +44,53 @@ bool AppearanceDescriptors::at(const ElevationGrid& grid, const ColorGrid& color
   return at_cell(grid, color, grid.gx_of(x), grid.gy_of(y), bin_of(yaw), out);
 }
 
+AppearancePool AppearanceDescriptors::pool(const ElevationGrid& grid, const ColorGrid& color,
+                                           int64_t gx, int64_t gy, int bin, int area) const {
+  AppearancePool p;
+  const auto& cells = cells_[static_cast<size_t>(bin)][static_cast<size_t>(area)];
+  p.cells = cells.size();
+  for (const auto& [dx, dy] : cells) {
+    if (!grid.inside(gx + dx, gy + dy)) continue;
+    const ColorCell& c = color.cell(grid.index(gx + dx, gy + dy));
+    if (c.count == 0) continue;
+    ++p.seen;
+    const double k = c.count;
+    p.n += k;
+    p.r += k * c.r;
+    p.g += k * c.g;
+    p.e += k * c.e;
+    p.m2_e += c.m2_e;
+  }
+  return p;
+}
+
+bool AppearanceDescriptors::finish(const AppearancePool (&pools)[kAppearanceAreas],
+                                   const ColorReference& ref, double* out) {
+  if (ref.pixels <= 0 || ref.texture < kMinReferenceTexture) return false;
+  for (int a = 0; a < kAppearanceAreas; ++a) {
+    const AppearancePool& p = pools[a];
+    const double need = a == kAreaChassis ? kMinChassisShare : kMinWheelShare;
+    if (p.cells == 0 || static_cast<double>(p.seen) < need * static_cast<double>(p.cells))
+      return false;
+  }
+  for (int a = 0; a < kAppearanceAreas; ++a) {
+    const AppearancePool& p = pools[a];
+    double* o = out + a * kAppearancePerArea;
+    o[0] = p.r / p.n - ref.r;
+    o[1] = p.g / p.n - ref.g;
+    o[2] = p.e / p.n;
+    o[3] = std::sqrt(p.m2_e / p.n) / ref.texture;
+  }
+  return true;
+}
+
 bool AppearanceDescriptors::at_cell(const ElevationGrid& grid, const ColorGrid& color, int64_t gx,
                                     int64_t gy, int bin, double* out) const {
   if (bin < 0 || bin >= bins_) return false;
-  const ColorReference ref = color.reference();
-  if (ref.pixels <= 0 || ref.texture < kMinReferenceTexture) return false;
-  double v[kAppearanceDescriptors];
-  for (int a = 0; a < kAppearanceAreas; ++a) {
-    const auto& cells = cells_[static_cast<size_t>(bin)][static_cast<size_t>(a)];
-    double n = 0, r = 0, g = 0, e = 0, m2 = 0;
-    size_t seen = 0;
-    for (const auto& [dx, dy] : cells) {
-      if (!grid.inside(gx + dx, gy + dy)) continue;
-      const ColorCell& c = color.cell(grid.index(gx + dx, gy + dy));
-      if (c.count == 0) continue;
-      ++seen;
-      const double k = c.count;
-      n += k;
-      r += k * c.r;
-      g += k * c.g;
-      e += k * c.e;
-      m2 += c.m2_e;
-    }
-    const double need = a == kAreaChassis ? kMinChassisShare : kMinWheelShare;
-    if (cells.empty() || static_cast<double>(seen) < need * static_cast<double>(cells.size()))
-      return false;
-    double* o = v + a * kAppearancePerArea;
-    o[0] = r / n - ref.r;
-    o[1] = g / n - ref.g;
-    o[2] = e / n;
-    o[3] = std::sqrt(m2 / n) / ref.texture;
-  }
-  std::copy(v, v + kAppearanceDescriptors, out);
-  return true;
+  const AppearancePool pools[kAppearanceAreas] = {pool(grid, color, gx, gy, bin, kAreaLeftWheels),
+                                                  pool(grid, color, gx, gy, bin, kAreaRightWheels),
+                                                  pool(grid, color, gx, gy, bin, kAreaChassis)};
+  return finish(pools, color.reference(), out);
 }
 
 }  // namespace r2d

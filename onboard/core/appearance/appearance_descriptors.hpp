@@ -44,6 +44,13 @@ constexpr int kAppearanceDescriptors = kAppearanceAreas * kAppearancePerArea;
 extern const std::array<const char*, kAppearanceDescriptors> kAppearanceDescriptorNames;
 enum AppearanceArea : int { kAreaLeftWheels = 0, kAreaRightWheels = 1, kAreaChassis = 2 };
 
+// An area's cells pooled: how many it has and how many had colour, and
+// over those their pixels' sums.
+struct AppearancePool {
+  size_t cells = 0, seen = 0;
+  double n = 0, r = 0, g = 0, e = 0, m2_e = 0;
+};
+
 class AppearanceDescriptors {
  public:
   // The wheels' cells of every heading bin (bins of 2 pi / heading_bins,
@@ -58,6 +65,14 @@ class AppearanceDescriptors {
   // kMinChassisShare) or the map has no texture to compare with.
   bool at_cell(const ElevationGrid& grid, const ColorGrid& color, int64_t gx, int64_t gy, int bin,
                double* out) const;
+  // The two steps of at_cell(), for a caller that pools the chassis window
+  // once for every heading (the traversability region): an area's cells
+  // pooled, and the descriptors from the three pools against the map's
+  // reference colour (false: too little colour, out untouched).
+  AppearancePool pool(const ElevationGrid& grid, const ColorGrid& color, int64_t gx, int64_t gy,
+                      int bin, int area) const;
+  static bool finish(const AppearancePool (&pools)[kAppearanceAreas], const ColorReference& ref,
+                     double* out);
   // At the cell of (x, y), the heading bin nearest yaw.
   bool at(const ElevationGrid& grid, const ColorGrid& color, double x, double y, double yaw,
           double* out) const;

@@ -71,6 +71,10 @@ class ColorGrid {
   ColorReference reference() const;
 
   const ColorCell& cell(size_t i) const { return cells_[i]; }
+  // The layout it follows.
+  int size() const { return n_; }
+  int64_t origin_gx() const { return ox_; }
+  int64_t origin_gy() const { return oy_; }
   bool known(size_t i) const { return cells_[i].count > 0; }
   size_t cells_known() const;
   size_t bytes() const { return cells_.capacity() * sizeof(ColorCell); }

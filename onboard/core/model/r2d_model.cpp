@@ -57,9 +57,6 @@ const char* r2d_input_name(R2dInputSet s, int d) {
 const char* r2d_input_set_not_onboard(R2dInputSet s) {
   switch (s) {
     case R2dInputSet::kOracle: return "needs the simulator's truth (a trainer-only study model)";
-    case R2dInputSet::kAppearance:
-      return "needs the appearance descriptors, which the onboard region does not compute yet "
-             "(a trainer-only study model)";
     default: return "";
   }
 }

@@ -46,19 +46,16 @@ extern const std::array<const char*, kR2dOutputs> kR2dOutputNames;
 //             the trainer can compute it; r2d-onboard refuses such a model.
 //  kAppearance: the paper's inputs plus the appearance descriptors at the
 //             state (core/appearance/appearance_descriptors.hpp): colour
-//             and grain under each side's wheels and the chassis. The
-//             trainer computes them from the mapper's colour; the onboard
-//             region does not yet, so r2d-onboard refuses such a model.
+//             and grain under each side's wheels and the chassis, from the
+//             mapper's colour (trainer and onboard region alike).
 enum class R2dInputSet : int { kPaper = 0, kOracle = 1, kExtended = 2, kAppearance = 3 };
 int r2d_input_count(R2dInputSet s);
 const char* r2d_input_name(R2dInputSet s, int d);
 const char* r2d_input_set_name(R2dInputSet s);
 // false for an unknown name.
 bool parse_r2d_input_set(const std::string& name, R2dInputSet* out);
-// Whether r2d-onboard can compute the inputs (from the grid alone).
-inline bool r2d_input_set_onboard(R2dInputSet s) {
-  return s == R2dInputSet::kPaper || s == R2dInputSet::kExtended;
-}
+// Whether r2d-onboard can compute the inputs (from its map).
+inline bool r2d_input_set_onboard(R2dInputSet s) { return s != R2dInputSet::kOracle; }
 // Why r2d-onboard cannot compute a set's inputs ("" when it can).
 const char* r2d_input_set_not_onboard(R2dInputSet s);
 
