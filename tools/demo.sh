@@ -37,11 +37,8 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-if [ -z "$bin" ]; then
-  bash tools/setup.sh
-  bash tools/build.sh
-  bin=build
-fi
+. tools/default-bin.sh
+[ -n "$bin" ] || r2d_default_bin
 if [ -z "$out" ]; then out=out/demo; [ $tiny = 1 ] && out=out/demo-tiny; fi
 mkdir -p "$out"
 start=$(date +%s)

@@ -18,11 +18,8 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-if [ -z "$bin" ]; then
-  bash tools/setup.sh
-  bash tools/build.sh
-  bin=build
-fi
+. tools/default-bin.sh
+[ -n "$bin" ] || r2d_default_bin
 test -x "$bin/tests/test_sim_logs" || { echo "soak.sh: no $bin/tests/test_sim_logs (build first)" >&2; exit 1; }
 # The tiny log the suite's fixture writes, if the suite has not run yet.
 ctest --test-dir "$bin" -R '^sim_tiny_log$' --output-on-failure > /dev/null

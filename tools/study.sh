@@ -19,11 +19,8 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-if [ -z "$bin" ]; then
-  bash tools/setup.sh
-  bash tools/build.sh
-  bin=build
-fi
+. tools/default-bin.sh
+[ -n "$bin" ] || r2d_default_bin
 mkdir -p "$data/sens"
 start=$(date +%s)
 say() { echo "== [$(( $(date +%s) - start )) s] $*"; }

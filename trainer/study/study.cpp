@@ -577,34 +577,27 @@ void plant_signal(const StudyOptions& o, TrainingData* d, StudyResult* res, cons
 }
 
 // The rows: the reference, the extended inputs, the oracle (when every log
-// has the truth), the reference learner, the ablations.
+// has the truth), the reference learner, the appearance inputs and the
+// reference learner on them (when every log has colour), the ablations.
 std::vector<StudyRow> study_rows(const StudyOptions& o, bool train_truth, bool eval_truth,
                                  bool colour) {
   std::vector<StudyRow> rows;
   rows.push_back(StudyRow{"paper", "", o.base});
-  StudyRow ext{"extended", "inputs=extended", o.base};
-  ext.train.data.inputs = R2dInputSet::kExtended;
-  rows.push_back(ext);
-  if (o.oracle && train_truth && eval_truth) {
-    StudyRow orc{"oracle", "inputs=oracle", o.base};
-    orc.train.data.inputs = R2dInputSet::kOracle;
-    rows.push_back(orc);
-  }
-  if (o.trees) {
-    StudyRow trees{"trees", "learner=trees", o.base};
-    trees.train.learner = Learner::kTrees;
-    rows.push_back(trees);
-  }
+  const auto add = [&](const char* name, const char* spec, R2dInputSet inputs, Learner learner) {
+    StudyRow r{name, spec, o.base};
+    r.train.data.inputs = inputs;
+    r.train.learner = learner;
+    rows.push_back(r);
+  };
+  add("extended", "inputs=extended", R2dInputSet::kExtended, Learner::kGp);
+  if (o.oracle && train_truth && eval_truth)
+    add("oracle", "inputs=oracle", R2dInputSet::kOracle, Learner::kGp);
+  if (o.trees) add("trees", "learner=trees", o.base.data.inputs, Learner::kTrees);
   if (colour) {
-    StudyRow app{"appearance", "inputs=appearance", o.base};
-    app.train.data.inputs = R2dInputSet::kAppearance;
-    rows.push_back(app);
-    if (o.trees) {
-      StudyRow trees{"trees-appearance", "learner=trees,inputs=appearance", o.base};
-      trees.train.learner = Learner::kTrees;
-      trees.train.data.inputs = R2dInputSet::kAppearance;
-      rows.push_back(trees);
-    }
+    add("appearance", "inputs=appearance", R2dInputSet::kAppearance, Learner::kGp);
+    if (o.trees)
+      add("trees-appearance", "learner=trees,inputs=appearance", R2dInputSet::kAppearance,
+          Learner::kTrees);
   }
   for (const StudyRow& r : o.rows) {
     if (!train_truth &&
