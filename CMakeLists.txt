@@ -15,6 +15,7 @@ include(GNUInstallDirs)
 option(R2D_WERROR "Treat compiler warnings as errors" OFF)
 option(R2D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(R2D_BUILD_TESTS "Build the test suite" ON)
+option(R2D_BUILD_BENCHMARKS "Build the benchmarks (with the test suite)" ON)
 option(R2D_BUILD_JAVA "Build a Java jar of the LCM types (for lcm-spy) when a JDK is present" ON)
 option(R2D_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan; tools/fuzz.sh)" OFF)
 

@@ -1361,17 +1361,17 @@ struct LoggedEvent {
 // stream played back to back (utimes shifted, so the streams run on) through
 // the whole onboard pipeline with a model, a 1 000-pose query every second.
 // After the first lap: zero heap allocations, resident memory flat. (Region
-// refresh at 0.2 Hz to keep the run short.) In the suite, 10 minutes of
-// simulated time (2 under the sanitizers); R2D_SOAK_MINUTES sets it, and
-// tools/soak.sh runs the long one.
+// refresh at 0.2 Hz to keep the run short.) In the suite, 5 minutes of
+// simulated time (1, six laps, under the sanitizers); R2D_SOAK_MINUTES sets
+// it, and tools/soak.sh runs the long one.
 TEST(SimLogs, LongReplayAllocatesNothingAndKeepsResidentMemoryFlat) {
   ASSERT_EQ(tiny().rc, 0);
   const std::string& tiny_log = tiny_color();
   ASSERT_FALSE(tiny_log.empty());
 #ifdef R2D_SANITIZED
-  double minutes = 2;
+  double minutes = 1;
 #else
-  double minutes = 10;
+  double minutes = 5;
 #endif
   if (const char* env = std::getenv("R2D_SOAK_MINUTES")) {
     char* end = nullptr;

@@ -44,7 +44,7 @@ target_compile_options(r2d-sim PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d-sim PRIVATE r2d_sim PkgConfig::LCM)
 
 # Benchmarks (Google Benchmark); they refuse to report from a Debug build.
-if(R2D_BUILD_TESTS)
+if(R2D_BUILD_TESTS AND R2D_BUILD_BENCHMARKS)
   add_executable(bench_mapper bench/bench_mapper.cpp)
   target_compile_options(bench_mapper PRIVATE ${R2D_WARNINGS})
   target_compile_definitions(bench_mapper PRIVATE R2D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

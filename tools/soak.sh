@@ -2,7 +2,7 @@
 # The long soak: the suite's fixed-memory replay (tiny with its colour
 # stream, the whole onboard pipeline with a model and the rover's
 # experience, a 1 000-pose query every second) for MINUTES of simulated time
-# (60 unless given; the suite runs 10). It passes when nothing is allocated
+# (60 unless given; the suite runs 5). It passes when nothing is allocated
 # after the first lap and resident memory stays within 1 MB; the line it
 # prints (laps, refreshes, replies, allocations, resident memory) is the
 # figure to quote.
