@@ -104,3 +104,6 @@ experience:
   spacing: 0.02               # m of travel between driven states taken in
   world_frame: "local"        # the frame poses are in; saved experience of another frame is refused
   path: ""                    # file the experience is saved to at shutdown and loaded from at start-up; "" = none
+  appearance: 1               # also by the ground's look (optional key; used with channels.color and a model that learnt it; saved to PATH.appearance)
+  appearance_prototypes: 64   # looks held at most; when full, the two most alike merge (optional key)
+  appearance_max_count: 200   # states a look remembers; older ones fade (optional key)

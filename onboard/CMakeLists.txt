@@ -12,6 +12,8 @@ add_library(r2d_core
   core/kinematics/terrain_descriptors.cpp
   core/appearance/appearance_descriptors.cpp
   core/experience/experience_kernel.cpp
+  core/experience/appearance_memory.cpp
+  core/experience/binary_record.cpp
   core/experience/experience_memory.cpp
   core/experience/experience_residual.cpp
   core/experience_recorder.cpp

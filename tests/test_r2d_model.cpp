@@ -51,6 +51,12 @@ TEST(R2dModel, SavedAndLoadedPredictIdentically) {
   m.has_experience = true;
   m.experience = r2d::test::small_experience_kernel();
   m.experience.share = {0.125, 1.0, 0.0, 0.75, 0.3};
+  m.has_appearance_experience = true;
+  for (int d = 0; d < r2d::kAppearanceDescriptors; ++d)
+    m.appearance_experience.scale[d] = 0.001 * (d + 1);
+  m.appearance_experience.length = 0.7;
+  m.appearance_experience.prior_count = {3, 10, 30, 100, 300};
+  m.appearance_experience.share = {0.0, 0.25, 0.5, 1.0, 0.125};
   r2d::write_r2d_model(dir, &m, cfg(), false);
   EXPECT_EQ(m.id.size(), 16u);
   const r2d::R2dModel l = r2d::load_r2d_model(dir, cfg());
@@ -66,6 +72,11 @@ TEST(R2dModel, SavedAndLoadedPredictIdentically) {
   EXPECT_EQ(l.experience.signal_var, m.experience.signal_var);
   EXPECT_EQ(l.experience.noise_var, m.experience.noise_var);
   EXPECT_EQ(l.experience.share, m.experience.share);
+  EXPECT_TRUE(l.has_appearance_experience);
+  EXPECT_EQ(l.appearance_experience.scale, m.appearance_experience.scale);
+  EXPECT_EQ(l.appearance_experience.length, m.appearance_experience.length);
+  EXPECT_EQ(l.appearance_experience.prior_count, m.appearance_experience.prior_count);
+  EXPECT_EQ(l.appearance_experience.share, m.appearance_experience.share);
   r2d::gp::PitcEvaluator a(m.posterior), b(l.posterior);
   std::mt19937 rng(3);
   std::normal_distribution<double> g(0, 1);
@@ -438,6 +449,68 @@ TEST(R2dModel, SharesByConfidenceRoundTripAndAreAppliedPerState) {
 
 // A format-3 model (one share per angle) still loads, as one bin; shares
 // outside [0, 1] and edges that do not rise within (0, 1) are refused.
+namespace {
+// A model directory beside `good` (its Kin-GP-VE file) from a model.yaml
+// body (checksummed here) and a posterior.
+void write_model_dir(const std::string& good, const std::string& d, const std::string& body,
+                     const std::string& bin) {
+  fs::create_directories(d);
+  std::ofstream(d + "/model.yaml", std::ios::binary | std::ios::trunc)
+      << body << r2d::checksum_line(body);
+  std::ofstream(d + "/posterior.bin", std::ios::binary | std::ios::trunc) << bin;
+  fs::copy_file(good + "/kin_gp_ve.yaml", d + "/kin_gp_ve.yaml");
+}
+// A posterior.bin as an older format wrote it (its version, its checksum).
+std::string posterior_as_version(std::string bin, uint32_t version, uint64_t* checksum) {
+  std::memcpy(&bin[8], &version, 4);
+  r2d::Fnv1a64 h;
+  h.add(bin.data(), bin.size() - 8);
+  std::memcpy(&bin[bin.size() - 8], &h.h, 8);
+  *checksum = h.h;
+  return bin;
+}
+// A model.yaml body without its appearance_experience block (formats 3, 4).
+std::string without_appearance(std::string y) {
+  const size_t a = y.find("# the rover's experience keyed by appearance");
+  const size_t b = y.find("fallback: {");
+  EXPECT_NE(a, std::string::npos);
+  EXPECT_NE(b, std::string::npos);
+  return y.erase(a, b - a);
+}
+}  // namespace
+
+TEST(R2dModel, FormatFourLoadsWithoutAppearanceExperienceAndABadOneIsRefused) {
+  const std::string base = temp_dir("v4");
+  r2d::R2dModel m = small_model(8);
+  m.has_appearance_experience = true;
+  m.appearance_experience.scale.fill(0.01);
+  const std::string good = base + "/good";
+  r2d::write_r2d_model(good, &m, cfg(), false);
+  const std::string y5 = r2d::test::read_file(good + "/model.yaml");
+  std::string bin = r2d::test::read_file(good + "/posterior.bin");
+  const std::string body = y5.substr(0, y5.rfind("# fnv1a64"));
+  auto write = [&](const std::string& d, const std::string& y, const std::string& b) {
+    write_model_dir(good, d, y, b);
+  };
+  auto replace = [](std::string s, const std::string& a, const std::string& b) {
+    const size_t at = s.find(a);
+    EXPECT_NE(at, std::string::npos) << a;
+    return at == std::string::npos ? s : s.replace(at, a.size(), b);
+  };
+  uint64_t h4 = 0;
+  const std::string b4 = posterior_as_version(bin, 4, &h4);
+  std::string y4 = without_appearance(replace(body, "format_version: 5", "format_version: 4"));
+  y4 = replace(y4, "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h4) + "\"");
+  write(base + "/v4", y4, b4);
+  const r2d::R2dModel l = r2d::load_r2d_model(base + "/v4", cfg());
+  EXPECT_FALSE(l.has_appearance_experience);
+  // Format 5 without the block, or with an unusable kernel: refused.
+  write(base + "/missing", without_appearance(body), bin);
+  expect_refused(base + "/missing", "appearance_experience", cfg());
+  write(base + "/zero-scale", replace(body, "scale: [ 0.01,", "scale: [ 0,"), bin);
+  expect_refused(base + "/zero-scale", "scale is not positive", cfg());
+}
+
 TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
   const std::string base = temp_dir("v3");
   r2d::R2dModel m = small_model(7);
@@ -448,12 +521,8 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
   const std::string y4 = r2d::test::read_file(good + "/model.yaml");
   const std::string b4 = r2d::test::read_file(good + "/posterior.bin");
   auto body_of = [](const std::string& y) { return y.substr(0, y.rfind("# fnv1a64")); };
-  auto write = [&](const std::string& d, std::string body, const std::string& bin) {
-    fs::create_directories(d);
-    std::ofstream(d + "/model.yaml", std::ios::binary | std::ios::trunc)
-        << body << r2d::checksum_line(body);
-    std::ofstream(d + "/posterior.bin", std::ios::binary | std::ios::trunc) << bin;
-    fs::copy_file(good + "/kin_gp_ve.yaml", d + "/kin_gp_ve.yaml");
+  auto write = [&](const std::string& d, const std::string& body, const std::string& bin) {
+    write_model_dir(good, d, body, bin);
   };
   auto replace_all = [](std::string s, const std::string& a, const std::string& b) {
     for (size_t at = s.find(a); at != std::string::npos; at = s.find(a, at + b.size()))
@@ -461,15 +530,12 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
     return s;
   };
   // As format 3 wrote it: version 3 in both files, scalar shares.
-  std::string b3 = b4;
-  const uint32_t three = 3;
-  std::memcpy(&b3[8], &three, 4);
-  r2d::Fnv1a64 h;
-  h.add(b3.data(), b3.size() - 8);
-  std::memcpy(&b3[b3.size() - 8], &h.h, 8);
+  uint64_t h3 = 0;
+  const std::string b3 = posterior_as_version(b4, 3, &h3);
   std::string y3 = body_of(y4);
-  y3 = replace_all(y3, "format_version: 4", "format_version: 3");
-  y3 = replace_all(y3, "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h.h) + "\"");
+  y3 = replace_all(y3, "format_version: 5", "format_version: 3");
+  y3 = without_appearance(y3);
+  y3 = replace_all(y3, "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h3) + "\"");
   y3 = replace_all(y3, "edges: [ ], ", "");
   y3 = replace_all(y3, "shrink_linear: [ 1 ]", "shrink_linear: 1");
   y3 = replace_all(y3, "shrink: [ 1 ]", "shrink: 1");
@@ -481,10 +547,10 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
   EXPECT_EQ(l.calibration[1].bins, 1);
   EXPECT_EQ(l.calibration[1].shrink[0], 0.375);
   EXPECT_EQ(l.calibration[1].shrink_linear[0], 0.625);
-  // A format-3 posterior under a format-4 model.yaml: refused.
+  // A format-3 posterior under a format-5 model.yaml: refused.
   write(
       base + "/mixed-version",
-      replace_all(body_of(y4), "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h.h) + "\""),
+      replace_all(body_of(y4), "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h3) + "\""),
       b3);
   expect_refused(base + "/mixed-version", "header", cfg());
   // Bad bins.
@@ -501,6 +567,6 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
                     "edges: [ 0.5 ], shrink_linear: [ 1 ], shrink: [ 1, 1 ]"),
         b4);
   expect_refused(base + "/counts", "expected 2 numbers", cfg());
-  write(base + "/version", replace_all(y, "format_version: 4", "format_version: 2"), b4);
+  write(base + "/version", replace_all(y, "format_version: 5", "format_version: 2"), b4);
   expect_refused(base + "/version", "format_version 2", cfg());
 }

@@ -161,6 +161,22 @@ const std::string& tiny_color() {
   return log;
 }
 
+// A log replayed into an onboard process at its own timestamps (started at
+// the first), then one map refreshed at the last; returns the map's size.
+size_t replay_log_into(const std::string& log, r2d::OnboardProcess* p) {
+  r2d::LogReader in(log);
+  r2d::LogEvent ev;
+  int64_t now = 0;
+  bool started = false;
+  while (in.next(&ev)) {
+    now = ev.timestamp;
+    if (!started) p->start(now);
+    started = true;
+    p->handle(ev.channel, ev.data, ev.size, now);
+  }
+  return p->encode_traversability(now).size;
+}
+
 }  // namespace
 
 TEST(SimLogs, SameSeedGivesByteIdenticalOutputWhateverTheThreads) {
@@ -257,17 +273,7 @@ TEST(SimLogs, AnAppearanceModelPredictsOnboardFromTheColourStream) {
   auto nodes = [&](const std::string& log, long long* rigid_only) {
     std::FILE* quiet = std::fopen("/dev/null", "w");
     r2d::OnboardProcess p(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);
-    r2d::LogReader in(log);
-    r2d::LogEvent ev;
-    int64_t now = 0;
-    bool started = false;
-    while (in.next(&ev)) {
-      now = ev.timestamp;
-      if (!started) p.start(now);
-      started = true;
-      p.handle(ev.channel, ev.data, ev.size, now);
-    }
-    EXPECT_GT(p.encode_traversability(now).size, 0u);
+    EXPECT_GT(replay_log_into(log, &p), 0u);
     const r2d::TraversabilityRegion& reg = p.traversability().region();
     long long ok = 0;
     *rigid_only = 0;
@@ -290,6 +296,71 @@ TEST(SimLogs, AnAppearanceModelPredictsOnboardFromTheColourStream) {
   EXPECT_GT(with, 1000);
   EXPECT_EQ(without, 0);
   EXPECT_GT(rigid_depth, 1000);
+}
+
+// The rover's experience by appearance, end to end on the colour stream: a
+// paper model that learnt its kernel (the descriptors' units as the
+// training spreads), replayed through r2d-onboard's process with colour,
+// takes driven states into the appearance store and conditions nodes by
+// their look; saved beside the positional file and restored by the next
+// run exactly; without colour none of it exists.
+TEST(SimLogs, TheRoversAppearanceExperienceLearnsFromTheColourStreamAndSurvivesARestart) {
+  ASSERT_EQ(tiny().rc, 0);
+  ASSERT_FALSE(tiny_color().empty());
+  r2d::Config cfg = r2d::load_config(kConfig);
+  const std::string dir = r2d::test::make_temp_dir("appearance-experience");
+  cfg.experience.path = dir + "/experience.bin";
+  r2d::R2dModel model =
+      r2d::test::small_model(6, cfg, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
+  model.has_appearance_experience = true;
+  const double spread[r2d::kAppearancePerArea] = {0.0025, 0.0012, 0.027, 0.25};
+  for (int k = 0; k < r2d::kAppearanceDescriptors; ++k)
+    model.appearance_experience.scale[k] = spread[k % r2d::kAppearancePerArea];
+  auto run = [&](const std::string& log, r2d::OnboardProcess* p) {
+    EXPECT_GT(replay_log_into(log, p), 0u);
+  };
+  std::FILE* quiet = std::fopen("/dev/null", "w");
+  r2d::AppearanceMemoryStats kept;
+  {
+    r2d::OnboardProcess p(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);
+    ASSERT_NE(p.experience(), nullptr);
+    ASSERT_NE(p.experience()->appearance(), nullptr);
+    run(tiny_color(), &p);
+    const r2d::ExperienceRecorderStats& rs = p.experience()->recorder().stats();
+    kept = p.experience()->appearance()->stats();
+    const r2d::RegionStats& st = p.traversability().region().last_stats();
+    std::printf(
+        "appearance experience: %lld of %lld states taken in, %d prototypes; last map: %lld of "
+        "%lld R2D-TTE nodes conditioned, %lld by their look\n",
+        rs.appearance_taken_in, rs.taken_in, kept.prototypes, st.conditioned, st.r2d_nodes,
+        st.conditioned_appearance);
+    EXPECT_GT(rs.appearance_taken_in, 20);  // the tiny log drives a few metres
+    EXPECT_LE(rs.appearance_taken_in, rs.taken_in);
+    EXPECT_GT(kept.prototypes, 1);
+    EXPECT_GT(st.conditioned_appearance, 1000);
+    std::string error;
+    ASSERT_TRUE(p.experience()->save(&error)) << error;
+  }
+  {
+    r2d::OnboardProcess p(cfg, r2d::status_t::MODE_REPLAY, quiet, &model);
+    std::string note;
+    ASSERT_TRUE(p.experience()->restore(&note)) << note;
+    EXPECT_NE(note.find("appearance prototypes loaded"), std::string::npos) << note;
+    const r2d::AppearanceMemoryStats back = p.experience()->appearance()->stats();
+    EXPECT_EQ(back.prototypes, kept.prototypes);
+    EXPECT_EQ(back.states, kept.states);
+    EXPECT_EQ(back.newest_utime, kept.newest_utime);
+  }
+  {
+    // Depth only: the same model keeps no appearance store.
+    r2d::Config depth = cfg;
+    depth.channels.color = "";
+    r2d::OnboardProcess p(depth, r2d::status_t::MODE_REPLAY, quiet, &model);
+    EXPECT_EQ(p.experience()->appearance(), nullptr);
+    run(tiny().log, &p);
+    EXPECT_EQ(p.traversability().region().last_stats().conditioned_appearance, 0);
+  }
+  std::fclose(quiet);
 }
 
 // The trainer's states see the ground's colour (the appearance descriptors,
@@ -1336,6 +1407,29 @@ TEST(SimLogs, QuickStudyWritesItsTablesAndIsReproducible) {
   EXPECT_TRUE(cells == r2d::test::read_file(dir + "/b/study.csv")) << "study.csv differs";
   EXPECT_TRUE(r2d::test::read_file(dir + "/a/deform.csv") ==
               r2d::test::read_file(dir + "/b/deform.csv"));
+}
+
+// The quick study on a log with colour: the appearance rows and the
+// rover's appearance experience (its row and its gain by metres driven)
+// appear by themselves, the experience learnt from the training log's
+// colour.
+TEST(SimLogs, QuickStudyWithColourScoresTheAppearanceExperience) {
+  ASSERT_FALSE(tiny_color().empty());
+  const std::string dir = r2d::test::make_temp_dir("study-colour");
+  ASSERT_EQ(
+      run_command({R2D_TRAIN_BIN, "study", "--train", tiny_color(), "--eval", tiny_color(),
+                   "--config", tiny_config(), "--out", dir + "/s", "--quick", "--threads", "2"},
+                  600, dir + "/s.txt"),
+      0)
+      << r2d::test::read_file(dir + "/s.txt");
+  const std::string md = r2d::test::read_file(dir + "/s/study.md");
+  const std::string said = r2d::test::read_file(dir + "/s.txt");
+  for (const char* s : {"| appearance |", "| paper+appearance-experience@1.0m |",
+                        "## Appearance experience by metres driven", "| 0–5 | deformable ("})
+    EXPECT_NE(md.find(s), std::string::npos) << s;
+  EXPECT_NE(said.find("[appearance experience] replayed on the training logs from an empty store"),
+            std::string::npos)
+      << said;
 }
 
 namespace {

@@ -622,3 +622,93 @@ TEST(TraversabilityRegion, AppearanceInputsEqualThePerStatePathAndFollowTheColou
       r2d::TraversabilityRegion(cfg(), m.rigid.params, nullptr).set_model(m.rigid.params, &m),
       std::invalid_argument);
 }
+
+// A paper model that learnt experience by appearance: every R2D-TTE node
+// the positional experience does not reach is conditioned on the
+// appearance memory at the node's own descriptors (the per-state path:
+// AppearanceDescriptors at the node's state, then condition), the nodes
+// it does reach keep the positional correction alone, colour moving does
+// not re-estimate any node (the offline estimate does not take it), and
+// the refresh allocates nothing.
+TEST(TraversabilityRegion, AppearanceExperienceConditionsByTheNodesLookWherePositionsDoNot) {
+  r2d::Config c = cfg();
+  ASSERT_FALSE(c.channels.color.empty());
+  const r2d::ElevationGrid g = terrain();
+  r2d::ColorGrid col(g);
+  paint_colour(g, &col);
+  r2d::R2dModel m = r2d::test::small_model(1, c, 12, r2d::R2dInputSet::kPaper, true);
+  m.has_appearance_experience = true;
+  r2d::AppearanceKernel& k = m.appearance_experience;
+  k.scale = {0.004, 0.002, 0.02, 0.2, 0.004, 0.002, 0.02, 0.2, 0.004, 0.002, 0.02, 0.2};
+  k.length = 1.0;
+  k.prior_count = {5, 5, 5, 5, 5};
+  ASSERT_TRUE(r2d::uses_appearance_experience(c, m));
+  const r2d::AppearanceDescriptors ad(
+      c.rover, c.map.resolution, c.heading_bins,
+      r2d::TerrainDescriptors(c.rover, c.map.resolution).half_cells());
+  // Experience of the redder band: states across it, heading +x, residual
+  // by how red the ground is.
+  r2d::AppearanceMemory looks(k, r2d::appearance_spec(c));
+  int64_t t = 0;
+  for (double x = 0.6; x < 3.0; x += 0.1)
+    for (double y = -1.0; y < 1.6; y += 0.1) {
+      double d[r2d::kAppearanceDescriptors];
+      if (!ad.at(g, col, x, y, 0.0, d)) continue;
+      const double red = d[r2d::kAreaChassis * r2d::kAppearancePerArea] / 0.01;
+      looks.add(d, ++t, {0.0, 0.01 * red, 0.02 * red, -0.02 * red, 0.3 * red});
+    }
+  ASSERT_GT(looks.stats().prototypes, 3);
+  const double side = c.map.size_cells * c.map.resolution;
+  r2d::ExperienceMemory here(m.experience, r2d::ExperienceSpec{}, side);
+  here.recenter(0, 0);
+  for (double x = 0.5; x < 2.5; x += 0.03) here.add(x, -0.5, 0.0, ++t, {0.05, 0, 0, 0, 0});
+  r2d::TraversabilityRegion reg(c, m.rigid.params, &m), plain(c, m.rigid.params, &m);
+  ASSERT_TRUE(reg.refresh(g, 0.0, 0.0, 0.0, 1000, false, nullptr, &here, &col, &looks));
+  ASSERT_TRUE(plain.refresh(g, 0.0, 0.0, 0.0, 1000, false, nullptr, nullptr, &col));
+  r2d::ExperienceMemory probe(m.experience, r2d::ExperienceSpec{}, side);
+  probe.copy_from(here);
+  long long by_look = 0, by_place = 0;
+  const double res = reg.pub_resolution();
+  for (int h = 0; h < reg.pub_headings(); ++h)
+    for (int r = 0; r < reg.pub_rows(); ++r)
+      for (int cc = 0; cc < reg.pub_cols(); ++cc) {
+        const r2d::NodeEstimate &a = reg.at(h, r, cc), &b = plain.at(h, r, cc);
+        ASSERT_EQ(a.status, b.status);
+        if (b.status != r2d::kNodeOk) continue;
+        const double x = reg.pub_origin_x() + cc * res + 0.5 * c.map.resolution;
+        const double y = reg.pub_origin_y() + r * res + 0.5 * c.map.resolution;
+        const double yaw = h * 2 * M_PI / reg.pub_headings();
+        double mean[4], sd[4], pd = b.p_deform;
+        for (int q = 0; q < 4; ++q) {
+          mean[q] = b.deform[q];
+          sd[q] = b.deform_sd[q];
+        }
+        r2d::ExperienceCorrection ec;
+        double d[r2d::kAppearanceDescriptors];
+        if (probe.condition(x, y, yaw, &ec)) {
+          ++by_place;
+        } else if (ad.at(g, col, x, y, yaw, d) && looks.condition(d, &ec)) {
+          ++by_look;
+        } else {
+          ec = r2d::ExperienceCorrection{};
+        }
+        r2d::apply_experience(ec, mean, sd, &pd);
+        for (int q = 0; q < 4; ++q) {
+          EXPECT_FLOAT_EQ(a.deform[q], static_cast<float>(mean[q]));
+          EXPECT_FLOAT_EQ(a.deform_sd[q], static_cast<float>(sd[q]));
+        }
+        EXPECT_FLOAT_EQ(a.p_deform, static_cast<float>(pd));
+      }
+  EXPECT_GT(by_look, 1000);
+  EXPECT_GT(by_place, 100);
+  EXPECT_EQ(reg.last_stats().conditioned, by_look + by_place);
+  EXPECT_EQ(reg.last_stats().conditioned_appearance, by_look);
+  // The colour shifts: descriptors move, no node is re-estimated.
+  r2d::ColorGrid col2(g);
+  paint_colour(g, &col2, 0.004);
+  r2d::test::arm_alloc_counter();
+  ASSERT_TRUE(reg.refresh(g, 0.0, 0.0, 0.0, 2000, false, nullptr, &here, &col2, &looks));
+  EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
+  EXPECT_EQ(reg.last_stats().r2d_estimated, 0);
+  EXPECT_GT(reg.last_stats().conditioned_appearance, 1000);
+}

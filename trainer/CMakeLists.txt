@@ -7,7 +7,7 @@
 add_library(r2d_trainer
             data/log_states.cpp data/dataset.cpp data/state_table.cpp data/planted_signal.cpp
             learn/bounded_minimiser.cpp learn/kernel_learning.cpp learn/fit.cpp learn/input_selection.cpp learn/calibration.cpp learn/train.cpp
-            learn/tree_learner.cpp learn/experience_learning.cpp learn/experience_replay.cpp
+            learn/tree_learner.cpp learn/experience_learning.cpp learn/experience_replay.cpp learn/appearance_experience.cpp
             learn/pipeline.cpp
             eval/r2d_eval.cpp eval/rigid_eval.cpp eval/bootstrap.cpp
             study/study.cpp study/study_score.cpp study/study_report.cpp

@@ -352,6 +352,7 @@ Trained train(const r2d::Config& cfg, const Args& a, const r2d::R2dFitOptions& f
   spec.calibration.fallback = a.fallback;
   spec.calibration.threads = fo.threads;
   spec.experience = r2d::experience_spec(cfg);
+  spec.appearance = r2d::appearance_spec(cfg);
   spec.layer_side = cfg.map.size_cells * cfg.map.resolution;
   Trained t;
   t.t = r2d::train_row(d, spec, a.quiet ? r2d::Progress{} : r2d::Progress(say)).gp;
@@ -484,6 +485,7 @@ int cmd_study(const Args& a) {
   so.exact_subset = a.exact_subset;
   so.base.fit = a.fit;
   so.base.experience = so.experience = r2d::experience_spec(cfg);
+  so.base.appearance = r2d::appearance_spec(cfg);
   so.base.layer_side = cfg.map.size_cells * cfg.map.resolution;
   // The reference row is the paper's inputs; other input sets are rows.
   so.base.data.inputs = r2d::R2dInputSet::kPaper;

@@ -298,6 +298,11 @@ static Config read_config(const std::string& path) {
   e.spacing = r.number("experience.spacing", 0.0, 10.0);
   e.world_frame = r.text("experience.world_frame", false);
   e.path = r.text("experience.path", true);
+  if (r.has("experience.appearance")) e.appearance = r.integer("experience.appearance", 0, 1) != 0;
+  if (r.has("experience.appearance_prototypes"))
+    e.appearance_prototypes = r.integer("experience.appearance_prototypes", 2, 4096);
+  if (r.has("experience.appearance_max_count"))
+    e.appearance_max_count = r.number("experience.appearance_max_count", 1.0, 1e6);
   return c;
 }
 

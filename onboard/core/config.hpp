@@ -130,6 +130,12 @@ struct ExperienceConfig {
   double spacing;           // m of travel between states taken in
   std::string world_frame;  // tag of the frame poses are in: saved experience must match
   std::string path;         // saved at shutdown and loaded at start-up; "" = kept in memory only
+  // Experience in appearance space (optional keys): used when the model
+  // learnt its kernel and channels.color is set; saved beside path
+  // (PATH.appearance).
+  bool appearance = true;
+  int appearance_prototypes = 64;     // prototypes held at most
+  double appearance_max_count = 200;  // states a prototype remembers (older ones fade)
 };
 
 struct Config {

@@ -27,6 +27,9 @@ ExperienceRecorder::ExperienceRecorder(const Config& cfg, const R2dModel& model,
       threshold_(model.deform_threshold) {
   if (!model.has_experience)
     throw std::invalid_argument("the model holds no experience kernel (refit it with folds)");
+  if (uses_appearance_experience(cfg, model))
+    appearance_memory_ =
+        std::make_unique<AppearanceMemory>(model.appearance_experience, appearance_spec(cfg));
 }
 
 void ExperienceRecorder::on_pose(const PoseSample& p, const ElevationGrid& grid,
@@ -58,7 +61,8 @@ void ExperienceRecorder::try_pair(const ElevationGrid& grid, const ColorGrid* co
   memory_.recenter(x, y);
   if (!memory_.wants(x, y, att.yaw)) return;
   predictor_.at(grid, x, y, att.yaw, &rf_);
-  rf_.appearance_valid = tte_.model().inputs == R2dInputSet::kAppearance && color != nullptr &&
+  const bool looks = tte_.model().inputs == R2dInputSet::kAppearance || appearance_memory_;
+  rf_.appearance_valid = looks && color != nullptr &&
                          appearance_.at(grid, *color, x, y, att.yaw, rf_.appearance.data());
   R2dPrediction p;
   if (!rf_.dem.valid) {
@@ -74,6 +78,8 @@ void ExperienceRecorder::try_pair(const ElevationGrid& grid, const ColorGrid* co
   const std::array<double, kExperienceOutputs> res =
       experience_residual(experienced, p.deform, p.rigid, p.p_deform, threshold_);
   stats_.taken_in += memory_.add(x, y, att.yaw, t, res);
+  if (appearance_memory_ && rf_.appearance_valid)
+    stats_.appearance_taken_in += appearance_memory_->add(rf_.appearance.data(), t, res);
 }
 
 }  // namespace r2d

@@ -3,13 +3,15 @@
 // that pose is made from the map as it stands (the ground under the wheels
 // was seen before they got there), and the residual - experienced minus
 // predicted, per angle, and the deformation label minus P(deform) - goes
-// into the ExperienceMemory. Only poses the memory would take (spacing) are
-// predicted. The onboard process calls it; it knows no transport.
-// Allocation-free after construction.
+// into the ExperienceMemory - and, with colour and a model that learnt it,
+// into the AppearanceMemory under the appearance of the ground beneath the
+// wheels. Only poses the memory would take (spacing) are predicted. The onboard process calls it;
+// it knows no transport. Allocation-free after construction.
 #pragma once
 
 #include <memory>
 
+#include "core/experience/appearance_memory.hpp"
 #include "core/experience/experience_memory.hpp"
 #include "core/inputs.hpp"
 #include "core/kinematics/rigid_predictor.hpp"
@@ -19,9 +21,10 @@
 namespace r2d {
 
 struct ExperienceRecorderStats {
-  long long paired = 0;       // pose + encoder pairs seen
-  long long taken_in = 0;     // residuals the memory took
-  long long unpredicted = 0;  // pairs whose pose had no offline prediction (unseen ground)
+  long long paired = 0;               // pose + encoder pairs seen
+  long long taken_in = 0;             // residuals the memory took
+  long long unpredicted = 0;          // pairs whose pose had no offline prediction (unseen ground)
+  long long appearance_taken_in = 0;  // residuals the appearance memory took
 };
 
 class ExperienceRecorder {
@@ -37,8 +40,13 @@ class ExperienceRecorder {
 
   ExperienceMemory& memory() { return memory_; }
   const ExperienceMemory& memory() const { return memory_; }
+  // Null unless uses_appearance_experience().
+  AppearanceMemory* appearance() { return appearance_memory_.get(); }
+  const AppearanceMemory* appearance() const { return appearance_memory_.get(); }
   const ExperienceRecorderStats& stats() const { return stats_; }
-  size_t bytes() const { return memory_.bytes() + tte_.bytes(); }
+  size_t bytes() const {
+    return memory_.bytes() + tte_.bytes() + (appearance_memory_ ? appearance_memory_->bytes() : 0);
+  }
 
  private:
   void try_pair(const ElevationGrid& grid, const ColorGrid* color);
@@ -47,6 +55,7 @@ class ExperienceRecorder {
   AppearanceDescriptors appearance_;
   R2dTte tte_;
   ExperienceMemory memory_;
+  std::unique_ptr<AppearanceMemory> appearance_memory_;
   double threshold_;
   PoseSample pose_{};
   ChassisSample chassis_{};

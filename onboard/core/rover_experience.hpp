@@ -17,6 +17,8 @@ namespace r2d {
 
 // The experience layer's shape from the configuration.
 ExperienceSpec experience_spec(const Config& cfg);
+// Where the appearance experience is saved: beside experience.path.
+std::string appearance_path(const Config& cfg);
 
 // What status reports of it.
 struct ExperienceReport {
@@ -48,23 +50,33 @@ class RoverExperience {
   // Copies the experience into the worker's memory and returns it (null
   // without one). Call only while the worker is idle.
   ExperienceMemory* snapshot();
+  // The appearance experience (null unless uses_appearance_experience), and
+  // the worker's copy of it (snapshot() takes it too).
+  const AppearanceMemory* appearance() const { return recorder_.appearance(); }
+  const AppearanceMemory* appearance_snapshot() const { return appearance_snapshot_.get(); }
 
   // From experience.path: true when loaded. *note says what happened (no
   // file yet, how many sites, or why it was refused: a refused file is
   // moved aside to PATH.refused.PID, never overwritten). Empty path: false.
+  // The appearance experience from PATH.appearance alike (its own note
+  // line; its refusal does not refuse the positional file).
   bool restore(std::string* note);
-  // To experience.path, atomically. false with *error set on failure,
-  // false with *error empty when there is no path.
+  // To experience.path (and PATH.appearance), atomically. false with
+  // *error set on failure, false with *error empty when there is no path.
   bool save(std::string* error) const;
 
   ExperienceReport report(int64_t now_utime) const;
   const ExperienceRecorder& recorder() const { return recorder_; }
-  size_t bytes() const { return recorder_.bytes() + (snapshot_ ? snapshot_->bytes() : 0); }
+  size_t bytes() const {
+    return recorder_.bytes() + (snapshot_ ? snapshot_->bytes() : 0) +
+           (appearance_snapshot_ ? appearance_snapshot_->bytes() : 0);
+  }
 
  private:
   const Config& cfg_;
   ExperienceRecorder recorder_;
   std::unique_ptr<ExperienceMemory> snapshot_;
+  std::unique_ptr<AppearanceMemory> appearance_snapshot_;
   std::string model_id_;  // the model the experience is tied to
 };
 

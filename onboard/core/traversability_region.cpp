@@ -102,7 +102,8 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   R2dInputSet configured = R2dInputSet::kPaper;
   parse_r2d_input_set(cfg.model_inputs, &configured);
   appearance_sized_ = configured == R2dInputSet::kAppearance ||
-                      (model && model->inputs == R2dInputSet::kAppearance);
+                      (model && model->inputs == R2dInputSet::kAppearance) ||
+                      (model && uses_appearance_experience(cfg, *model));
   feat_stride_ = std::max(r2d_input_count(R2dInputSet::kExtended),
                           appearance_sized_ ? r2d_input_count(R2dInputSet::kAppearance) : 0);
   feat_.assign(pub * static_cast<size_t>(feat_stride_), 0.0);
@@ -281,7 +282,8 @@ bool TraversabilityRegion::run_published(bool full, bool moved, bool stale, cons
 
 bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y, double yaw,
                                    int64_t utime, bool stale, const std::atomic<bool>* abort,
-                                   ExperienceMemory* experience, const ColorGrid* color) {
+                                   ExperienceMemory* experience, const ColorGrid* color,
+                                   const AppearanceMemory* appearance) {
   if (grid.size() != map_.map().size() || grid.resolution() != map_.map().resolution())
     throw std::invalid_argument("TraversabilityRegion::refresh: a grid of another shape");
   if (color && (color->size() != grid.size() || color->origin_gx() != grid.origin_gx() ||
@@ -289,6 +291,7 @@ bool TraversabilityRegion::refresh(const ElevationGrid& grid, double x, double y
     throw std::invalid_argument("TraversabilityRegion::refresh: colour laid out unlike the grid");
   experience_ = experience;
   color_ = color;
+  appearance_exp_ = appearance_sized_ ? appearance : nullptr;
   auto stop = [&] {
     if (abort && abort->load(std::memory_order_relaxed)) {
       refreshed_ = false;
@@ -489,7 +492,10 @@ void TraversabilityRegion::mark_appearance() {
   // the map's reference colour, which moves with every frame fused. The
   // chassis window is pooled once per cell for every heading.
   if (!appearance_sized_) return;
-  const bool use = tte_ && tte_->model().inputs == R2dInputSet::kAppearance && color_ != nullptr;
+  // For a model's inputs, or only for the appearance experience (the
+  // offline estimate then does not depend on them: no node re-estimated).
+  const bool inputs = tte_ && tte_->model().inputs == R2dInputSet::kAppearance;
+  const bool use = (inputs || (tte_ && appearance_exp_)) && color_ != nullptr;
   const ColorReference ref = use ? color_->reference() : ColorReference{};
   const ElevationGrid& grid = map_.map();  // laid out as the grid, and so as the colour
   for (int r = 0; r < pub_n_; ++r)
@@ -512,8 +518,8 @@ void TraversabilityRegion::mark_appearance() {
         // the reuse tolerance from those its correction was evaluated on
         // (estimate_node would reuse it otherwise; with no tolerance, any
         // change: the result stays a refresh from scratch's).
-        bool dirty = (ok ? 1 : 0) != app_ok_[s];
-        if (!dirty && ok) {
+        bool dirty = inputs && (ok ? 1 : 0) != app_ok_[s];
+        if (inputs && !dirty && ok) {
           if (feat_ok_[s] == kFeaturesHeld) {
             const double* held =
                 feat_.data() + s * static_cast<size_t>(feat_stride_) + kR2dPaperInputs;
@@ -655,7 +661,8 @@ void TraversabilityRegion::finish_nodes(bool stale) {
         e.p_deform = off_p_[s];
         cond_[s] = 0;
       }
-  if (experience_ != nullptr && tte_ != nullptr) condition_on_experience();
+  if ((experience_ != nullptr || appearance_exp_ != nullptr) && tte_ != nullptr)
+    condition_on_experience();
 }
 
 void TraversabilityRegion::condition_on_experience() {
@@ -673,8 +680,16 @@ void TraversabilityRegion::condition_on_experience() {
         const size_t s = slot(hb, gx, gy);
         if (feat_ok_[s] != kFeaturesHeld) continue;  // unknown or rigid only: no offline estimate
         NodeEstimate& e = est_[s];
+        // Ground driven before, by where it is; else ground that looks like
+        // ground driven before (the positional experience is the more
+        // specific: both are residuals of the same offline estimate).
         ExperienceCorrection ec;
-        if (!experience_->condition(x, y, hb * stride_h_ * 2.0 * M_PI / bins_, &ec)) continue;
+        const bool here =
+            experience_ && experience_->condition(x, y, hb * stride_h_ * 2.0 * M_PI / bins_, &ec);
+        const bool looks = !here && appearance_exp_ && app_ok_[s] &&
+                           appearance_exp_->condition(app_[s].data(), &ec);
+        if (!here && !looks) continue;
+        stats_.conditioned_appearance += looks;
         double mean[kNumAngles], sd[kNumAngles], pd = e.p_deform;
         for (int a = 0; a < kNumAngles; ++a) {
           mean[a] = e.deform[a];

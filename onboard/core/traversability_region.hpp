@@ -25,6 +25,7 @@
 
 #include "core/appearance/appearance_descriptors.hpp"
 #include "core/config.hpp"
+#include "core/experience/appearance_memory.hpp"
 #include "core/experience/experience_memory.hpp"
 #include "core/kinematics/dem_kin.hpp"
 #include "core/kinematics/kin_gp_ve.hpp"
@@ -57,8 +58,9 @@ struct RegionStats {
   // nodes (curvature, R2D-TTE, experience), as status reports them.
   float rigid_ms() const { return ms_take + ms_dem_kin + ms_kin_gp_ve; }
   float r2d_ms() const { return ms_r2d; }
-  long long conditioned = 0;  // R2D-TTE nodes the rover's experience moved
-  long long r2d_nodes = 0;    // published nodes with an R2D-TTE estimate
+  long long conditioned = 0;             // R2D-TTE nodes the rover's experience moved
+  long long conditioned_appearance = 0;  // of them, by the appearance experience
+  long long r2d_nodes = 0;               // published nodes with an R2D-TTE estimate
   // Of the R2D-TTE nodes, the share experience conditioned.
   float conditioned_share() const {
     const long long n = r2d_nodes;
@@ -79,10 +81,12 @@ class TraversabilityRegion {
   // experience (optional): the rover's own, conditioning every R2D-TTE node
   // with sites near it. color (optional): the colour laid out as grid, for a
   // model that takes the appearance descriptors (without it, such a model's
-  // nodes are rigid only).
+  // nodes are rigid only). appearance (optional, with color): the rover's
+  // experience by the ground's look, conditioning the R2D-TTE nodes the
+  // positional experience does not reach.
   bool refresh(const ElevationGrid& grid, double x, double y, double yaw, int64_t utime, bool stale,
                const std::atomic<bool>* abort = nullptr, ExperienceMemory* experience = nullptr,
-               const ColorGrid* color = nullptr);
+               const ColorGrid* color = nullptr, const AppearanceMemory* appearance = nullptr);
 
   // The next refresh recomputes everything (as after construction).
   void invalidate() { full_next_ = true; }
@@ -194,7 +198,8 @@ class TraversabilityRegion {
   std::vector<std::array<float, kNumAngles>> off_sd_;
   std::vector<float> off_p_;
   ExperienceMemory* experience_ = nullptr;  // during a refresh
-  std::vector<uint8_t> feat_ok_;            // Features
+  const AppearanceMemory* appearance_exp_ = nullptr;
+  std::vector<uint8_t> feat_ok_;  // Features
   // Terrain descriptors per published cell (extended models only).
   std::vector<std::array<double, kTerrainDescriptors>> terrain_;
   std::vector<uint8_t> terrain_ok_, terrain_dirty_;

@@ -10,7 +10,8 @@ RefreshWorker::RefreshWorker(const Config& cfg, const R2dModel* model)
     : nice_(cfg.onboard.refresh_nice),
       back_(std::make_unique<TraversabilityService>(cfg, model)),
       grid_(cfg.map.resolution, cfg.map.size_cells) {
-  if (model && model->inputs == R2dInputSet::kAppearance)
+  if (model &&
+      (model->inputs == R2dInputSet::kAppearance || uses_appearance_experience(cfg, *model)))
     color_ = std::make_unique<ColorGrid>(grid_);
   sem_init(&wake_, 0, 0);
   thread_ = std::thread([this] { loop(); });
@@ -39,14 +40,14 @@ void RefreshWorker::loop() {
     if (quit_.load()) return;
     if (state_.load(std::memory_order_acquire) != kQueued) continue;
     out_ = back_->refresh(grid_, pose_, now_, stale_, &abort_, experience_, inputs_rx_,
-                          have_color_ ? color_.get() : nullptr);
+                          have_color_ ? color_.get() : nullptr, appearance_);
     state_.store(kDone, std::memory_order_release);
   }
 }
 
 void RefreshWorker::start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
                           bool stale, ExperienceMemory* experience, int64_t inputs_rx_utime,
-                          const ColorGrid* color) {
+                          const ColorGrid* color, const AppearanceMemory* appearance) {
   if (!idle()) return;
   // Idle: the thread touches nothing below until it is woken.
   grid_ = grid;  // same size: the vectors reuse their storage
@@ -57,6 +58,7 @@ void RefreshWorker::start(const ElevationGrid& grid, const PoseSample& pose, int
   inputs_rx_ = inputs_rx_utime;
   stale_ = stale;
   experience_ = experience;
+  appearance_ = appearance;
   state_.store(kQueued, std::memory_order_release);
   sem_post(&wake_);
 }

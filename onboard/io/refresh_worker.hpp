@@ -31,10 +31,11 @@ class RefreshWorker {
   // null) is read by the worker until finish() returns true: hand it a
   // copy nobody else writes. Only when idle().
   // inputs_rx_utime: when the pose was received (the map's age counts from it).
-  // color (may be null): copied too when the model takes appearance inputs.
+  // color (may be null): copied too when the model takes appearance inputs
+  // or learns by appearance. appearance (may be null): as experience.
   void start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime, bool stale,
              ExperienceMemory* experience, int64_t inputs_rx_utime,
-             const ColorGrid* color = nullptr);
+             const ColorGrid* color = nullptr, const AppearanceMemory* appearance = nullptr);
   // When the refresh is done: swaps the refreshed service into *front (the
   // old one is the worker's next target) and gives its encoded map.
   bool finish(std::unique_ptr<TraversabilityService>* front, EncodedBytes* out);
@@ -53,6 +54,7 @@ class RefreshWorker {
   int64_t now_ = 0, inputs_rx_ = 0;
   bool stale_ = false;
   ExperienceMemory* experience_ = nullptr;
+  const AppearanceMemory* appearance_ = nullptr;
   EncodedBytes out_{nullptr, 0};
   std::atomic<int> state_{kIdle};
   std::atomic<bool> quit_{false}, abort_{false};

@@ -121,12 +121,13 @@ EncodedBytes TraversabilityService::stamp(int64_t publish_utime, int64_t refresh
 EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const PoseSample& pose,
                                             int64_t now, bool stale, const std::atomic<bool>* abort,
                                             ExperienceMemory* experience, int64_t inputs_rx_utime,
-                                            const ColorGrid* color) {
+                                            const ColorGrid* color,
+                                            const AppearanceMemory* appearance) {
   map_size_ = 0;
   const Attitude att = attitude_from_quaternion(pose.orientation[0], pose.orientation[1],
                                                 pose.orientation[2], pose.orientation[3]);
   if (!region_.refresh(grid, pose.position[0], pose.position[1], att.yaw, pose.utime, stale, abort,
-                       experience, color))
+                       experience, color, appearance))
     return {map_buf_.data(), 0};
   inputs_rx_ = inputs_rx_utime >= 0 ? inputs_rx_utime : now;
   map_.utime = pose.utime;

@@ -52,11 +52,13 @@ class TraversabilityService {
   // experience (optional): conditions the nodes (TraversabilityRegion).
   // inputs_rx_utime: when the pose (and so the grid as it is) was received,
   // on the caller's clock (default: now) - what the map's age counts from.
-  // color (optional): the grid's colour, for an appearance model.
+  // color (optional): the grid's colour, for an appearance model and the
+  // appearance experience (optional: conditions the nodes by their look).
   EncodedBytes refresh(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
                        bool stale, const std::atomic<bool>* abort = nullptr,
                        ExperienceMemory* experience = nullptr, int64_t inputs_rx_utime = -1,
-                       const ColorGrid* color = nullptr);
+                       const ColorGrid* color = nullptr,
+                       const AppearanceMemory* appearance = nullptr);
   // The encoded map, stamped at publication with its age and the count of
   // refreshes skipped so far (two fixed-size fields, written in place).
   EncodedBytes stamp(int64_t publish_utime, int64_t refreshes_skipped);

@@ -74,6 +74,20 @@ struct Fixture {
       m.scaling[r2d::kR2dPaperInputs + k].scale = spread[k % r2d::kAppearancePerArea];
     return m;
   }();
+  // The experience model that also learnt experience by appearance (the
+  // descriptors' units as with_appearance's scales): the recorder takes
+  // each driven state into the appearance store too, and the region
+  // computes the descriptors at every published node to condition it.
+  r2d::R2dModel with_appearance_experience = [] {
+    r2d::R2dModel m = r2d::test::small_model(1, cfg(), 64, r2d::R2dInputSet::kPaper, true);
+    m.experience.length_xy = 0.16;
+    m.experience.length_yaw = 0.66;
+    m.has_appearance_experience = true;
+    const double spread[r2d::kAppearancePerArea] = {0.0025, 0.0012, 0.027, 0.25};
+    for (int k = 0; k < r2d::kAppearanceDescriptors; ++k)
+      m.appearance_experience.scale[k] = spread[k % r2d::kAppearancePerArea];
+    return m;
+  }();
   std::vector<r2d::query_pose_t> poses;
   std::vector<uint8_t> query;
   Fixture() {
@@ -297,21 +311,26 @@ const InputStream& input_stream(bool color) {
   return s;
 }
 
-void run_pipeline(benchmark::State& state, double refresh_rate, bool experience = false,
-                  bool sigma = false, bool every_frame = false,
-                  r2d::WheelContact contact = r2d::WheelContact::kRim, bool color = false,
-                  bool appearance = false) {
-  const InputStream& in = input_stream(color || appearance);
+// One pipeline run: the model, and what differs from the defaults.
+struct Run {
+  double refresh_rate = 1.0;
+  const r2d::R2dModel* model = nullptr;  // null: fx().model
+  bool every_frame = false;
+  r2d::WheelContact contact = r2d::WheelContact::kRim;
+  bool color = false;
+};
+
+void run_pipeline(benchmark::State& state, const Run& run) {
+  const r2d::R2dModel& model = run.model ? *run.model : fx().model;
+  const bool appearance = model.inputs == r2d::R2dInputSet::kAppearance;
+  const bool color = run.color || appearance;
+  const InputStream& in = input_stream(color);
   r2d::Config c = cfg();
   if (appearance) c.model_inputs = "appearance";
-  c.rover.contact = contact;
-  c.traversability.refresh_rate = refresh_rate;
-  if (every_frame) c.map.max_fusion_rate = 0;
-  r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr,
-                        appearance   ? &fx().with_appearance
-                        : experience ? &fx().with_experience
-                        : sigma      ? &fx().with_sigma
-                                     : &fx().model);
+  c.rover.contact = run.contact;
+  c.traversability.refresh_rate = run.refresh_rate;
+  if (run.every_frame) c.map.max_fusion_rate = 0;
+  r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, nullptr, &model);
   p.start(in.stamp.front());
   // Each run shifts its own copy: a run after another must not start from
   // the utimes that one left.
@@ -350,7 +369,8 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
   }
   frames = p.frames_fused();
   if (color) state.counters["color_fused"] = static_cast<double>(p.color_frames_fused());
-  if (appearance) state.counters["ms_appearance"] = ms_appearance / std::max(1.0, refreshes);
+  if (appearance || model.has_appearance_experience)
+    state.counters["ms_appearance"] = ms_appearance / std::max(1.0, refreshes);
   if (p.experience() != nullptr) {
     state.counters["experience_states"] =
         static_cast<double>(p.experience()->memory().stats().states);
@@ -359,6 +379,10 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
     state.counters["experience_bytes"] = static_cast<double>(p.experience()->bytes());
     state.counters["conditioned"] =
         static_cast<double>(p.traversability().region().last_stats().conditioned);
+    state.counters["conditioned_appearance"] =
+        static_cast<double>(p.traversability().region().last_stats().conditioned_appearance);
+    if (const r2d::AppearanceMemory* a = p.experience()->appearance())
+      state.counters["appearance_prototypes"] = a->stats().prototypes;
   }
   if (refreshes > 0) {
     const char* names[10] = {"cells_taken",   "dem_kin_poses", "gp_nodes",   "gp_solves",
@@ -374,40 +398,77 @@ void run_pipeline(benchmark::State& state, double refresh_rate, bool experience 
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(in.bytes.size()));
 }
 
-void BM_OnboardPipeline10sRefresh1Hz(benchmark::State& state) { run_pipeline(state, 1.0); }
+void BM_OnboardPipeline10sRefresh1Hz(benchmark::State& state) { run_pipeline(state, Run{}); }
 void BM_OnboardPipeline10sRefresh1HzSigmaModel(benchmark::State& state) {
-  run_pipeline(state, 1.0, false, true);
+  Run r;
+  r.model = &fx().with_sigma;
+  run_pipeline(state, r);
 }
-void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) { run_pipeline(state, 0.0); }
+void BM_OnboardPipeline10sInputsOnly(benchmark::State& state) {
+  Run r;
+  r.refresh_rate = 0;
+  run_pipeline(state, r);
+}
 // 30 Hz colour beside the 30 Hz depth: what colour adds to the whole process.
 void BM_OnboardPipeline10sRefresh1HzColour(benchmark::State& state) {
-  run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kRim, true);
+  Run r;
+  r.color = true;
+  run_pipeline(state, r);
 }
 // The same colour with a model that takes the appearance descriptors: what
 // they add (against ...Colour, side by side).
 void BM_OnboardPipeline10sRefresh1HzColourAppearance(benchmark::State& state) {
-  run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kRim, true, true);
+  Run r;
+  r.model = &fx().with_appearance;
+  run_pipeline(state, r);
 }
 // DEM-Kin's wheel as the flat patch it was before the rim (the baseline).
 void BM_OnboardPipeline10sRefresh1HzPatch(benchmark::State& state) {
-  run_pipeline(state, 1.0, false, false, false, r2d::WheelContact::kPatch);
+  Run r;
+  r.contact = r2d::WheelContact::kPatch;
+  run_pipeline(state, r);
 }
 // The same with every 30 Hz frame fused (map.max_fusion_rate 0): the
 // baseline of the fusion rate.
 void BM_OnboardPipeline10sRefresh1HzEveryFrame(benchmark::State& state) {
-  run_pipeline(state, 1.0, false, false, true);
+  Run r;
+  r.every_frame = true;
+  run_pipeline(state, r);
 }
 void BM_OnboardPipeline10sInputsOnlyEveryFrame(benchmark::State& state) {
-  run_pipeline(state, 0.0, false, false, true);
+  Run r;
+  r.refresh_rate = 0;
+  r.every_frame = true;
+  run_pipeline(state, r);
 }
 // Five refreshes a second with the defaults otherwise: each takes in a
 // fifth of the change.
-void BM_OnboardPipeline10sRefresh5Hz(benchmark::State& state) { run_pipeline(state, 5.0); }
+void BM_OnboardPipeline10sRefresh5Hz(benchmark::State& state) {
+  Run r;
+  r.refresh_rate = 5;
+  run_pipeline(state, r);
+}
 // The same laps with the rover's experience taken in and conditioning every
 // map: each lap re-drives the last, so from the second lap on the route
 // ahead is ground driven before.
 void BM_OnboardPipeline10sRefresh1HzExperience(benchmark::State& state) {
-  run_pipeline(state, 1.0, true);
+  Run r;
+  r.model = &fx().with_experience;
+  run_pipeline(state, r);
+}
+// The same with colour, and experience by appearance too (against
+// ...Experience with colour, side by side: ...ColourExperience).
+void BM_OnboardPipeline10sRefresh1HzColourExperience(benchmark::State& state) {
+  Run r;
+  r.model = &fx().with_experience;
+  r.color = true;
+  run_pipeline(state, r);
+}
+void BM_OnboardPipeline10sRefresh1HzColourAppearanceExperience(benchmark::State& state) {
+  Run r;
+  r.model = &fx().with_appearance_experience;
+  r.color = true;
+  run_pipeline(state, r);
 }
 
 }  // namespace
@@ -421,6 +482,12 @@ BENCHMARK(BM_OnboardPipeline10sRefresh1HzColourAppearance)
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzSigmaModel)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh5Hz)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzExperience)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzColourExperience)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK(BM_OnboardPipeline10sRefresh1HzColourAppearanceExperience)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sInputsOnly)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_OnboardPipeline10sRefresh1HzEveryFrame)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OnboardPipeline10sInputsOnlyEveryFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0);

@@ -101,34 +101,29 @@ ExperienceShareReport learn_experience_shares(const std::vector<ExperienceRecord
   full.share.fill(1.0);
   std::array<double, kExperienceOutputs> rc{}, cc{};
   ExperienceShareReport rep;
-  // Each log is its own drive: replayed on its own (records come log by log).
-  for (size_t b = 0; b < recs.size();) {
-    size_t e = b;
-    while (e < recs.size() && recs[e].log_index == recs[b].log_index) ++e;
-    const std::vector<ExperienceRecord> run(recs.begin() + static_cast<std::ptrdiff_t>(b),
-                                            recs.begin() + static_cast<std::ptrdiff_t>(e));
-    const std::vector<StatePrediction> off(offline.begin() + static_cast<std::ptrdiff_t>(b),
-                                           offline.begin() + static_cast<std::ptrdiff_t>(e));
-    ExperienceReplayStats st;
-    const std::vector<StatePrediction> on =
-        replay_with_experience(run, off, full, spec, side, horizon, threshold, &st);
-    rep.conditioned += st.conditioned;
-    for (size_t i = 0; i < run.size(); ++i) {
-      if (!off[i].valid) continue;
-      // How far the experience moved each output, against the residual it
-      // should have moved it by.
-      const std::array<double, kExperienceOutputs> res = experience_residual(
-          run[i].experienced, off[i].r2d, run[i].rigid.gp.mean, off[i].p_deform, threshold);
-      for (int q = 0; q < kExperienceOutputs; ++q) {
-        const double c =
-            q < kNumAngles ? on[i].r2d[static_cast<size_t>(q)] - off[i].r2d[static_cast<size_t>(q)]
-                           : on[i].p_deform - off[i].p_deform;
-        rc[q] += res[static_cast<size_t>(q)] * c;
-        cc[q] += c * c;
-      }
-    }
-    b = e;
-  }
+  // Each log is its own drive: replayed on its own.
+  for_each_log(
+      recs, offline,
+      [&](const std::vector<ExperienceRecord>& run, const std::vector<StatePrediction>& off) {
+        ExperienceReplayStats st;
+        const std::vector<StatePrediction> on =
+            replay_with_experience(run, off, full, spec, side, horizon, threshold, &st);
+        rep.conditioned += st.conditioned;
+        for (size_t i = 0; i < run.size(); ++i) {
+          if (!off[i].valid) continue;
+          // How far the experience moved each output, against the residual it
+          // should have moved it by.
+          const std::array<double, kExperienceOutputs> res = experience_residual(
+              run[i].experienced, off[i].r2d, run[i].rigid.gp.mean, off[i].p_deform, threshold);
+          for (int q = 0; q < kExperienceOutputs; ++q) {
+            const double c = q < kNumAngles ? on[i].r2d[static_cast<size_t>(q)] -
+                                                  off[i].r2d[static_cast<size_t>(q)]
+                                            : on[i].p_deform - off[i].p_deform;
+            rc[q] += res[static_cast<size_t>(q)] * c;
+            cc[q] += c * c;
+          }
+        }
+      });
   for (int q = 0; q < kExperienceOutputs; ++q)
     rep.share[q] = cc[q] > 0 ? std::clamp(rc[q] / cc[q], 0.0, 1.0) : 0.0;
   return rep;

@@ -6,18 +6,9 @@
 
 namespace r2d {
 
-std::vector<StatePrediction> replay_with_experience(const std::vector<ExperienceRecord>& recs,
-                                                    const std::vector<StatePrediction>& offline,
-                                                    const ExperienceKernel& kernel,
-                                                    const ExperienceSpec& spec, double side,
-                                                    double horizon, double threshold,
-                                                    ExperienceReplayStats* stats) {
-  ExperienceReplayStats st;
-  std::vector<StatePrediction> out = offline;
-  ExperienceMemory mem(kernel, spec, side);
-  // Distance along the rover's own path, in steps of at least 5 cm: summed
-  // pose by pose, the localisation's white noise (3 mm a pose against
-  // 2.4 mm of travel) would double it.
+std::vector<double> path_distance(const std::vector<ExperienceRecord>& recs) {
+  // In steps of at least 5 cm: summed pose by pose, the localisation's
+  // white noise (3 mm a pose against 2.4 mm of travel) would double it.
   std::vector<double> d(recs.size(), 0.0);
   double ax = recs.empty() ? 0 : recs[0].x, ay = recs.empty() ? 0 : recs[0].y;
   for (size_t i = 1; i < recs.size(); ++i) {
@@ -29,6 +20,19 @@ std::vector<StatePrediction> replay_with_experience(const std::vector<Experience
       ay = recs[i].y;
     }
   }
+  return d;
+}
+
+std::vector<StatePrediction> replay_with_experience(const std::vector<ExperienceRecord>& recs,
+                                                    const std::vector<StatePrediction>& offline,
+                                                    const ExperienceKernel& kernel,
+                                                    const ExperienceSpec& spec, double side,
+                                                    double horizon, double threshold,
+                                                    ExperienceReplayStats* stats) {
+  ExperienceReplayStats st;
+  std::vector<StatePrediction> out = offline;
+  ExperienceMemory mem(kernel, spec, side);
+  const std::vector<double> d = path_distance(recs);
   size_t next = 0;
   ExperienceCorrection c;
   for (size_t s = 0; s < recs.size(); ++s) {

@@ -110,6 +110,47 @@ void say_relevance(const R2dFitReport& fit, const std::vector<std::string>& in_n
   }
 }
 
+// The appearance experience's kernel from the same held-out residuals,
+// when the training states carry appearance (logs with colour).
+template <typename Say>
+void learn_appearance(const std::vector<ExperienceRecord>& recs,
+                      const std::vector<StatePrediction>& held_out, const TrainSpec& spec,
+                      TrainedModel* t, const Say& say) {
+  long long with = 0;
+  for (const ExperienceRecord& r : recs) with += r.rigid.appearance_valid;
+  if (with == 0) {
+    t->appearance_note = "no training state has appearance (no colour in the logs)";
+    return;
+  }
+  AppearanceReplayOptions o;
+  o.horizon = spec.experience_horizon;
+  o.threshold = spec.data.threshold;
+  o.spacing = spec.experience.spacing;
+  try {
+    t->model.appearance_experience =
+        learn_appearance_kernel(recs, held_out, spec.appearance, o, &t->appearance);
+    t->model.has_appearance_experience = true;
+    t->appearance_learnt = true;
+  } catch (const std::runtime_error& e) {
+    t->appearance_note = e.what();
+    say(std::string("[appearance experience] not learnt: ") + e.what());
+    return;
+  }
+  const AppearanceKernel& a = t->model.appearance_experience;
+  const AppearanceLearnReport& r = t->appearance;
+  auto kept = [&](int q) { return r.mse_before[q] > 0 ? r.mse_after[q] / r.mse_before[q] : 1.0; };
+  char line[480];
+  std::snprintf(line, sizeof line,
+                "[appearance experience] replayed on the training logs from an empty store "
+                "(%lld of %lld states conditioned): length %.2f; prior count %.0f / %.0f / %.0f "
+                "/ %.0f / %.0f; share kept %.2f / %.2f / %.2f / %.2f, label %.2f; residual MSE "
+                "left %.3f / %.3f / %.3f / %.3f, label %.3f",
+                r.conditioned, r.states, a.length, a.prior_count[0], a.prior_count[1],
+                a.prior_count[2], a.prior_count[3], a.prior_count[4], a.share[0], a.share[1],
+                a.share[2], a.share[3], a.share[4], kept(0), kept(1), kept(2), kept(3), kept(4));
+  say(line);
+}
+
 }  // namespace
 
 TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeFile& rigid,
@@ -200,6 +241,7 @@ TrainedModel train_r2d(const std::vector<ExperienceRecord>& recs, const KinGpVeF
                   "kept roll %.2f, pitch %.2f, bogie L %.2f, bogie R %.2f, label %.2f",
                   t.experience_shares.conditioned, sh[0], sh[1], sh[2], sh[3], sh[4]);
     say(line);
+    learn_appearance(recs, held_out, spec, &t, say);
   }
   m.training.optimised_on = t.fit.optimised_on;
   m.training.lml_per_point = t.fit.lml_per_point;

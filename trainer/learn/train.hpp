@@ -10,6 +10,7 @@
 #include "core/model/kin_gp_ve_file.hpp"
 #include "core/model/r2d_model.hpp"
 #include "data/dataset.hpp"
+#include "learn/appearance_experience.hpp"
 #include "learn/calibration.hpp"
 #include "learn/experience_learning.hpp"
 #include "learn/fit.hpp"
@@ -43,6 +44,9 @@ struct TrainSpec {
   ExperienceSpec experience;
   double layer_side = 12.8;         // m, the elevation grid's side
   double experience_horizon = 1.0;  // m of path between experience and prediction
+  // The experience store keyed by appearance (learnt when the training
+  // states carry appearance descriptors).
+  AppearanceSpec appearance;
 };
 
 struct TrainedModel {
@@ -55,6 +59,9 @@ struct TrainedModel {
   CalibrationReport calibration;
   ExperienceLearnReport experience;
   ExperienceShareReport experience_shares;
+  bool appearance_learnt = false;
+  std::string appearance_note;  // why not, when not
+  AppearanceLearnReport appearance;
 };
 
 // What a model says of its inputs and data, whatever learns on them: the

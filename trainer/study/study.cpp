@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "core/gp/pitc_evaluator.hpp"
 #include "core/r2d_tte.hpp"
 #include "eval/r2d_eval.hpp"
+#include "learn/appearance_experience.hpp"
 #include "learn/experience_replay.hpp"
 #include "learn/pipeline.hpp"
 #include "study/study_result.hpp"
@@ -697,6 +699,102 @@ void add_experience_rows(const StudyOptions& o, std::vector<StudyRowResult>* row
   }
 }
 
+// The rover's experience in appearance space on the reference row: derived
+// rows, no fit of their own.
+void add_appearance_rows(const StudyOptions& o, std::vector<StudyRowResult>* rows) {
+  if (rows->empty() || !(*rows)[0].model.has_appearance_experience) return;
+  for (double h : o.appearance_horizons) {
+    StudyRowResult rr = (*rows)[0];
+    char name[96], spec[240];
+    const AppearanceKernel& k = rr.model.appearance_experience;
+    std::snprintf(name, sizeof name, "%s+appearance-experience@%.1fm", rr.row.name.c_str(), h);
+    std::snprintf(spec, sizeof spec,
+                  "%s, conditioned on the appearance experience of states driven %.1f m before "
+                  "(empty at the log's start); length %.2f, share kept %.2f / %.2f / %.2f / %.2f, "
+                  "label %.2f",
+                  rr.row.name.c_str(), h, k.length, k.share[0], k.share[1], k.share[2], k.share[3],
+                  k.share[4]);
+    rr.row.name = name;
+    rr.row.spec = spec;
+    rr.shared_fit = true;
+    rr.seconds = 0;
+    rr.appearance_horizon = h;
+    rr.experience_base = 0;
+    rows->push_back(std::move(rr));
+  }
+}
+
+AppearanceReplayOptions appearance_replay(const StudyOptions& o, const ScoreOptions& so,
+                                          double horizon) {
+  AppearanceReplayOptions a;
+  a.horizon = horizon;
+  a.threshold = so.threshold;
+  a.spacing = o.experience.spacing;
+  return a;
+}
+
+// The reference row's appearance experience on one held-out log by the
+// metres driven there (study_result.hpp).
+AppearanceCurve appearance_curve(const std::string& log, const std::vector<ExperienceRecord>& recs,
+                                 const std::vector<StatePrediction>& base,
+                                 const StudyRowResult& ref, const StudyOptions& o,
+                                 const ScoreOptions& so) {
+  AppearanceCurve c;
+  c.log = log;
+  const std::vector<double> d = path_distance(recs);
+  c.path_metres = d.empty() ? 0 : d.back();
+  const double horizon = o.appearance_horizons.empty() ? 1.0 : o.appearance_horizons[0];
+  ExperienceReplayStats st;
+  const std::vector<StatePrediction> on =
+      replay_with_appearance(recs, base, ref.model.appearance_experience, o.base.appearance,
+                             appearance_replay(o, so, horizon), &st);
+  c.taken_in = st.taken_in;
+  std::vector<int64_t> ut;
+  std::vector<int> li;
+  for (const ExperienceRecord& r : recs) {
+    ut.push_back(r.utime);
+    li.push_back(r.log_index);
+  }
+  const std::vector<long long> blocks = time_blocks(ut, li, so.block_seconds);
+  for (size_t k = 0; k < o.appearance_metres.size(); ++k) {
+    DrivenPoint pt;
+    pt.metres = o.appearance_metres[k];
+    pt.until = k + 1 < o.appearance_metres.size() ? o.appearance_metres[k + 1]
+                                                  : std::numeric_limits<double>::infinity();
+    std::vector<long long> used;
+    for (int g = 0; g < 2; ++g) {
+      for (int a = 0; a < kNumAngles; ++a) {
+        std::vector<double> em, eb, ek;
+        std::vector<long long> bl;
+        long long in1 = 0;
+        for (size_t i = 0; i < recs.size(); ++i) {
+          if (!base[i].valid || !recs[i].has_truth || d[i] < pt.metres || d[i] >= pt.until)
+            continue;
+          if (split_of(recs[i], true, so.threshold).ground != g) continue;
+          const double e = on[i].r2d[a] - recs[i].experienced[a];
+          em.push_back(e * kDeg);
+          eb.push_back((base[i].r2d[a] - recs[i].experienced[a]) * kDeg);
+          ek.push_back((base[i].kin[a] - recs[i].experienced[a]) * kDeg);
+          bl.push_back(blocks[i]);
+          in1 += std::fabs(e) <= on[i].r2d_sd[a];
+        }
+        if (a == 0) {
+          pt.n[static_cast<size_t>(g)] = static_cast<long long>(em.size());
+          used.insert(used.end(), bl.begin(), bl.end());
+        }
+        const Interval none{NAN, NAN, NAN};
+        pt.vs_kin[g][a] = em.empty() ? none : bootstrap_rms_ratio(em, ek, bl, so.boot);
+        pt.base_vs_kin[g][a] = em.empty() ? none : bootstrap_rms_ratio(eb, ek, bl, so.boot);
+        pt.cover1[g][a] =
+            em.empty() ? NAN : static_cast<double>(in1) / static_cast<double>(em.size());
+      }
+    }
+    pt.blocks = count_blocks(used);
+    c.points.push_back(pt);
+  }
+  return c;
+}
+
 // Every row's predictions on each held-out log, scored.
 void score_held_out(const Config& cfg, const TrainingData& d, const StudyOptions& o,
                     const ScoreOptions& so, StudyResult* res, const Say& say) {
@@ -707,6 +805,20 @@ void score_held_out(const Config& cfg, const TrainingData& d, const StudyOptions
     const std::vector<ExperienceRecord>& recs = d.eval[li];
     std::vector<std::vector<StatePrediction>> preds;
     for (const StudyRowResult& rr : res->rows) {
+      if (rr.appearance_horizon >= 0) {
+        ExperienceReplayStats es;
+        preds.push_back(replay_with_appearance(
+            recs, preds[rr.experience_base], rr.model.appearance_experience, o.base.appearance,
+            appearance_replay(o, so, rr.appearance_horizon), &es));
+        char b[200];
+        std::snprintf(b, sizeof b,
+                      "[appearance experience] %s @%.1f m: %lld states taken in, %lld of %lld "
+                      "conditioned",
+                      o.eval_logs[li].c_str(), rr.appearance_horizon, es.taken_in, es.conditioned,
+                      es.predicted);
+        say(b);
+        continue;
+      }
       if (rr.experience_horizon < 0) {
         preds.push_back(predict_row(rr.model, rr.trees.get(), recs, d.kernel.params));
         continue;
@@ -726,6 +838,10 @@ void score_held_out(const Config& cfg, const TrainingData& d, const StudyOptions
       for (size_t k = 0; k < res->rows.size(); ++k)
         res->plant_scores.push_back(
             plant_score(o.eval_logs[li], res->rows[k].row.name, recs, preds[k], so));
+    if (!res->rows.empty() && res->rows[0].model.has_appearance_experience &&
+        !o.appearance_metres.empty())
+      res->appearance_curves.push_back(
+          appearance_curve(o.eval_logs[li], recs, preds[0], res->rows[0], o, so));
     std::vector<uint8_t> valid;
     const auto methods = methods_for(recs, preds, names, &valid);
     res->scores.push_back(score_log(o.eval_logs[li], recs, valid, methods, so));
@@ -840,6 +956,7 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
   say("[study 3/5] fitting " + std::to_string(rows.size()) + " rows");
   res.rows = fit_rows(data, rows, o, progress);
   add_experience_rows(o, &res.rows);
+  add_appearance_rows(o, &res.rows);
   say("[study 4/5] scoring on the held-out logs");
   score_held_out(cfg, data, o, so, &res, say);
   say("[study 5/5] diagnosis");

@@ -78,6 +78,12 @@ struct StudyOptions {
   // horizon (m of path between the experience and the state predicted).
   std::vector<double> experience_horizons = {0.5, 1.0, 1.5, 3.0};
   ExperienceSpec experience;
+  // The rover's experience in appearance space on the reference row (when
+  // its model learnt it: every log with colour): one row per horizon, and
+  // per held-out log its gain by the metres driven there (bins from each
+  // figure to the next; the last open).
+  std::vector<double> appearance_horizons = {1.0};
+  std::vector<double> appearance_metres = {0, 5, 10, 20};
 };
 
 // Throws std::runtime_error on unreadable logs or an existing DIR without

@@ -660,6 +660,38 @@ void held_out_section(const StudyResult& r, const std::vector<std::string>& st,
   }
 }
 
+// The appearance experience by metres driven on each held-out log.
+void appearance_section(const StudyResult& r, std::ostringstream& md) {
+  if (r.appearance_curves.empty()) return;
+  const AppearanceKernel& k = r.rows[0].model.appearance_experience;
+  md << "\n## Appearance experience by metres driven\n\nThe reference row alone and "
+        "conditioned on the experience in appearance space (length "
+     << f2(k.length) << ", share kept " << f2(k.share[0]) << " / " << f2(k.share[1]) << " / "
+     << f2(k.share[2]) << " / " << f2(k.share[3]) << ", label " << f2(k.share[4])
+     << ") of the states driven before, from an empty store at each held-out log's start, as "
+        "onboard; the states by the metres of path driven there. Ratio to Kin-GP-VE [95 %] "
+        "against the experienced angles, the row alone then with the experience (its 1 sigma "
+        "coverage).\n\n| log (path, states taken in) | metres | ground (states) | pitch | "
+        "bogie L | bogie R | roll |\n|---|---|---|---|---|---|---|\n";
+  for (const AppearanceCurve& c : r.appearance_curves) {
+    for (const DrivenPoint& pt : c.points) {
+      for (int g : {1, 0}) {
+        const size_t gi = static_cast<size_t>(g);
+        md << "| " << stem_of(c.log) << " (" << f2(c.path_metres, "%.1f") << " m, " << c.taken_in
+           << ") | " << f2(pt.metres, "%.0f") << "–"
+           << (std::isfinite(pt.until) ? f2(pt.until, "%.0f") : std::string("")) << " | "
+           << (g ? "deformable" : "rigid") << " (" << pt.n[gi] << ")";
+        for (int a : {1, 2, 3, 0}) {
+          const size_t ai = static_cast<size_t>(a);
+          md << " | " << ci(pt.base_vs_kin[gi][ai], "%.3f") << " → "
+             << ci(pt.vs_kin[gi][ai], "%.3f") << " (" << pct(pt.cover1[gi][ai]) << ")";
+        }
+        md << " |\n";
+      }
+    }
+  }
+}
+
 // The reference row on the sensitivity sets.
 void sensitivity_section(const StudyResult& r, std::ostringstream& md) {
   const Target exp = Target::kExperienced;
@@ -838,6 +870,7 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
   reference_learner_section(r, st, md);
   planted_section(r, st, md);
   held_out_section(r, st, md);
+  appearance_section(r, md);
   sensitivity_section(r, md);
   diagnosis_section(r, o, md);
   md << "\nEvery number above is in `study.csv` (score cells), `deform.csv` and "

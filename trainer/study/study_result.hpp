@@ -39,6 +39,9 @@ struct StudyRowResult {
   // from states driven this many metres before each state.
   double experience_horizon = -1;
   size_t experience_base = 0;
+  // >= 0: a derived row, experience_base conditioned on the appearance
+  // experience of states driven this many metres before each state.
+  double appearance_horizon = -1;
   // The reference learner's row (learner=trees): its trees, and how many
   // rounds each output's held-out folds chose.
   std::shared_ptr<TreeModel> trees;
@@ -51,6 +54,27 @@ struct PlantScore {
   long long n = 0;         // held-out states where it is planted
   double planted_rms = 0;  // degrees
   Interval left;           // RMS(correction - planted) / RMS(planted); 0: all of it recovered
+};
+
+// The appearance experience on one held-out log by how far the rover had
+// driven there: the states whose path from the log's start falls in
+// [metres, until), predicted by the reference row alone and conditioned on
+// the appearance experience of the states driven before them (from an
+// empty store at the log's start, as onboard). Ratios to Kin-GP-VE [95 %]
+// against the experienced angles, per ground (by the truth: 0 rigid, 1
+// deformable) and angle, both on the same states and blocks.
+struct DrivenPoint {
+  double metres = 0, until = 0;
+  std::array<long long, 2> n{};
+  size_t blocks = 0;
+  std::array<std::array<Interval, kNumAngles>, 2> vs_kin{}, base_vs_kin{};
+  std::array<std::array<double, kNumAngles>, 2> cover1{};
+};
+struct AppearanceCurve {
+  std::string log;
+  double path_metres = 0;  // the log's whole path
+  long long taken_in = 0;
+  std::vector<DrivenPoint> points;
 };
 
 // Per input (the paper's), how well it alone ranks the simulator's
@@ -133,8 +157,9 @@ struct StudyResult {
   std::vector<RigidErrorSplit> rigid_error_split;
   ExactVsSparse exact;
   std::vector<SensitivityResult> sensitivity;
-  PlantedFunction planted;               // kind kNone: no --plant
-  std::vector<PlantScore> plant_scores;  // per held-out log x row (bogie plant)
+  PlantedFunction planted;                         // kind kNone: no --plant
+  std::vector<PlantScore> plant_scores;            // per held-out log x row (bogie plant)
+  std::vector<AppearanceCurve> appearance_curves;  // per held-out log, when learnt
   double seconds = 0;
 };
 

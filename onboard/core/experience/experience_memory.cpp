@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/experience/binary_record.hpp"
 #include "core/file_output.hpp"
 
 namespace r2d {
@@ -353,99 +354,42 @@ void ExperienceMemory::copy_from(const ExperienceMemory& o) {
   prepared_ = false;
 }
 
-namespace {
-
-template <typename T>
-void put(std::string* s, const T& v) {
-  s->append(reinterpret_cast<const char*>(&v), sizeof v);
-}
-void put_text(std::string* s, const std::string& t) {
-  put(s, static_cast<uint32_t>(t.size()));
-  s->append(t);
-}
-
-struct Reader {
-  const std::string& b;
-  const std::string& path;
-  size_t at = 0;
-  template <typename T>
-  T get() {
-    if (at + sizeof(T) > b.size()) throw std::runtime_error(path + ": truncated");
-    T v;
-    std::memcpy(&v, b.data() + at, sizeof v);
-    at += sizeof v;
-    return v;
-  }
-  std::string text() {
-    const uint32_t n = get<uint32_t>();
-    if (n > 4096 || at + n > b.size()) throw std::runtime_error(path + ": truncated");
-    std::string t = b.substr(at, n);
-    at += n;
-    return t;
-  }
-};
-
-}  // namespace
-
 void ExperienceMemory::save(const std::string& path, const std::string& model_id,
                             uint64_t config_hash, const std::string& world_frame) const {
   std::string b(kMagic, sizeof kMagic);
-  put(&b, kFormatVersion);
+  put_bytes(&b, kFormatVersion);
   put_text(&b, model_id);
-  put(&b, config_hash);
+  put_bytes(&b, config_hash);
   put_text(&b, world_frame);
-  put(&b, spec_.site);
-  put(&b, static_cast<int32_t>(spec_.sectors));
-  put(&b, static_cast<int32_t>(n_));
-  put(&b, ox_);
-  put(&b, oy_);
-  put(&b, static_cast<int64_t>(states_));
+  put_bytes(&b, spec_.site);
+  put_bytes(&b, static_cast<int32_t>(spec_.sectors));
+  put_bytes(&b, static_cast<int32_t>(n_));
+  put_bytes(&b, ox_);
+  put_bytes(&b, oy_);
+  put_bytes(&b, static_cast<int64_t>(states_));
   uint64_t occupied = 0;
   for (const Site& s : sites_) occupied += s.count > 0;
-  put(&b, occupied);
+  put_bytes(&b, occupied);
   for (int64_t cy = oy_; cy < oy_ + n_; ++cy)
     for (int64_t cx = ox_; cx < ox_ + n_; ++cx)
       for (int sec = 0; sec < spec_.sectors; ++sec) {
         const Site& s = sites_[slot(cx, cy, sec)];
         if (s.count == 0) continue;
-        put(&b, cx);
-        put(&b, cy);
-        put(&b, static_cast<int32_t>(sec));
-        put(&b, s);
+        put_bytes(&b, cx);
+        put_bytes(&b, cy);
+        put_bytes(&b, static_cast<int32_t>(sec));
+        put_bytes(&b, s);
       }
-  Fnv1a64 h;
-  h.add(b.data(), b.size());
-  put(&b, h.h);
+  seal_record(&b);
   write_file_atomically(path, b, true);
 }
 
 void ExperienceMemory::load(const std::string& path, const std::string& model_id,
                             uint64_t config_hash, const std::string& world_frame) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string b = ss.str();
-  if (b.size() < sizeof kMagic + 8 || std::memcmp(b.data(), kMagic, sizeof kMagic) != 0)
-    throw std::runtime_error(path + ": not an r2d experience file");
-  Fnv1a64 h;
-  h.add(b.data(), b.size() - 8);
-  uint64_t stored;
-  std::memcpy(&stored, b.data() + b.size() - 8, 8);
-  if (stored != h.h) throw std::runtime_error(path + ": checksum mismatch (the file is corrupt)");
-  Reader r{b, path, sizeof kMagic};
-  const uint32_t version = r.get<uint32_t>();
-  if (version != kFormatVersion)
-    throw std::runtime_error(path + ": format version " + std::to_string(version) +
-                             " (this build reads " + std::to_string(kFormatVersion) + ")");
-  const std::string id = r.text();
-  if (id != model_id)
-    throw std::runtime_error(path + ": learnt with model " + id + ", this rover runs " +
-                             (model_id.empty() ? "none" : model_id));
-  const uint64_t ch = r.get<uint64_t>();
-  if (ch != config_hash)
-    throw std::runtime_error(path + ": learnt for another rover configuration (config hash " +
-                             hex64(ch) + ", this one " + hex64(config_hash) + ")");
+  const std::string b = read_record_file(path);
+  check_record(b, path, kMagic, "an r2d experience file");
+  RecordReader r{b, path, sizeof kMagic};
+  check_record_tags(&r, kFormatVersion, model_id, config_hash);
   const std::string frame = r.text();
   if (frame != world_frame)
     throw std::runtime_error(path + ": in world frame '" + frame + "', this rover maps in '" +

@@ -203,6 +203,16 @@ std::string format_model_yaml(const R2dModel& m, const Config& cfg, const std::s
       << ",\n    noise_var: " << seq(e.noise_var.begin(), e.noise_var.end())
       << ",\n    share: " << seq(e.share.begin(), e.share.end()) << " }\n";
   }
+  {
+    const AppearanceKernel& a = m.appearance_experience;
+    o << "# the rover's experience keyed by appearance: each descriptor's unit, the\n"
+      << "# squared-exponential's length in those units, per output the prior count\n"
+      << "# and the share of the correction that held up on the training logs\n"
+      << "appearance_experience: { learnt: " << (m.has_appearance_experience ? 1 : 0)
+      << ", length: " << num(a.length) << ",\n    scale: " << seq(a.scale.begin(), a.scale.end())
+      << ",\n    prior_count: " << seq(a.prior_count.begin(), a.prior_count.end())
+      << ",\n    share: " << seq(a.share.begin(), a.share.end()) << " }\n";
+  }
   o << "fallback: { enabled: " << (m.fallback.enabled ? 1 : 0)
     << ", width: " << num(m.fallback.width) << ", base_rate: " << num(m.fallback.base_rate)
     << " }\n"
@@ -428,6 +438,22 @@ static R2dModel read_r2d_model(const std::string& dir, const Config& cfg, bool f
                          "shares in [0, 1]");
     }
   }
+  if (version >= 5) {
+    const cv::FileNode an = need(root, "appearance_experience");
+    m.has_appearance_experience = finite(an, "learnt", "appearance_experience") != 0;
+    AppearanceKernel& a = m.appearance_experience;
+    a.length = finite(an, "length", "appearance_experience");
+    read_array(need(an, "scale"), ypath, "appearance_experience.scale", &a.scale);
+    read_array(need(an, "prior_count"), ypath, "appearance_experience.prior_count", &a.prior_count);
+    read_array(need(an, "share"), ypath, "appearance_experience.share", &a.share);
+    if (m.has_appearance_experience) {
+      try {
+        a.check();
+      } catch (const std::invalid_argument& e) {
+        throw ModelError(ypath + ": " + e.what());
+      }
+    }
+  }
   const cv::FileNode fb = need(root, "fallback");
   m.fallback.enabled = finite(fb, "enabled", "fallback") != 0;
   m.fallback.width = finite(fb, "width", "fallback");
@@ -522,6 +548,18 @@ R2dModel load_r2d_model(const std::string& dir, const Config& cfg, bool for_onbo
   } catch (const std::exception& e) {
     throw ModelError(dir + "/model.yaml: malformed (" + e.what() + ")");
   }
+}
+
+AppearanceSpec appearance_spec(const Config& cfg) {
+  AppearanceSpec s;
+  s.prototypes = cfg.experience.appearance_prototypes;
+  s.max_count = cfg.experience.appearance_max_count;
+  return s;
+}
+
+bool uses_appearance_experience(const Config& cfg, const R2dModel& model) {
+  return model.has_appearance_experience && cfg.experience.enabled && cfg.experience.appearance &&
+         !cfg.channels.color.empty();
 }
 
 }  // namespace r2d

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/experience/appearance_memory.hpp"
 #include "core/experience/experience_kernel.hpp"
 #include "core/gp/conv_kernel.hpp"
 #include "core/model/kin_gp_ve_file.hpp"
@@ -29,7 +30,8 @@ namespace r2d {
 // 3: the extended input set and the experience kernel.
 // 4: each angle's shares by the GP's confidence at the state (bins of its
 //    relative variance); a format-3 model still loads, with one bin.
-constexpr int kR2dModelFormatVersion = 4;
+// 5: the appearance experience kernel (absent before: none learnt).
+constexpr int kR2dModelFormatVersion = 5;
 constexpr int kR2dOldestModelFormatVersion = 3;
 constexpr int kR2dOutputs = 5;      // corrections of roll, pitch, a1, a2; deformation label
 constexpr int kR2dPaperInputs = 8;  // [phi, phi_curv, theta, theta_curv, a1, a1_curv, a2, a2_curv]
@@ -149,12 +151,23 @@ struct R2dModel {
   // from the training logs' held-out residuals; absent without folds.
   bool has_experience = false;
   ExperienceKernel experience;
+  // The prior of the rover's experience in appearance space
+  // (core/experience/appearance_memory.hpp), learnt from the training
+  // logs' colour and held-out residuals; absent without colour or folds.
+  bool has_appearance_experience = false;
+  AppearanceKernel appearance_experience;
   uint64_t config_hash = 0;
   R2dTrainingSummary training;
   std::string id;  // hex checksum of posterior.bin: names the model in status
 
   int input_count() const { return static_cast<int>(scaling.size()); }
 };
+
+// The appearance experience's store shape from the configuration, and
+// whether the rover learns and uses it: the model learnt its kernel, the
+// configuration asks for it (experience.appearance) and has colour.
+AppearanceSpec appearance_spec(const Config& cfg);
+bool uses_appearance_experience(const Config& cfg, const R2dModel& model);
 
 // Atomic; refuses to replace an existing directory unless forced. Sets m.id.
 void write_r2d_model(const std::string& dir, R2dModel* m, const Config& cfg, bool force);
