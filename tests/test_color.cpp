@@ -10,6 +10,7 @@
 // station's colour PNG.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <opencv2/core.hpp>
@@ -18,7 +19,9 @@
 #include <r2d/elevation_map_t.hpp>
 #include <r2d/pose_t.hpp>
 #include <r2d/status_t.hpp>
+#include <r2d/traversability_map_t.hpp>
 #include <random>
+#include <thread>
 
 #include "core/camera_model.hpp"
 #include "core/mapping/color_grid.hpp"
@@ -538,9 +541,9 @@ struct Fed {
 
 enum class Order { kColourFirst, kColourAfter, kColourBeforeItsPose, kNoColour };
 
-Fed feed(const r2d::Config& c, Order order, int frames) {
+Fed feed(const r2d::Config& c, Order order, int frames, int8_t mode = r2d::status_t::MODE_REPLAY) {
   Fed f;
-  f.p = std::make_unique<r2d::OnboardProcess>(c, r2d::status_t::MODE_REPLAY, devnull());
+  f.p = std::make_unique<r2d::OnboardProcess>(c, mode, devnull());
   f.p->start(1'000'000);
   const FlatView v = flat_view(0, 0, 0);
   const int64_t period = 33'333;
@@ -710,6 +713,36 @@ TEST(OnboardColor, ADepthOnlyRoverIsUnchangedByTheColourChannel) {
   EXPECT_FALSE(without.p->handle("R2D_COLOR", colour.data(), colour.size()));
   EXPECT_LT(without.p->preallocated_bytes() + r2d::ColorGrid::bytes_for(cfg().map.size_cells),
             with.p->preallocated_bytes());
+}
+
+// Whether the published map had colour, live as in replay: with colour
+// fused and no model that takes it, "mapped" - the live worker's map too,
+// which is given no colour to compute with - and before any colour is
+// fused, "none".
+TEST(OnboardColor, TheTraversabilityMapSaysWhetherItHadColourLiveAsInReplay) {
+  auto decoded = [](const r2d::EncodedMessage& e) {
+    r2d::traversability_map_t m;
+    EXPECT_GT(m.decode(e.data, 0, static_cast<int>(e.size)), 0);
+    return m;
+  };
+  Fed replay = feed(cfg(), Order::kColourAfter, 30);
+  Fed live = feed(cfg(), Order::kColourAfter, 30, r2d::status_t::MODE_LIVE);
+  ASSERT_TRUE(replay.p->mapper().has_color());
+  const r2d::traversability_map_t a = decoded(replay.p->encode_traversability(replay.last_t));
+  live.p->start_traversability(live.last_t);
+  r2d::EncodedMessage b{nullptr, 0};
+  for (int i = 0; i < 20000 && !live.p->traversability_ready(live.last_t, &b); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_GT(b.size, 0u);
+  const r2d::traversability_map_t l = decoded(b);
+  EXPECT_EQ(a.color, r2d::traversability_map_t::COLOR_MAPPED);
+  EXPECT_EQ(a.color_share, 0.f);
+  EXPECT_EQ(l.color, a.color);
+  EXPECT_EQ(l.color_share, a.color_share);
+  EXPECT_EQ(l.roll, a.roll);
+  Fed none = feed(cfg(), Order::kNoColour, 30);
+  EXPECT_EQ(decoded(none.p->encode_traversability(none.last_t)).color,
+            r2d::traversability_map_t::COLOR_NONE);
 }
 
 // The ground station's colour PNG of a traverse: each mapped cell in the

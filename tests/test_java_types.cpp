@@ -62,6 +62,7 @@ TEST(JavaTypes, EveryTypeDecodesInJava) {
     r.deform.resize(1);
     r.p_deform = {0.5f};
     r.pose_status = {0};
+    r.pose_color = {0};
     put(r);
     r2d::status_t s{};
     s.nchannels = 1;

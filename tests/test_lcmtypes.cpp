@@ -190,6 +190,8 @@ TEST(LcmTypes, TraversabilityMap) {
   t.angle_scale = 1e-4f;
   t.std_scale = 1e-4f;
   t.model_id = "model-abc";
+  t.color = r2d::traversability_map_t::COLOR_USED;
+  t.color_share = 0.625f;
   t.nvalues = 24;
   for (auto* v : {&t.roll, &t.pitch, &t.bogie_left, &t.bogie_right, &t.roll_std, &t.pitch_std,
                   &t.bogie_left_std, &t.bogie_right_std}) {
@@ -198,6 +200,8 @@ TEST(LcmTypes, TraversabilityMap) {
   for (int i = 0; i < 24; ++i) t.p_deform.push_back(rndi<uint8_t>(0, 255));
   const auto d = round_trip(t);
   EXPECT_EQ(d.model_id, "model-abc");
+  EXPECT_EQ(d.color, r2d::traversability_map_t::COLOR_USED);
+  EXPECT_EQ(d.color_share, 0.625f);
   EXPECT_EQ(d.bogie_right_std, t.bogie_right_std);
   EXPECT_EQ(d.p_deform, t.p_deform);
 }
@@ -217,6 +221,7 @@ TEST(LcmTypes, PoseQueryAndReply) {
   r.status = r2d::pose_reply_t::STATUS_OK;
   r.reason = "";
   r.model_id = "m1";
+  r.color = r2d::pose_reply_t::COLOR_MAPPED;
   r.nposes = 3;
   for (int i = 0; i < 3; ++i) {
     r.poses.push_back(qpose());
@@ -224,10 +229,13 @@ TEST(LcmTypes, PoseQueryAndReply) {
     r.deform.push_back(estimate());
     r.p_deform.push_back(static_cast<float>(i) / 3.f);
     r.pose_status.push_back(static_cast<int8_t>(i));
+    r.pose_color.push_back(static_cast<int8_t>(i % 2));
   }
   const auto dr = round_trip(r);
   EXPECT_EQ(dr.deform[1].pitch_std, r.deform[1].pitch_std);
   EXPECT_EQ(dr.pose_status, r.pose_status);
+  EXPECT_EQ(dr.color, r2d::pose_reply_t::COLOR_MAPPED);
+  EXPECT_EQ(dr.pose_color, r.pose_color);
 }
 
 TEST(LcmTypes, Status) {

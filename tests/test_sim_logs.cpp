@@ -25,6 +25,7 @@
 #include <r2d/pose_t.hpp>
 #include <r2d/sim_truth_t.hpp>
 #include <r2d/traversability_map_t.hpp>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -1368,11 +1369,22 @@ TEST(SimLogs, QuickStudyWritesItsTablesAndIsReproducible) {
   };
   ASSERT_EQ(study(dir + "/a"), 0) << r2d::test::read_file(dir + "/a.txt");
   const std::string md = r2d::test::read_file(dir + "/a/study.md");
-  for (const char* s : {"## Criteria", "**Do no harm**", "## Held out", "| paper |", "| oracle |",
-                        "| N1 |", "| uncalibrated |", "Against the noise-free truth",
-                        "## Diagnosis", "PITC against the exact GP", "tiny4-rmse.png",
-                        "Where DEM-Kin's error on rigid ground comes from"})
+  for (const char* s :
+       {"## Criteria", "**Do no harm**", "## Held out", "| paper |", "| oracle |", "| N1 |",
+        "| uncalibrated |", "Against the noise-free truth", "## Diagnosis",
+        "PITC against the exact GP", "tiny4-rmse.png",
+        "Where DEM-Kin's error on rigid ground comes from", "| states | truth | colour |"})
     EXPECT_NE(md.find(s), std::string::npos) << s;
+  // Both logs are depth-only: the log table says they had no colour.
+  {
+    const std::string logs =
+        md.substr(md.find("## Logs"), md.find("Kin-GP-VE kernel") - md.find("## Logs"));
+    size_t none = 0;
+    for (size_t at = logs.find(" | yes | none |"); at != std::string::npos;
+         at = logs.find(" | yes | none |", at + 1))
+      ++none;
+    EXPECT_EQ(none, 2u) << logs;
+  }
   // The split's row for all of the held-out log's rigid ground: four parts
   // per angle, the model's among them (the simulated log has its terrain).
   {
@@ -1427,6 +1439,18 @@ TEST(SimLogs, QuickStudyWithColourScoresTheAppearanceExperience) {
   for (const char* s : {"| appearance |", "| paper+appearance-experience@1.0m |",
                         "## Appearance experience by metres driven", "| 0–5 | deformable ("})
     EXPECT_NE(md.find(s), std::string::npos) << s;
+  // The log table says how much of each log had colour under the rover.
+  {
+    const std::string logs =
+        md.substr(md.find("## Logs"), md.find("Kin-GP-VE kernel") - md.find("## Logs"));
+    const std::regex colored(R"(\| yes \| ([0-9]+) % \|)");
+    int rows = 0;
+    for (auto it = std::sregex_iterator(logs.begin(), logs.end(), colored);
+         it != std::sregex_iterator(); ++it, ++rows)
+      EXPECT_GT(std::stoi((*it)[1]), 50) << logs;
+    EXPECT_EQ(rows, 2) << logs;
+    EXPECT_EQ(logs.find("| none |"), std::string::npos) << logs;
+  }
   EXPECT_NE(said.find("[appearance experience] replayed on the training logs from an empty store"),
             std::string::npos)
       << said;

@@ -16,6 +16,7 @@
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
 #include "support/fractal_terrain.hpp"
+#include "support/painted_colour.hpp"
 #include "support/small_model.hpp"
 
 namespace {
@@ -288,7 +289,7 @@ long long expect_same_nodes(const r2d::TraversabilityRegion& a, const r2d::Trave
         const r2d::NodeEstimate &x = a.at(h, r, c), &y = b.at(h, r, c);
         const bool same = x.status == y.status && x.rigid == y.rigid && x.rigid_sd == y.rigid_sd &&
                           x.deform == y.deform && x.deform_sd == y.deform_sd &&
-                          x.p_deform == y.p_deform;
+                          x.p_deform == y.p_deform && x.color == y.color;
         known += x.status != r2d::kNodeUnknown;
         if (!same && ++differ <= 3)
           ADD_FAILURE() << when << ": node (" << h << ", " << r << ", " << c << ") differs: status "
@@ -502,36 +503,7 @@ TEST(TraversabilityRegion, IncrementalRefreshWithExperienceEqualsFromScratch) {
   expect_same_nodes(inc, scratch, "experience withdrawn");
 }
 
-namespace {
-
-// Colour over the whole grid, varying with position (a redder, grainier
-// band across the region ahead), each cell a frame of 12 pixels.
-void paint_colour(const r2d::ElevationGrid& g, r2d::ColorGrid* col, double shift = 0) {
-  const double res = g.resolution();
-  for (int64_t gy = g.origin_gy(); gy < g.origin_gy() + g.size(); ++gy)
-    for (int64_t gx = g.origin_gx(); gx < g.origin_gx() + g.size(); ++gx) {
-      const double x = (static_cast<double>(gx) + 0.5) * res,
-                   y = (static_cast<double>(gy) + 0.5) * res;
-      const double band = std::exp(-(y - 0.3 * x) * (y - 0.3 * x) / 0.5);
-      const double r = 0.38 + 0.02 * band + 0.003 * std::sin(7 * x + 3 * y) + shift;
-      const double gg = 0.33 - 0.005 * band;
-      const double e0 = 1.0 + 0.05 * std::cos(5 * x), d = 0.03 + 0.05 * band;
-      r2d::ColorSums s;
-      for (int k = 0; k < 12; ++k) {
-        const double e = e0 + (k % 2 ? d : -d);
-        s.n += 1;
-        s.r += r;
-        s.g += gg;
-        s.i += 0.4 * e;
-        s.e += e;
-        s.rg2 += r * r + gg * gg;
-        s.e2 += e * e;
-      }
-      col->fuse(g.index(gx, gy), s);
-    }
-}
-
-}  // namespace
+using r2d::test::paint_colour;
 
 // A model that also takes the appearance descriptors: at published nodes
 // the region's estimates equal the per-state path with the descriptors
@@ -573,6 +545,7 @@ TEST(TraversabilityRegion, AppearanceInputsEqualThePerStatePathAndFollowTheColou
         ASSERT_TRUE(rf.appearance_valid);
         ASSERT_TRUE(p.valid) << h << "," << r << "," << cc;
         ASSERT_EQ(e.status, r2d::kNodeOk);
+        EXPECT_EQ(e.color, 1);  // its estimate took the colour
         ++ok;
         for (int a = 0; a < 4; ++a) {
           EXPECT_NEAR(e.deform[a], p.deform[a], 1e-3 * (1 + std::fabs(p.deform[a])));
@@ -592,6 +565,7 @@ TEST(TraversabilityRegion, AppearanceInputsEqualThePerStatePathAndFollowTheColou
       for (int cc = 0; cc < blind.pub_cols(); cc += 3) {
         const uint8_t s = blind.at(h, r, cc).status;
         EXPECT_NE(s, r2d::kNodeOk);
+        EXPECT_EQ(blind.at(h, r, cc).color, 0);
         rigid_only += s == r2d::kNodeRigidOnly;
         estimated += s != r2d::kNodeUnknown;
       }

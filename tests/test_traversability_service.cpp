@@ -1,8 +1,9 @@
 // The onboard traversability outputs, in-process: the published map carries
 // the region's estimates within its quantisation, a pose query is answered
 // with exactly what the region holds at those poses, bad queries are refused
-// with a reply saying why (or counted when no reply can be addressed), and
-// neither refresh nor query allocates once started.
+// with a reply saying why (or counted when no reply can be addressed), maps
+// and replies say whether they had colour, and neither refresh nor query
+// allocates once started.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,6 +19,7 @@
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
 #include "support/fractal_terrain.hpp"
+#include "support/painted_colour.hpp"
 #include "support/pose_query.hpp"
 #include "support/small_model.hpp"
 
@@ -248,4 +250,77 @@ TEST(TraversabilityService, MapsAndRepliesSayHowOldTheirInputsAre) {
   EXPECT_EQ(s.periods_overdue(t0 + 900'000), 0);
   EXPECT_EQ(s.periods_overdue(t0 + 1'000'000), 0);
   EXPECT_EQ(s.periods_overdue(t0 + 3'500'000), 2);
+}
+
+// Whether an output had colour: a depth-only rover's maps and replies say
+// none; with colour fused but a model that does not take it, mapped; with an
+// appearance model, used - at the nodes with colour under them (the ground
+// painted up to x = 2.5 m), not beyond it, where such a model's estimate is
+// rigid only; the share is of the known nodes.
+TEST(TraversabilityService, MapsAndRepliesSayWhetherTheyHadColour) {
+  r2d::Config c = cfg();
+  c.model_inputs = "appearance";
+  const r2d::ElevationGrid g = r2d::test::fractal_terrain(c);
+  r2d::ColorGrid col(g);
+  r2d::test::paint_colour(g, &col, 0, 2.5);
+  const std::vector<uint8_t> q = encode_query(5, {qp(1.2, 0.0, 0.0), qp(4.2, 0.0, 0.0)});
+  auto run = [&](const r2d::R2dModel* m, const r2d::ColorGrid* colour, r2d::pose_reply_t* reply) {
+    r2d::TraversabilityService s(c, m);
+    bool sent = false;
+    EXPECT_EQ(s.handle_query(q.data(), q.size(), 10, &sent), r2d::Reason::kAccepted);
+    EXPECT_EQ(decode_reply(s).color, r2d::pose_reply_t::COLOR_NONE);  // no map yet
+    const r2d::EncodedBytes b = s.refresh(g, pose_at(0, 0, 0, 1000), 1000, false, nullptr, nullptr,
+                                          -1, colour, nullptr, colour != nullptr);
+    r2d::traversability_map_t map;
+    EXPECT_GT(map.decode(b.data, 0, static_cast<int>(b.size)), 0);
+    EXPECT_EQ(s.handle_query(q.data(), q.size(), 2000, &sent), r2d::Reason::kAccepted);
+    *reply = decode_reply(s);
+    // The share, counted over the region's nodes by their place.
+    long long known = 0, colored = 0, near_ok = 0, far_rigid = 0;
+    const r2d::TraversabilityRegion& reg = s.region();
+    for (int h = 0; h < reg.pub_headings(); ++h)
+      for (int r = 0; r < reg.pub_rows(); ++r)
+        for (int cc = 0; cc < reg.pub_cols(); ++cc) {
+          const r2d::NodeEstimate& e = reg.at(h, r, cc);
+          if (e.status == r2d::kNodeUnknown) continue;
+          ++known;
+          colored += e.color;
+          const double x = map.origin_x + cc * map.resolution;
+          if (x < 1.5 && e.status == r2d::kNodeOk) near_ok += e.color == 1;
+          if (x > 3.5) far_rigid += e.color == 0 && e.status == r2d::kNodeRigidOnly;
+        }
+    EXPECT_FLOAT_EQ(map.color_share,
+                    static_cast<float>(static_cast<double>(colored) / static_cast<double>(known)));
+    if (map.color == r2d::traversability_map_t::COLOR_USED) {
+      EXPECT_GT(near_ok, 1000);
+      EXPECT_GT(far_rigid, 1000);
+    }
+    return map;
+  };
+  r2d::pose_reply_t r;
+  // A depth-only rover (no colour stream), a paper model.
+  const r2d::R2dModel paper = r2d::test::small_model(1, c);
+  r2d::traversability_map_t map = run(&paper, nullptr, &r);
+  EXPECT_EQ(map.color, r2d::traversability_map_t::COLOR_NONE);
+  EXPECT_EQ(map.color_share, 0.f);
+  EXPECT_EQ(r.color, r2d::pose_reply_t::COLOR_NONE);
+  EXPECT_EQ(r.pose_color[0], 0);
+  // Colour fused, a paper model: mapped, never used.
+  map = run(&paper, &col, &r);
+  EXPECT_EQ(map.color, r2d::traversability_map_t::COLOR_MAPPED);
+  EXPECT_EQ(map.color_share, 0.f);
+  EXPECT_EQ(r.color, r2d::pose_reply_t::COLOR_MAPPED);
+  EXPECT_EQ(r.pose_color[0], 0);
+  EXPECT_EQ(r.pose_status[0], r2d::pose_reply_t::POSE_OK);
+  // An appearance model: used where the ground had colour, not beyond.
+  const r2d::R2dModel app = r2d::test::small_model(3, c, 12, r2d::R2dInputSet::kAppearance);
+  map = run(&app, &col, &r);
+  EXPECT_EQ(map.color, r2d::traversability_map_t::COLOR_USED);
+  EXPECT_GT(map.color_share, 0.2f);
+  EXPECT_LT(map.color_share, 0.8f);
+  EXPECT_EQ(r.color, r2d::pose_reply_t::COLOR_USED);
+  EXPECT_EQ(r.pose_status[0], r2d::pose_reply_t::POSE_OK);
+  EXPECT_EQ(r.pose_color[0], 1);
+  EXPECT_EQ(r.pose_status[1], r2d::pose_reply_t::POSE_RIGID_ONLY);
+  EXPECT_EQ(r.pose_color[1], 0);
 }

@@ -491,11 +491,13 @@ void TraversabilityRegion::mark_appearance() {
   // Every published node, every refresh: the descriptors are relative to
   // the map's reference colour, which moves with every frame fused. The
   // chassis window is pooled once per cell for every heading.
+  color_used_ = false;
   if (!appearance_sized_) return;
   // For a model's inputs, or only for the appearance experience (the
   // offline estimate then does not depend on them: no node re-estimated).
   const bool inputs = tte_ && tte_->model().inputs == R2dInputSet::kAppearance;
   const bool use = (inputs || (tte_ && appearance_exp_)) && color_ != nullptr;
+  color_used_ = use;
   const ColorReference ref = use ? color_->reference() : ColorReference{};
   const ElevationGrid& grid = map_.map();  // laid out as the grid, and so as the colour
   for (int r = 0; r < pub_n_; ++r)
@@ -652,6 +654,8 @@ void TraversabilityRegion::finish_nodes(bool stale) {
         e.status = kind_[s] == kNodeUnknown ? uint8_t{kNodeUnknown}
                    : stale                  ? uint8_t{kNodeStale}
                                             : kind_[s];
+        // Colour counts where an R2D-TTE estimate could take it.
+        e.color = color_used_ && app_ok_[s] && feat_ok_[s] == kFeaturesHeld ? 1 : 0;
         if (feat_ok_[s] == kFeaturesHeld) ++stats_.r2d_nodes;
         if (!cond_[s]) continue;
         for (int a = 0; a < kNumAngles; ++a) {

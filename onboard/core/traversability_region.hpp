@@ -42,6 +42,10 @@ struct NodeEstimate {
   std::array<float, kNumAngles> rigid{}, rigid_sd{}, deform{}, deform_sd{};
   float p_deform = 0;
   uint8_t status = kNodeUnknown;  // NodeStatus
+  // 1: the estimate had colour under the node (its appearance descriptors
+  // from the map's colour, taken by an appearance model's inputs or the
+  // appearance experience); 0: it rests on geometry alone.
+  uint8_t color = 0;
 };
 
 struct RegionStats {
@@ -115,6 +119,10 @@ class TraversabilityRegion {
   bool lookup(double x, double y, double yaw, NodeEstimate* out) const;
 
   bool has_model() const { return tte_ != nullptr; }
+  // The last refresh computed the appearance descriptors from colour for
+  // the model's inputs or the appearance experience (NodeEstimate::color
+  // says where they had colour).
+  bool color_used() const { return color_used_; }
   const RegionStats& last_stats() const { return stats_; }
   size_t bytes() const;
 
@@ -210,6 +218,7 @@ class TraversabilityRegion {
   AppearanceDescriptors appearance_;
   bool appearance_sized_ = false;
   const ColorGrid* color_ = nullptr;  // during a refresh
+  bool color_used_ = false;           // by the last refresh
   std::vector<std::array<double, kAppearanceDescriptors>> app_;
   std::vector<uint8_t> app_ok_, app_dirty_;
   std::array<float, kR2dMaxInputs> reuse_tol_{};  // per input, in its own units

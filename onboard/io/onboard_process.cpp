@@ -260,10 +260,10 @@ void OnboardProcess::note_refresh() {
 
 EncodedMessage OnboardProcess::encode_traversability(int64_t now_utime) {
   refreshes_skipped_ += front_->periods_overdue(now_utime);
-  EncodedBytes b =
-      front_->refresh(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime), nullptr,
-                      experience_ ? &experience_->memory() : nullptr, last_pose_rx_utime_,
-                      mapper_.color(), experience_ ? experience_->appearance() : nullptr);
+  EncodedBytes b = front_->refresh(
+      mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime), nullptr,
+      experience_ ? &experience_->memory() : nullptr, last_pose_rx_utime_, mapper_.color(),
+      experience_ ? experience_->appearance() : nullptr, mapper_.has_color());
   note_refresh();
   if (b.size > 0) {
     ++refreshes_;
@@ -278,7 +278,8 @@ void OnboardProcess::start_traversability(int64_t now_utime) {
   refreshes_skipped_ += front_->periods_overdue(now_utime);
   worker_->start(mapper_.grid(), last_pose_, now_utime, pose_stale(now_utime),
                  experience_ ? experience_->snapshot() : nullptr, last_pose_rx_utime_,
-                 mapper_.color(), experience_ ? experience_->appearance_snapshot() : nullptr);
+                 mapper_.color(), experience_ ? experience_->appearance_snapshot() : nullptr,
+                 mapper_.has_color());
   front_->schedule_next(now_utime);  // the front keeps the clock
 }
 

@@ -40,14 +40,15 @@ void RefreshWorker::loop() {
     if (quit_.load()) return;
     if (state_.load(std::memory_order_acquire) != kQueued) continue;
     out_ = back_->refresh(grid_, pose_, now_, stale_, &abort_, experience_, inputs_rx_,
-                          have_color_ ? color_.get() : nullptr, appearance_);
+                          have_color_ ? color_.get() : nullptr, appearance_, map_colored_);
     state_.store(kDone, std::memory_order_release);
   }
 }
 
 void RefreshWorker::start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
                           bool stale, ExperienceMemory* experience, int64_t inputs_rx_utime,
-                          const ColorGrid* color, const AppearanceMemory* appearance) {
+                          const ColorGrid* color, const AppearanceMemory* appearance,
+                          bool map_colored) {
   if (!idle()) return;
   // Idle: the thread touches nothing below until it is woken.
   grid_ = grid;  // same size: the vectors reuse their storage
@@ -59,6 +60,7 @@ void RefreshWorker::start(const ElevationGrid& grid, const PoseSample& pose, int
   stale_ = stale;
   experience_ = experience;
   appearance_ = appearance;
+  map_colored_ = map_colored;
   state_.store(kQueued, std::memory_order_release);
   sem_post(&wake_);
 }

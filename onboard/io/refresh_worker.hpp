@@ -35,7 +35,8 @@ class RefreshWorker {
   // or learns by appearance. appearance (may be null): as experience.
   void start(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime, bool stale,
              ExperienceMemory* experience, int64_t inputs_rx_utime,
-             const ColorGrid* color = nullptr, const AppearanceMemory* appearance = nullptr);
+             const ColorGrid* color = nullptr, const AppearanceMemory* appearance = nullptr,
+             bool map_colored = false);
   // When the refresh is done: swaps the refreshed service into *front (the
   // old one is the worker's next target) and gives its encoded map.
   bool finish(std::unique_ptr<TraversabilityService>* front, EncodedBytes* out);
@@ -50,6 +51,7 @@ class RefreshWorker {
   ElevationGrid grid_;
   std::unique_ptr<ColorGrid> color_;  // an appearance model's (else none)
   bool have_color_ = false;           // this job's
+  bool map_colored_ = false;          // this job's map holds colour (copied or not)
   PoseSample pose_{};
   int64_t now_ = 0, inputs_rx_ = 0;
   bool stale_ = false;

@@ -63,6 +63,8 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
   map_.angle_scale = kAngleScale;
   map_.std_scale = kStdScale;
   map_.model_id = model_id_;
+  map_.color = traversability_map_t::COLOR_NONE;
+  map_.color_share = 0;
   map_.nvalues = n;
   for (auto* v : {&map_.roll, &map_.pitch, &map_.bogie_left, &map_.bogie_right, &map_.roll_std,
                   &map_.pitch_std, &map_.bogie_left_std, &map_.bogie_right_std})
@@ -82,6 +84,7 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
   reply_.deform.resize(maxq);
   reply_.p_deform.resize(maxq);
   reply_.pose_status.resize(maxq);
+  reply_.pose_color.resize(maxq);
   reply_.nposes = maxq;
   reply_.reason.assign(159, 'x');  // the longest reason, for the buffer size
   reply_.model_id.assign(31, 'x');
@@ -93,7 +96,7 @@ size_t TraversabilityService::bytes() const {
   return region_.bytes() + map_buf_.capacity() + reply_buf_.capacity() +
          static_cast<size_t>(map_.nvalues) * (8 * sizeof(int16_t) + 1) +
          static_cast<size_t>(cfg_.onboard.max_query_poses) *
-             (2 * sizeof(query_pose_t) + 2 * sizeof(config_estimate_t) + sizeof(float) + 1);
+             (2 * sizeof(query_pose_t) + 2 * sizeof(config_estimate_t) + sizeof(float) + 2);
 }
 
 namespace {
@@ -122,7 +125,7 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
                                             int64_t now, bool stale, const std::atomic<bool>* abort,
                                             ExperienceMemory* experience, int64_t inputs_rx_utime,
                                             const ColorGrid* color,
-                                            const AppearanceMemory* appearance) {
+                                            const AppearanceMemory* appearance, bool map_colored) {
   map_size_ = 0;
   const Attitude att = attitude_from_quaternion(pose.orientation[0], pose.orientation[1],
                                                 pose.orientation[2], pose.orientation[3]);
@@ -133,6 +136,12 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
   map_.utime = pose.utime;
   map_.age = age_at(now);
   map_.stale = stale ? 1 : 0;
+  // No colour in the map (no stream, or nothing fused yet) says none, so
+  // that a depth-only rover's maps are what they are without the channel.
+  map_.color = !map_colored           ? traversability_map_t::COLOR_NONE
+               : region_.color_used() ? traversability_map_t::COLOR_USED
+                                      : traversability_map_t::COLOR_MAPPED;
+  long long known = 0, colored = 0;
   // Node centres, so that a reader needs no cell size.
   map_.origin_x = region_.pub_origin_x() + 0.5 * cfg_.map.resolution;
   map_.origin_y = region_.pub_origin_y() + 0.5 * cfg_.map.resolution;
@@ -141,6 +150,8 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
     for (int r = 0; r < region_.pub_rows(); ++r) {
       for (int c = 0; c < region_.pub_cols(); ++c, ++k) {
         const NodeEstimate& e = region_.at(h, r, c);
+        known += e.status != kNodeUnknown;
+        colored += e.color;
         if (e.status == kNodeUnknown) {
           map_.roll[k] = map_.pitch[k] = map_.bogie_left[k] = map_.bogie_right[k] = kUnknown;
           map_.roll_std[k] = map_.pitch_std[k] = map_.bogie_left_std[k] = map_.bogie_right_std[k] =
@@ -161,6 +172,9 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
       }
     }
   }
+  map_.color_share =
+      known > 0 ? static_cast<float>(static_cast<double>(colored) / static_cast<double>(known))
+                : 0.f;
   schedule_next(now);
   const int n = map_.encode(map_buf_.data(), 0, static_cast<int>(map_buf_.size()));
   map_size_ = n < 0 ? 0 : static_cast<size_t>(n);
@@ -176,6 +190,7 @@ void TraversabilityService::encode_reply(int64_t now, int64_t request_id, int8_t
   reply_.model_id.assign(model_id_);
   reply_.map_utime = region_.valid() ? region_.utime() : 0;
   reply_.map_age = age_at(now);
+  reply_.color = map_.color;  // the map the answers come from (COLOR_NONE before any)
   // The vectors keep their capacity; nposes says how much of them is sent.
   reply_.nposes = n;
   const int sz = reply_.encode(reply_buf_.data(), 0, static_cast<int>(reply_buf_.size()));
@@ -229,6 +244,7 @@ Reason TraversabilityService::handle_query(const void* data, size_t len, int64_t
     fill(&reply_.deform[i], e.deform, e.deform_sd);
     reply_.p_deform[i] = e.p_deform;
     reply_.pose_status[i] = static_cast<int8_t>(e.status);
+    reply_.pose_color[i] = static_cast<int8_t>(e.color);
   }
   encode_reply(now, request_id, pose_reply_t::STATUS_OK, "", n);
   *reply = true;

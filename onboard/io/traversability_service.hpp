@@ -54,11 +54,13 @@ class TraversabilityService {
   // on the caller's clock (default: now) - what the map's age counts from.
   // color (optional): the grid's colour, for an appearance model and the
   // appearance experience (optional: conditions the nodes by their look).
+  // map_colored: the map holds colour (what the published map says it had,
+  // whether or not this refresh is given the colour to compute with).
   EncodedBytes refresh(const ElevationGrid& grid, const PoseSample& pose, int64_t now_utime,
                        bool stale, const std::atomic<bool>* abort = nullptr,
                        ExperienceMemory* experience = nullptr, int64_t inputs_rx_utime = -1,
                        const ColorGrid* color = nullptr,
-                       const AppearanceMemory* appearance = nullptr);
+                       const AppearanceMemory* appearance = nullptr, bool map_colored = false);
   // The encoded map, stamped at publication with its age and the count of
   // refreshes skipped so far (two fixed-size fields, written in place).
   EncodedBytes stamp(int64_t publish_utime, int64_t refreshes_skipped);

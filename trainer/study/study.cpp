@@ -554,12 +554,17 @@ void count_states(const TrainingData& d, StudyResult* res) {
     res->train[i].has_truth = std::all_of(d.train.begin(), d.train.end(), [&](const auto& r) {
       return r.log_index != static_cast<int>(i) || r.has_truth;
     });
+    res->train[i].colored = std::count_if(d.train.begin(), d.train.end(), [&](const auto& r) {
+      return r.log_index == static_cast<int>(i) && r.rigid.appearance_valid;
+    });
   }
   for (size_t i = 0; i < d.eval.size(); ++i) {
     res->eval[i].states = static_cast<long long>(d.eval[i].size());
     res->eval[i].has_truth =
         !d.eval[i].empty() &&
         std::all_of(d.eval[i].begin(), d.eval[i].end(), [](const auto& r) { return r.has_truth; });
+    res->eval[i].colored = std::count_if(d.eval[i].begin(), d.eval[i].end(),
+                                         [](const auto& r) { return r.rigid.appearance_valid; });
   }
 }
 

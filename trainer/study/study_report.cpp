@@ -431,12 +431,18 @@ void header_section(const StudyResult& r, const StudyOptions& o, std::ostringstr
      << " blocks are shown but left out of the criteria. Ground is split by the simulator's "
         "truth (deformable: the configuration on the deformed terrain differs from the one on "
         "the undeformed terrain by more than 0.1 rad in some angle) where the log has it.\n\n";
-  md << "## Logs\n\n| role | log | MB | FNV-1a | states | truth |\n|---|---|---|---|---|---|\n";
+  // Colour: the share of a log's states with colour under the rover (none:
+  // a depth-only log, whose appearance rows are not run).
+  md << "## Logs\n\n| role | log | MB | FNV-1a | states | truth | colour |\n"
+     << "|---|---|---|---|---|---|---|\n";
   for (const auto* set : {&r.train, &r.eval})
     for (const StudyLogInfo& l : *set)
       md << "| " << (set == &r.train ? "train" : "held out") << " | `" << l.path << "` | "
          << f2(static_cast<double>(l.bytes) / 1e6, "%.1f") << " | " << l.fnv1a64 << " | "
-         << l.states << " | " << (l.has_truth ? "yes" : "no") << " |\n";
+         << l.states << " | " << (l.has_truth ? "yes" : "no") << " | "
+         << (l.colored == 0 ? std::string("none")
+                            : pct(static_cast<double>(l.colored) / static_cast<double>(l.states)))
+         << " |\n";
   md << "\nKin-GP-VE kernel (learnt once from the training logs: " << r.kernel_report.states
      << " states, " << r.kernel_report.pairs << " pairs):\n\n"
      << "| angle | signal sd [deg] | length xy [m] | length yaw | sample noise sd [deg] | "

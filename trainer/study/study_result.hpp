@@ -20,6 +20,7 @@ struct StudyLogInfo {
   long long bytes = 0;
   std::string fnv1a64;  // of the whole file
   long long states = 0;
+  long long colored = 0;  // of them, with colour under the rover (appearance descriptors)
   bool has_truth = false;
 };
 

@@ -114,10 +114,17 @@ int main(int argc, char** argv) {
   const r2d::traversability_map_t& m = planner.map;
   int known = 0;
   for (int16_t q : m.roll) known += q != -32768;
-  std::printf("map: %d x %d nodes x %d headings at %.3f m, %s, model '%s', %.0f%% known\n", m.rows,
-              m.cols, m.nheadings, m.resolution,
-              m.source == r2d::traversability_map_t::SOURCE_R2D ? "R2D-TTE" : "rigid only",
-              m.model_id.c_str(), 100.0 * known / m.nvalues);
+  const char* color = m.color == r2d::traversability_map_t::COLOR_USED ? "colour used"
+                      : m.color == r2d::traversability_map_t::COLOR_MAPPED
+                          ? "colour mapped, not used"
+                      : m.color == r2d::traversability_map_t::COLOR_NONE ? "no colour"
+                                                                         : "colour unknown";
+  std::printf(
+      "map: %d x %d nodes x %d headings at %.3f m, %s, model '%s', %.0f%% known, %s (%.0f%% of "
+      "known nodes)\n",
+      m.rows, m.cols, m.nheadings, m.resolution,
+      m.source == r2d::traversability_map_t::SOURCE_R2D ? "R2D-TTE" : "rigid only",
+      m.model_id.c_str(), 100.0 * known / m.nvalues, color, 100.0 * m.color_share);
 
   // The map's centre facing +x and +y, and a pose 1 km away.
   const double cx = m.origin_x + 0.5 * (m.cols - 1) * m.resolution;
