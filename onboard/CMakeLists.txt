@@ -1,7 +1,16 @@
+# The default configuration, built in (the key report compares against it).
+set(R2D_DEFAULT_CONFIG_FILE ${PROJECT_SOURCE_DIR}/config/r2d-default.yaml)
+file(READ ${R2D_DEFAULT_CONFIG_FILE} R2D_DEFAULT_CONFIG_TEXT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${R2D_DEFAULT_CONFIG_FILE})
+configure_file(core/default_config_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_config_text.cpp
+               @ONLY)
+
 # Core library: no LCM transport, testable in-process.
 add_library(r2d_core
+  ${CMAKE_CURRENT_BINARY_DIR}/default_config_text.cpp
   core/camera_model.cpp
   core/config.cpp
+  core/config_keys.cpp
   core/document_check.cpp
   core/file_output.cpp
   core/input_validator.cpp

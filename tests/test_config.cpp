@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
+#include "core/config_keys.hpp"
 #include "support/subprocess.hpp"
 
 namespace {
@@ -36,6 +39,50 @@ std::string replace(std::string text, const std::string& from, const std::string
   EXPECT_NE(at, std::string::npos) << from;
   if (at != std::string::npos) text.replace(at, from.size(), to);
   return text;
+}
+
+// The default by hand as JSON, without the optional keys (a configuration
+// written before any of them).
+std::string minimal_json() {
+  const r2d::Config yaml = r2d::load_config(kDefault);
+  std::string json = "{\n";
+  auto num = [](double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  const auto& g = yaml.rover;
+  json += "\"rover\": {\"wheel_radius\": " + num(g.wheel_radius) +
+          ", \"wheel_width\": " + num(g.wheel_width) + ", \"half_track\": " + num(g.half_track) +
+          ", \"front_wheel_x\": " + num(g.front_wheel_x) +
+          ", \"bogie_pivot_x\": " + num(g.bogie_pivot_x) +
+          ", \"bogie_pivot_z\": " + num(g.bogie_pivot_z) +
+          ", \"middle_wheel_x\": " + num(g.middle_wheel_x) +
+          ", \"rear_wheel_x\": " + num(g.rear_wheel_x) + ", \"axle_z\": " + num(g.axle_z) +
+          ", \"body_length\": " + num(g.body_length) + ", \"body_width\": " + num(g.body_width) +
+          ", \"belly_z\": " + num(g.belly_z) + ", \"mass\": " + num(g.mass) + "},\n";
+  json +=
+      "\"camera\": {\"width\": 640, \"height\": 480, \"fx\": 525.0, \"fy\": 525.0, \"cx\": 319.5, "
+      "\"cy\": 239.5, \"metres_per_unit\": 0.001, \"min_range\": 0.5, \"max_range\": 4.5, "
+      "\"rate\": 30.0, \"mount_xyz\": [0.2, 0.0, 0.7], \"mount_rpy\": [0.0, 0.4363, 0.0]},\n"
+      "\"map\": {\"resolution\": 0.05, \"size_cells\": 256, \"pose_max_gap\": 0.1, "
+      "\"depth_noise_k\": 0.0015, \"publish_rate\": 2.0, \"publish_cells\": 160},\n"
+      "\"headings\": {\"bins\": 32},\n"
+      "\"channels\": {\"depth\": \"R2D_DEPTH\", \"pose\": \"R2D_POSE\", \"chassis\": "
+      "\"R2D_CHASSIS\", \"elevation\": \"R2D_ELEVATION\", \"traversability\": "
+      "\"R2D_TRAVERSABILITY\", \"query\": \"R2D_POSE_QUERY\", \"reply\": \"R2D_POSE_REPLY\", "
+      "\"status\": \"R2D_STATUS\", \"truth\": \"R2D_SIM_TRUTH\"},\n"
+      "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
+      "\"pose_rate\": 50.0, \"chassis_rate\": 50.0, \"max_time_jump\": 5.0, "
+      "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000, "
+      "\"memory_budget_mb\": 256, \"refresh_nice\": 10},\n"
+      "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
+      "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5, "
+      "\"reuse_tolerance\": 0.02, \"height_tolerance\": 0.002},\n"
+      "\"model\": {\"path\": \"\", \"inputs\": \"paper\"},\n"
+      "\"experience\": {\"enabled\": 1, \"site\": 0.1, \"sectors\": 8, \"neighbours\": 16, "
+      "\"spacing\": 0.02, \"world_frame\": \"local\", \"path\": \"\"}\n}\n";
+  return json;
 }
 
 }  // namespace
@@ -131,45 +178,9 @@ TEST(Config, UnreadableFileIsAnError) {
 }
 
 TEST(Config, JsonIsAcceptedToo) {
-  // The same loader reads JSON: convert by hand a minimal variant.
+  // The same loader reads JSON: a minimal variant converted by hand.
   const r2d::Config yaml = r2d::load_config(kDefault);
-  std::string json = "{\n";
-  auto num = [](double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return std::string(b);
-  };
-  const auto& g = yaml.rover;
-  json += "\"rover\": {\"wheel_radius\": " + num(g.wheel_radius) +
-          ", \"wheel_width\": " + num(g.wheel_width) + ", \"half_track\": " + num(g.half_track) +
-          ", \"front_wheel_x\": " + num(g.front_wheel_x) +
-          ", \"bogie_pivot_x\": " + num(g.bogie_pivot_x) +
-          ", \"bogie_pivot_z\": " + num(g.bogie_pivot_z) +
-          ", \"middle_wheel_x\": " + num(g.middle_wheel_x) +
-          ", \"rear_wheel_x\": " + num(g.rear_wheel_x) + ", \"axle_z\": " + num(g.axle_z) +
-          ", \"body_length\": " + num(g.body_length) + ", \"body_width\": " + num(g.body_width) +
-          ", \"belly_z\": " + num(g.belly_z) + ", \"mass\": " + num(g.mass) + "},\n";
-  json +=
-      "\"camera\": {\"width\": 640, \"height\": 480, \"fx\": 525.0, \"fy\": 525.0, \"cx\": 319.5, "
-      "\"cy\": 239.5, \"metres_per_unit\": 0.001, \"min_range\": 0.5, \"max_range\": 4.5, "
-      "\"rate\": 30.0, \"mount_xyz\": [0.2, 0.0, 0.7], \"mount_rpy\": [0.0, 0.4363, 0.0]},\n"
-      "\"map\": {\"resolution\": 0.05, \"size_cells\": 256, \"pose_max_gap\": 0.1, "
-      "\"depth_noise_k\": 0.0015, \"publish_rate\": 2.0, \"publish_cells\": 160},\n"
-      "\"headings\": {\"bins\": 32},\n"
-      "\"channels\": {\"depth\": \"R2D_DEPTH\", \"pose\": \"R2D_POSE\", \"chassis\": "
-      "\"R2D_CHASSIS\", \"elevation\": \"R2D_ELEVATION\", \"traversability\": "
-      "\"R2D_TRAVERSABILITY\", \"query\": \"R2D_POSE_QUERY\", \"reply\": \"R2D_POSE_REPLY\", "
-      "\"status\": \"R2D_STATUS\", \"truth\": \"R2D_SIM_TRUTH\"},\n"
-      "\"onboard\": {\"lcm_url\": \"udpm://239.255.76.67:7667?ttl=0\", \"status_period\": 1.0, "
-      "\"pose_rate\": 50.0, \"chassis_rate\": 50.0, \"max_time_jump\": 5.0, "
-      "\"max_depth_width\": 1280, \"max_depth_height\": 1024, \"max_query_poses\": 1000, "
-      "\"memory_budget_mb\": 256, \"refresh_nice\": 10},\n"
-      "\"traversability\": {\"region_cells\": 120, \"ahead\": 2.5, \"refresh_rate\": 1.0, "
-      "\"publish_stride\": 2, \"publish_heading_stride\": 2, \"max_pose_age\": 0.5, "
-      "\"reuse_tolerance\": 0.02, \"height_tolerance\": 0.002},\n"
-      "\"model\": {\"path\": \"\", \"inputs\": \"paper\"},\n"
-      "\"experience\": {\"enabled\": 1, \"site\": 0.1, \"sectors\": 8, \"neighbours\": 16, "
-      "\"spacing\": 0.02, \"world_frame\": \"local\", \"path\": \"\"}\n}\n";
+  const std::string json = minimal_json();
   const std::string dir = r2d::test::make_temp_dir("json");
   r2d::test::write_file(dir + "/c.json", json);
   const r2d::Config j = r2d::load_config(dir + "/c.json");
@@ -351,4 +362,148 @@ TEST(Config, ColourChannelIsOptionalAndChecked) {
   // The trap an unquoted value with a comment sets: refused, not subscribed to.
   EXPECT_NE(load_error(replace(text, line, "  color: R2D_COLOR  # colour ")).find("holds a space"),
             std::string::npos);
+}
+
+// The key report (r2d-onboard --check-config): the built-in default is the
+// shipped file and complete against itself; every key of it, left out in
+// turn, is listed with the default's value and comment, and is reported
+// required exactly when the loader refuses the file without it (naming that
+// key), optional exactly when the loader accepts it.
+TEST(ConfigKeys, EveryKeyLeftOutIsListedAndRequiredExactlyWhenTheLoaderNeedsIt) {
+  const std::string text = default_text();
+  EXPECT_EQ(r2d::default_config_text(), text);
+  std::string path;
+  ASSERT_EQ(load_error(text, &path), "");
+  const r2d::ConfigKeyReport all = r2d::compare_config_keys(path);
+  EXPECT_TRUE(all.missing.empty());
+  EXPECT_TRUE(all.unknown.empty());
+  EXPECT_TRUE(all.complete());
+  // The line scan finds the keys OpenCV's parser finds, in the same order.
+  const std::vector<r2d::ConfigKey> keys = r2d::config_keys_of_text(text, "default");
+  const std::vector<std::string> parsed = r2d::config_file_keys(path);
+  ASSERT_EQ(keys.size(), parsed.size());
+  for (size_t i = 0; i < keys.size(); ++i) EXPECT_EQ(keys[i].path, parsed[i]);
+  EXPECT_GT(keys.size(), 90u);
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  int required = 0, optional = 0;
+  for (const r2d::ConfigKey& k : keys) {
+    // The key's line, and for a mapping every line indented below it.
+    const auto indent = [](const std::string& l) { return l.find_first_not_of(' '); };
+    size_t end = static_cast<size_t>(k.line);
+    while (k.mapping && end < lines.size() && indent(lines[end]) > indent(lines[k.line - 1])) ++end;
+    std::string without;
+    for (size_t i = 0; i < lines.size(); ++i)
+      if (i + 1 < static_cast<size_t>(k.line) || i >= end) without += lines[i] + "\n";
+    std::string p;
+    const std::string err = load_error(without, &p);
+    if (err.find("a 'key:' without a value and nothing under it") != std::string::npos) {
+      // The only key of its mapping (headings.bins): left out with it.
+      EXPECT_THROW(r2d::compare_config_keys(p), r2d::ConfigError);
+      continue;
+    }
+    const r2d::ConfigKeyReport r = r2d::compare_config_keys(p);
+    EXPECT_TRUE(r.unknown.empty()) << k.path;
+    ASSERT_FALSE(r.missing.empty()) << k.path;
+    if (!k.mapping) {
+      ASSERT_EQ(r.missing.size(), 1u) << k.path;
+      EXPECT_EQ(r.missing[0].path, k.path);
+      EXPECT_EQ(r.missing[0].line, k.line);
+      EXPECT_NE(lines[k.line - 1].find(r.missing[0].value), std::string::npos) << k.path;
+      EXPECT_NE(lines[k.line - 1].find(r.missing[0].comment), std::string::npos) << k.path;
+    }
+    const bool req = !r.complete();
+    EXPECT_EQ(req, !err.empty()) << k.path << ": " << err;
+    if (req) {
+      EXPECT_EQ(err, p + ": " + r.missing[0].path + ": missing") << k.path;
+    }
+    (req ? required : optional) += 1;
+  }
+  // Every key the loader may go without, and not one more.
+  for (const std::string& o : r2d::optional_config_keys())
+    EXPECT_TRUE(std::any_of(keys.begin(), keys.end(), [&](const auto& k) { return k.path == o; }))
+        << o;
+  EXPECT_GE(optional, static_cast<int>(r2d::optional_config_keys().size()));
+  EXPECT_GT(required, 80);
+}
+
+// A configuration written for an earlier release (two keys added since, a
+// typo in an optional key) lists every one of them at once; a JSON file
+// from before every optional key is complete, listing what it leaves out.
+TEST(ConfigKeys, AnOlderFileListsEveryMissingAndUnknownKeyAtOnce) {
+  std::string text = default_text();
+  text = replace(text, "  refresh_nice: 10", "#");
+  text = replace(text, "  height_tolerance: 0.002", "#");
+  text = replace(text, "  max_fusion_rate: 10.0", "  max_fusion_rat: 10.0");
+  std::string path;
+  // The loader names the first it meets.
+  EXPECT_NE(load_error(text, &path).find("onboard.refresh_nice: missing"), std::string::npos);
+  const r2d::ConfigKeyReport r = r2d::compare_config_keys(path);
+  EXPECT_FALSE(r.complete());
+  ASSERT_EQ(r.missing.size(), 3u);
+  EXPECT_EQ(r.missing[0].path, "map.max_fusion_rate");
+  EXPECT_TRUE(r.missing[0].optional);
+  EXPECT_EQ(r.missing[1].path, "onboard.refresh_nice");
+  EXPECT_EQ(r.missing[1].value, "10");
+  EXPECT_FALSE(r.missing[1].optional);
+  EXPECT_EQ(r.missing[2].path, "traversability.height_tolerance");
+  EXPECT_EQ(r.unknown, std::vector<std::string>{"map.max_fusion_rat"});
+  const std::string said = r2d::format_config_key_report(r);
+  EXPECT_NE(said.find("missing  onboard.refresh_nice: 10  # nice of the live refresh thread"),
+            std::string::npos)
+      << said;
+  EXPECT_NE(said.find("optional map.max_fusion_rate: 10.0  # Hz"), std::string::npos) << said;
+  EXPECT_NE(said.find("unknown  map.max_fusion_rat"), std::string::npos) << said;
+  EXPECT_NE(said.find("2 required keys missing, 1 optional left out, 1 unknown"), std::string::npos)
+      << said;
+
+  const std::string dir = r2d::test::make_temp_dir("json-keys");
+  r2d::test::write_file(dir + "/c.json", minimal_json());
+  const r2d::ConfigKeyReport j = r2d::compare_config_keys(dir + "/c.json");
+  EXPECT_TRUE(j.complete());
+  EXPECT_TRUE(j.unknown.empty());
+  std::vector<std::string> left;
+  for (const r2d::ConfigKey& k : j.missing) {
+    EXPECT_TRUE(k.optional) << k.path;
+    left.push_back(k.path);
+  }
+  // Each optional key, and inside the registration block every key.
+  for (const std::string& o : r2d::optional_config_keys())
+    EXPECT_NE(std::find(left.begin(), left.end(), o), left.end()) << o;
+  EXPECT_NE(std::find(left.begin(), left.end(), "map.registration.stride"), left.end());
+  EXPECT_THROW(r2d::compare_config_keys(dir + "/none.yaml"), r2d::ConfigError);
+}
+
+// The command a rover team runs: r2d-onboard --check-config lists the keys
+// and exits 2 on a file that lacks one (0 on the default), and a refused
+// start-up for a missing key points at it.
+TEST(ConfigKeys, TheOnboardCommandListsTheKeysAndExitsByTheVerdict) {
+  const std::string dir = r2d::test::make_temp_dir("check-config");
+  const std::string old = dir + "/old.yaml";
+  r2d::test::write_file(old, replace(default_text(), "  refresh_nice: 10", "#"));
+  EXPECT_EQ(r2d::test::run_command({R2D_ONBOARD_BIN, "--check-config", kDefault}, 30,
+                                   dir + "/default.txt"),
+            0)
+      << r2d::test::read_file(dir + "/default.txt");
+  EXPECT_NE(r2d::test::read_file(dir + "/default.txt").find("0 required keys missing"),
+            std::string::npos);
+  EXPECT_EQ(r2d::test::run_command({R2D_ONBOARD_BIN, "--check-config", old}, 30, dir + "/old.txt"),
+            2);
+  const std::string said = r2d::test::read_file(dir + "/old.txt");
+  EXPECT_NE(said.find("missing  onboard.refresh_nice: 10"), std::string::npos) << said;
+  EXPECT_NE(said.find("config error: " + old + ": onboard.refresh_nice: missing"),
+            std::string::npos)
+      << said;
+  EXPECT_EQ(r2d::test::run_command(
+                {R2D_ONBOARD_BIN, "--config", old, "--replay", old, "--out", dir + "/x.log"}, 30,
+                dir + "/start.txt"),
+            2);
+  EXPECT_NE(r2d::test::read_file(dir + "/start.txt").find("--check-config " + old),
+            std::string::npos)
+      << r2d::test::read_file(dir + "/start.txt");
+  EXPECT_EQ(r2d::test::run_command({R2D_ONBOARD_BIN, "--default-config"}, 30, dir + "/d.yaml"), 0);
+  EXPECT_EQ(r2d::test::read_file(dir + "/d.yaml"), default_text());
 }

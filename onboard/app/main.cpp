@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/config.hpp"
+#include "core/config_keys.hpp"
 #include "core/model/kin_gp_ve_file.hpp"
 #include "core/model/r2d_model.hpp"
 #include "runners.hpp"
@@ -32,10 +33,30 @@ const char* kUsage =
     "  --force              replay mode: replace an existing --out\n"
     "  --quiet              no start-up, rejection or summary messages\n"
     "  --version            the release, and the model file formats it reads\n"
+    "  --check-config FILE  list every key FILE lacks (with the default's value and\n"
+    "                       comment) or holds that this release does not read, then\n"
+    "                       load it; exit 0 only if nothing required is missing,\n"
+    "                       nothing is unknown and it loads (no --config needed)\n"
+    "  --default-config     print this release's default configuration\n"
     "  -h, --help           this text\n"
     "\n"
     "exit codes: 0 ok, 1 usage, 2 configuration or I/O error,\n"
     "            3 replay input log ended early (corrupt record)\n";
+
+// --check-config: the whole key report, then the loader's own verdict.
+int check_config(const std::string& path) {
+  try {
+    const r2d::ConfigKeyReport r = r2d::compare_config_keys(path);
+    std::fputs(r2d::format_config_key_report(r).c_str(), stdout);
+    r2d::load_config(path);
+    std::printf("%s: loads%s\n", path.c_str(),
+                r.complete() ? "" : ", but not as this release's complete configuration");
+    return r.complete() ? 0 : 2;
+  } catch (const r2d::ConfigError& e) {
+    std::printf("config error: %s\n", e.what());
+    return 2;
+  }
+}
 
 int usage_error(const char* msg) {
   std::fprintf(stderr, "r2d-onboard: %s\n(see r2d-onboard --help)\n", msg);
@@ -61,6 +82,13 @@ int main(int argc, char** argv) {
     } else if (a == "--version") {
       std::printf("r2d-onboard %s (model directory format %d, Kin-GP-VE kernel file format %d)\n",
                   R2D_VERSION, r2d::kR2dModelFormatVersion, r2d::kKinGpVeFormatVersion);
+      return 0;
+    } else if (a == "--check-config") {
+      std::string path;
+      if (!value(&path)) return usage_error("--check-config needs a file");
+      return check_config(path);
+    } else if (a == "--default-config") {
+      std::fputs(r2d::default_config_text().c_str(), stdout);
       return 0;
     } else if (a == "--config") {
       if (!value(&config_path)) return usage_error("--config needs a file");
@@ -92,6 +120,11 @@ int main(int argc, char** argv) {
     cfg = r2d::load_config(config_path);
   } catch (const r2d::ConfigError& e) {
     std::fprintf(stderr, "r2d-onboard: config error: %s\n", e.what());
+    if (e.problem().rfind("missing", 0) == 0)
+      std::fprintf(stderr,
+                   "r2d-onboard: (r2d-onboard --check-config %s lists every key it lacks, with "
+                   "the default's value)\n",
+                   config_path.c_str());
     return 2;
   }
 

@@ -15,7 +15,8 @@ ConfigError::ConfigError(const std::string& file, const std::string& field,
                          const std::string& problem)
     : std::runtime_error(file + ": " + (field.empty() ? "" : field + ": ") + problem),
       file_(file),
-      field_(field) {}
+      field_(field),
+      problem_(problem) {}
 
 namespace {
 
@@ -117,8 +118,11 @@ class FieldReader {
 
 constexpr size_t kMaxConfigBytes = 1 << 20;
 
-// The fields, each checked; load_config below turns other failures into errors.
-static Config read_config(const std::string& path) {
+namespace {
+
+// The file read, size- and shape-checked and parsed: what load_config and
+// the key report both start from.
+void open_document(const std::string& path, cv::FileStorage* fs) {
   std::string text;
   {
     std::ifstream in(path, std::ios::binary);
@@ -132,14 +136,29 @@ static Config read_config(const std::string& path) {
   if (!is_plain_text(text)) throw ConfigError(path, "", "holds bytes that are not text");
   const std::string shape = document_problem(text);
   if (!shape.empty()) throw ConfigError(path, "", "not in the YAML/JSON form r2d reads: " + shape);
-  cv::FileStorage fs;
   try {
-    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_AUTO);
+    fs->open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_AUTO);
   } catch (const cv::Exception& e) {
     throw ConfigError(path, "", std::string("not valid YAML/JSON: ") + e.what());
   }
-  if (!fs.isOpened()) throw ConfigError(path, "", "not valid YAML/JSON");
+  if (!fs->isOpened()) throw ConfigError(path, "", "not valid YAML/JSON");
+}
 
+void collect_keys(const cv::FileNode& n, const std::string& prefix, std::vector<std::string>* out) {
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const cv::FileNode c = *it;
+    const std::string path = prefix.empty() ? c.name() : prefix + "." + c.name();
+    out->push_back(path);
+    if (c.isMap()) collect_keys(c, path, out);
+  }
+}
+
+}  // namespace
+
+// The fields, each checked; load_config below turns other failures into errors.
+static Config read_config(const std::string& path) {
+  cv::FileStorage fs;
+  open_document(path, &fs);
   const FieldReader r(fs, path);
   Config c;
   c.source = path;
@@ -334,6 +353,20 @@ uint64_t model_relevant_hash(const Config& c) {
   f.num(c.map.size_cells);
   f.num(c.heading_bins);
   return f.h;
+}
+
+std::vector<std::string> config_file_keys(const std::string& path) {
+  try {
+    cv::FileStorage fs;
+    open_document(path, &fs);
+    std::vector<std::string> keys;
+    if (fs.root().isMap()) collect_keys(fs.root(), "", &keys);
+    return keys;
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ConfigError(path, "", std::string("malformed (") + e.what() + ")");
+  }
 }
 
 Config load_config(const std::string& path) {

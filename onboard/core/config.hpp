@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace r2d {
 
@@ -174,12 +175,18 @@ class ConfigError : public std::runtime_error {
   ConfigError(const std::string& file, const std::string& field, const std::string& problem);
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
+  const std::string& problem() const { return problem_; }
 
  private:
-  std::string file_, field_;
+  std::string file_, field_, problem_;
 };
 
 Config load_config(const std::string& path);
+
+// Every key of a configuration file by dotted path, mappings included
+// ("map.registration", "map.registration.stride"), in file order; read and
+// checked as load_config reads it (ConfigError if it cannot be).
+std::vector<std::string> config_file_keys(const std::string& path);
 
 // 64-bit FNV-1a over the validated values that a trained model depends on
 // (rover geometry, camera, map, heading bins); comments, channel names and
