@@ -73,6 +73,8 @@ TEST(JavaTypes, EveryTypeDecodesInJava) {
     s.stage_last_ms = {1.f};
     s.stage_max_ms = {2.f};
     s.stage_runs = {3};
+    s.stage_interval_runs = {1};
+    s.stage_worst_ms = {4.f};
     put(s);
     put(r2d::sim_truth_t{});
     put(r2d::channel_stats_t{});

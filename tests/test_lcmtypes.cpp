@@ -261,12 +261,16 @@ TEST(LcmTypes, Status) {
   s.stage_last_ms = {0.5f, 1.5f};
   s.stage_max_ms = {0.7f, 2.5f};
   s.stage_runs = {10, 20};
+  s.stage_interval_runs = {1, 0};
+  s.stage_worst_ms = {1.5f, 3.0f};
   s.heap_bytes = 1 << 20;
   s.shutting_down = 1;
   const auto d = round_trip(s);
   EXPECT_EQ(d.channels[1].channel, "B");
   EXPECT_EQ(d.channels[1].rejected[7], s.channels[1].rejected[7]);
   EXPECT_EQ(d.stage_name[1], "map");
+  EXPECT_EQ(d.stage_interval_runs, s.stage_interval_runs);
+  EXPECT_EQ(d.stage_worst_ms, s.stage_worst_ms);
 }
 
 TEST(LcmTypes, SimTruth) {

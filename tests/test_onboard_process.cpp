@@ -14,6 +14,7 @@
 #include "core/config.hpp"
 #include "io/depth_frame_codec.hpp"
 #include "io/onboard_process.hpp"
+#include "io/status_report.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
 #include "support/scenario.hpp"
@@ -129,6 +130,51 @@ TEST(OnboardProcess, StatusReportCarriesTheCounters) {
   EXPECT_EQ(s.channels[0].channel, cfg().channels.depth);
   EXPECT_EQ(s.stage_runs[0], static_cast<int64_t>(msgs.size() - 1));
   EXPECT_GT(s.heap_bytes, cfg().max_depth_bytes());
+}
+
+// What each stage figure is taken over: the interval's runs and worst
+// since the last report, the run's since start; a report after an interval
+// with no run says so (its interval max is 0, the run's worst stays), and
+// the printed table names the span of every figure.
+TEST(OnboardProcess, StageFiguresSayWhatTheyAreTakenOver) {
+  const auto msgs = r2d::test::make_scenario(cfg());
+  r2d::OnboardProcess p(cfg(), r2d::status_t::MODE_LIVE, devnull());
+  p.start(1000);
+  for (const auto& m : msgs) p.handle(m.channel.c_str(), m.bytes.data(), m.bytes.size());
+  auto report = [&](int64_t t) {
+    r2d::status_t s;
+    const r2d::EncodedMessage e = p.encode_status(t, false);
+    EXPECT_EQ(s.decode(e.data, 0, static_cast<int>(e.size)), static_cast<int>(e.size));
+    return s;
+  };
+  const r2d::status_t a = report(2000);
+  const int64_t n = static_cast<int64_t>(msgs.size() - 1);
+  EXPECT_EQ(a.stage_runs[0], n);
+  EXPECT_EQ(a.stage_interval_runs[0], n);
+  EXPECT_GT(a.stage_max_ms[0], 0.f);
+  EXPECT_EQ(a.stage_worst_ms[0], a.stage_max_ms[0]);
+  EXPECT_GE(a.stage_max_ms[0], a.stage_last_ms[0]);
+  const r2d::status_t b = report(3000);  // nothing ran between
+  EXPECT_EQ(b.stage_runs[0], n);
+  EXPECT_EQ(b.stage_interval_runs[0], 0);
+  EXPECT_EQ(b.stage_max_ms[0], 0.f);
+  EXPECT_EQ(b.stage_worst_ms[0], a.stage_worst_ms[0]);
+  p.handle(msgs[0].channel.c_str(), msgs[0].bytes.data(), msgs[0].bytes.size());
+  const r2d::status_t c = report(4000);
+  EXPECT_EQ(c.stage_interval_runs[0], 1);
+  EXPECT_EQ(c.stage_max_ms[0], c.stage_last_ms[0]);
+  EXPECT_GE(c.stage_worst_ms[0], c.stage_max_ms[0]);
+  char text[8192] = {};
+  std::FILE* f = fmemopen(text, sizeof text - 1, "w");
+  ASSERT_NE(f, nullptr);
+  r2d::print_status_table(b, f);
+  std::fclose(f);
+  char want[160];
+  std::snprintf(want, sizeof want,
+                "stage ingest   runs %lld since start, none since the last report; last %.3f ms; "
+                "max %.3f ms since start",
+                static_cast<long long>(n), b.stage_last_ms[0], b.stage_worst_ms[0]);
+  EXPECT_NE(std::string(text).find(want), std::string::npos) << text;
 }
 
 TEST(OnboardProcess, FuzzedPayloadsAreCountedNeverFatal) {

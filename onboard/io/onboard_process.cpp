@@ -57,6 +57,8 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
   status_.stage_last_ms.assign(static_cast<size_t>(stages_listed()), 0.f);
   status_.stage_max_ms.assign(static_cast<size_t>(stages_listed()), 0.f);
   status_.stage_runs.assign(static_cast<size_t>(stages_listed()), 0);
+  status_.stage_interval_runs.assign(static_cast<size_t>(stages_listed()), 0);
+  status_.stage_worst_ms.assign(static_cast<size_t>(stages_listed()), 0.f);
   pending_bytes_.resize(static_cast<size_t>(cfg.max_depth_bytes()));
   if (has_color_channel()) color_pending_bytes_.resize(static_cast<size_t>(cfg.max_color_bytes()));
   if (cfg.map.max_fusion_rate > 0) {
@@ -372,6 +374,8 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
     status_.stage_last_ms[k] = timings ? static_cast<float>(stage[k]->last_ms) : 0.f;
     status_.stage_max_ms[k] = timings ? static_cast<float>(stage[k]->max_ms) : 0.f;
     status_.stage_runs[k] = stage[k]->runs;
+    status_.stage_interval_runs[k] = stage[k]->interval_runs;
+    status_.stage_worst_ms[k] = timings ? static_cast<float>(stage[k]->worst_ms) : 0.f;
   }
   status_.frames_fused = frames_fused_;
   status_.frames_no_pose = frames_no_pose_;

@@ -25,15 +25,25 @@ void print_status_table(const status_t& s, std::FILE* out) {
     }
     std::fprintf(out, "\n");
   }
+  // Each figure says what it is taken over: the interval is the time since
+  // the report before this one (a final report's may hold no run).
   for (int i = 0; i < s.nstages; ++i) {
+    const long long runs = s.stage_runs[i], recent = s.stage_interval_runs[i];
     if (s.mode == status_t::MODE_REPLAY) {
       // Replay leaves timings out so that its output is byte-identical.
-      std::fprintf(out, "stage %-8s runs %lld\n", s.stage_name[i].c_str(),
-                   static_cast<long long>(s.stage_runs[i]));
+      std::fprintf(out, "stage %-8s runs %lld since start, %lld since the last report\n",
+                   s.stage_name[i].c_str(), runs, recent);
+    } else if (recent == 0) {
+      std::fprintf(out,
+                   "stage %-8s runs %lld since start, none since the last report; last %.3f ms; "
+                   "max %.3f ms since start\n",
+                   s.stage_name[i].c_str(), runs, s.stage_last_ms[i], s.stage_worst_ms[i]);
     } else {
-      std::fprintf(out, "stage %-8s runs %lld  last %.3f ms  max %.3f ms\n",
-                   s.stage_name[i].c_str(), static_cast<long long>(s.stage_runs[i]),
-                   s.stage_last_ms[i], s.stage_max_ms[i]);
+      std::fprintf(out,
+                   "stage %-8s runs %lld since start, %lld since the last report; last %.3f ms; "
+                   "max %.3f ms since the last report, %.3f ms since start\n",
+                   s.stage_name[i].c_str(), runs, recent, s.stage_last_ms[i], s.stage_max_ms[i],
+                   s.stage_worst_ms[i]);
     }
   }
   std::fprintf(
