@@ -5,7 +5,8 @@
 # same routes with a smaller attitude error (0.25 and 0.5 degrees: the
 # sensitivity rows), then runs `r2d-train study` with the ablation rows, and
 # the planted-signal studies (a known left-bogie signal; pure noise).
-# About an hour on 2 cores (most of it simulation); logs are reused when
+# tools/study-confounders.sh is the appearance study with the colour's
+# confounders off. About an hour on 2 cores (most of it simulation); logs are reused when
 # they exist. Usage: tools/study.sh [--bin DIR] [--data DIR] [--out DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,14 +26,7 @@ mkdir -p "$data/sens"
 start=$(date +%s)
 say() { echo "== [$(( $(date +%s) - start )) s] $*"; }
 
-# The presets' seeds: validate and slope offset theirs inside the preset, so
-# a scenario file dumped from them needs the offset seed to draw the same
-# terrain and the same noise.
-seed_of() { case "$1" in validate) echo 1001 ;; slope) echo 2001 ;; newsite) echo 4001 ;; *) echo 1 ;; esac; }
-sim() {  # scenario-or-preset seed out
-  [ -f "$3" ] && { echo "-- $3 exists, reused"; return; }
-  "$bin/tools/r2d-sim" --scenario "$1" --seed "$2" --out "$3" --threads 2 --force --quiet
-}
+. tools/study-presets.sh
 
 say "simulate the presets"
 for s in train validate harsh slope revisit newsite; do sim "$s" 1 "$data/$s.log"; done
@@ -41,8 +35,7 @@ for deg in 0.25 0.5; do
   rad=$(python3 -c "import math; print(math.radians($deg))")
   for s in train validate harsh slope; do
     f="$data/sens/$s-att$deg.yaml"
-    "$bin/tools/r2d-sim" --scenario "$s" --dump-scenario "$f.preset" >/dev/null
-    sed "s/pose_att_sigma: .*/pose_att_sigma: $rad/" "$f.preset" > "$f"
+    variant "$s" "s/pose_att_sigma: .*/pose_att_sigma: $rad/" "$f"
     sim "$f" "$(seed_of $s)" "$data/sens/$s-att$deg.log"
   done
 done

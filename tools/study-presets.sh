@@ -1,0 +1,20 @@
+# Sourced by the study scripts: the presets' seeds, and simulating a preset
+# or scenario file once (a log that exists is reused). Needs $bin.
+#
+# validate, slope and newsite offset their seeds inside the preset, so a
+# scenario file dumped from them needs the offset seed to draw the same
+# terrain and the same noise.
+seed_of() { case "$1" in validate) echo 1001 ;; slope) echo 2001 ;; newsite) echo 4001 ;; *) echo 1 ;; esac; }
+sim() {  # scenario-or-preset seed out
+  [ -f "$3" ] && { echo "-- $3 exists, reused"; return; }
+  "$bin/tools/r2d-sim" --scenario "$1" --seed "$2" --out "$3" --threads 2 --force --quiet
+}
+# A preset dumped as a scenario file with one line of it changed by sed.
+variant() {  # preset sed-expression out.yaml
+  "$bin/tools/r2d-sim" --scenario "$1" --dump-scenario "$3.preset" >/dev/null
+  sed "$2" "$3.preset" > "$3"
+  if cmp -s "$3.preset" "$3"; then
+    echo "variant: '$2' changed nothing in the $1 preset" >&2
+    return 1
+  fi
+}
