@@ -25,7 +25,6 @@
 #include <r2d/pose_t.hpp>
 #include <r2d/sim_truth_t.hpp>
 #include <r2d/traversability_map_t.hpp>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -1443,11 +1442,17 @@ TEST(SimLogs, QuickStudyWithColourScoresTheAppearanceExperience) {
   {
     const std::string logs =
         md.substr(md.find("## Logs"), md.find("Kin-GP-VE kernel") - md.find("## Logs"));
-    const std::regex colored(R"(\| yes \| ([0-9]+) % \|)");
+    // The last cell of each log's row: "NN %".
     int rows = 0;
-    for (auto it = std::sregex_iterator(logs.begin(), logs.end(), colored);
-         it != std::sregex_iterator(); ++it, ++rows)
-      EXPECT_GT(std::stoi((*it)[1]), 50) << logs;
+    std::istringstream lines(logs);
+    for (std::string line; std::getline(lines, line);) {
+      const size_t at = line.find(" | yes | ");
+      if (at == std::string::npos) continue;
+      ++rows;
+      const std::string cell = line.substr(at + 9);
+      EXPECT_NE(cell.find(" % |"), std::string::npos) << line;
+      EXPECT_GT(std::atoi(cell.c_str()), 50) << line;
+    }
     EXPECT_EQ(rows, 2) << logs;
     EXPECT_EQ(logs.find("| none |"), std::string::npos) << logs;
   }

@@ -37,8 +37,8 @@ const std::vector<std::string>& optional_config_keys();
 struct ConfigKeyReport {
   std::vector<ConfigKey> missing;    // in the default, not in the file
   std::vector<std::string> unknown;  // in the file, not read by this release
-  // The file's keys that a missing optional mapping's default covers are
-  // not listed one by one; the mapping is.
+  // A required mapping left out is listed by its keys; an optional one by
+  // itself and its keys, all optional.
   bool complete() const;  // nothing required missing and nothing unknown
 };
 
