@@ -11,21 +11,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="" data=out/sim-noconf out=out/study-noconf
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --bin) bin="$2"; shift ;;
-    --data) data="$2"; shift ;;
-    --out) out="$2"; shift ;;
-    *) echo "study-confounders.sh: unknown option $1 (use --bin DIR, --data DIR, --out DIR)" >&2; exit 1 ;;
-  esac
-  shift
-done
-. tools/default-bin.sh
-[ -n "$bin" ] || r2d_default_bin
 . tools/study-presets.sh
+study_setup study-confounders.sh "$@"
 mkdir -p "$data"
-start=$(date +%s)
-say() { echo "== [$(( $(date +%s) - start )) s] $*"; }
 
 say "simulate the presets with the confounders off"
 for s in train validate harsh slope newsite; do

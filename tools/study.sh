@@ -11,22 +11,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="" data=out/sim out=out/study
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --bin) bin="$2"; shift ;;
-    --data) data="$2"; shift ;;
-    --out) out="$2"; shift ;;
-    *) echo "study.sh: unknown option $1 (use --bin DIR, --data DIR, --out DIR)" >&2; exit 1 ;;
-  esac
-  shift
-done
-. tools/default-bin.sh
-[ -n "$bin" ] || r2d_default_bin
-mkdir -p "$data/sens"
-start=$(date +%s)
-say() { echo "== [$(( $(date +%s) - start )) s] $*"; }
-
 . tools/study-presets.sh
+study_setup study.sh "$@"
+mkdir -p "$data/sens"
 
 say "simulate the presets"
 for s in train validate harsh slope revisit newsite; do sim "$s" 1 "$data/$s.log"; done
