@@ -947,16 +947,11 @@ void run_study(const Config& cfg, const StudyOptions& o, const Progress& progres
   const bool eval_truth = std::all_of(res.eval.begin(), res.eval.end(),
                                       [](const StudyLogInfo& l) { return l.has_truth; });
   // Colour: some state of every log, training and held out, has the
-  // appearance descriptors (a depth-only log has none).
-  const auto has_colour = [](const std::vector<ExperienceRecord>& recs, int log) {
-    return std::any_of(recs.begin(), recs.end(), [&](const ExperienceRecord& r) {
-      return (log < 0 || r.log_index == log) && r.rigid.appearance_valid;
-    });
-  };
-  bool colour = !data.eval.empty();
-  for (size_t i = 0; i < o.train_logs.size(); ++i)
-    colour = colour && has_colour(data.train, static_cast<int>(i));
-  for (const auto& e : data.eval) colour = colour && has_colour(e, -1);
+  // appearance descriptors (a depth-only log has none; count_states).
+  const auto colored = [](const StudyLogInfo& l) { return l.colored > 0; };
+  const bool colour = !res.eval.empty() &&
+                      std::all_of(res.train.begin(), res.train.end(), colored) &&
+                      std::all_of(res.eval.begin(), res.eval.end(), colored);
   const std::vector<StudyRow> rows = study_rows(o, train_truth, eval_truth, colour);
   say("[study 3/5] fitting " + std::to_string(rows.size()) + " rows");
   res.rows = fit_rows(data, rows, o, progress);
