@@ -78,6 +78,7 @@ onboard:
   pose_rate: 50.0             # Hz, nominal rate of the pose stream
   chassis_rate: 50.0          # Hz, nominal rate of the encoder stream
   max_time_jump: 5.0          # s, a utime further ahead of the last one is refused once
+  reanchor_after: 10          # a stream this many messages in a row older than its last is re-anchored (a clock stepped back; optional key, 0 = never)
   max_depth_width: 1280       # px, larger frames are rejected
   max_depth_height: 1024      # px
   max_query_poses: 1000       # poses per pose query

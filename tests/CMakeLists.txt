@@ -98,7 +98,7 @@ endif()
 
 r2d_test(test_mapper test_mapper.cpp support/alloc_counter.cpp)
 r2d_test(test_color test_color.cpp support/alloc_counter.cpp)
-target_link_libraries(test_color PRIVATE r2d_eval)
+target_link_libraries(test_color PRIVATE r2d_eval r2d_gp)
 target_link_libraries(test_mapper PRIVATE r2d_sim)
 r2d_test(test_dem_kin test_dem_kin.cpp)
 target_link_libraries(test_dem_kin PRIVATE r2d_sim)

@@ -15,6 +15,7 @@
 #include <functional>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <r2d/chassis_t.hpp>
 #include <r2d/color_frame_t.hpp>
 #include <r2d/elevation_map_t.hpp>
 #include <r2d/pose_t.hpp>
@@ -35,6 +36,7 @@
 #include "map_export.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/default_config.hpp"
+#include "support/small_model.hpp"
 #include "support/subprocess.hpp"
 
 namespace {
@@ -684,6 +686,113 @@ TEST(OnboardColor, WhatCannotBePairedIsCountedByWhy) {
   const auto em = p.encode_map(t);
   ASSERT_GT(m.decode(em.data, 0, static_cast<int>(em.size)), 0);
   EXPECT_EQ(m.ncolor, 0);  // nothing fused: the map says it has no colour
+}
+
+// A clock stepped back under every stream (a GPS time correction of 20 s):
+// each stream is re-anchored on its onboard.reanchor_after-th message in a
+// row older than its last, and from there depth fuses at its rate again,
+// colour pairs with it, a frame held for a pose of the old clock is given
+// up - whether a frame comes before or after its pose. With re-anchoring
+// off, the streams wait until their time passes the old one (not within
+// this one second).
+TEST(OnboardClock, AStreamSteppedBackInTimeIsReanchoredAndFusingGoesOn) {
+  for (int after : {cfg().onboard.reanchor_after, 0}) {
+    for (bool depth_first : {false, true}) {
+      SCOPED_TRACE(::testing::Message()
+                   << "reanchor_after " << after << " depth first " << depth_first);
+      r2d::Config c = cfg();
+      c.onboard.reanchor_after = after;
+      c.onboard.pose_rate = c.onboard.chassis_rate = 30;  // sent with each frame: nothing missed
+      ASSERT_GT(cfg().onboard.reanchor_after, 1);
+      // With the rover's experience: its pose/encoder pairs go on too.
+      const r2d::R2dModel model =
+          r2d::test::small_model(6, c, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
+      std::FILE* log = std::tmpfile();
+      r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, log, &model);
+      ASSERT_NE(p.experience(), nullptr);
+      const auto paired = [&] { return p.experience()->recorder().stats().paired; };
+      const FlatView v = flat_view(0, 0, 0);
+      const auto depth0 = encode(depth_frame(v, 1));
+      const auto colour0 = encode(color_frame(v, 1, halves));
+      auto send = [&](const std::string& ch, std::vector<uint8_t> b, int64_t t) {
+        for (int i = 0; i < 8; ++i) b[8 + i] = static_cast<uint8_t>(t >> (8 * (7 - i)));
+        p.handle(ch.c_str(), b.data(), b.size());
+      };
+      r2d::pose_t pose{};
+      pose.orientation[0] = 1;
+      pose.position[2] = kZ;
+      r2d::chassis_t enc{};
+      enc.valid = r2d::chassis_t::VALID_BOGIE_LEFT | r2d::chassis_t::VALID_BOGIE_RIGHT |
+                  r2d::chassis_t::VALID_ROCKER;
+      const auto pose0 = encode(pose), enc0 = encode(enc);
+      const int64_t period = 33'333;  // the camera's 30 Hz, fused at 10 Hz
+      auto drive = [&](int64_t t0, int frames, bool depth_before_pose) {
+        for (int i = 0; i < frames; ++i) {
+          const int64_t t = t0 + i * period;
+          if (!depth_before_pose) send(c.channels.pose, pose0, t);
+          send(c.channels.depth, depth0, t);
+          send(c.channels.color, colour0, t);
+          if (depth_before_pose) send(c.channels.pose, pose0, t);
+          send(c.channels.chassis, enc0, t);
+        }
+      };
+      drive(30'000'000, 30, false);
+      ASSERT_EQ(p.frames_fused(), 10);
+      ASSERT_EQ(p.color_frames_fused(), 10);
+      ASSERT_EQ(paired(), 30);
+      // A frame whose pose is still to come when the clock steps back.
+      send(c.channels.depth, depth0, 30'000'000 + 30 * period);
+      drive(10'000'000, 30, depth_first);
+      const int n = after;
+      const r2d::InputChannel streams[] = {r2d::kDepthChannel, r2d::kPoseChannel,
+                                           r2d::kColorChannel, r2d::kChassisChannel};
+      for (r2d::InputChannel ch : streams) {
+        SCOPED_TRACE(ch);
+        const r2d::ChannelCounters& k = p.counters(ch);
+        const int64_t back = k.rejected[static_cast<int>(r2d::Reason::kTimeBackwards)];
+        EXPECT_EQ(back, n > 0 ? n - 1 : 30);
+        EXPECT_EQ(k.reanchored, n > 0 ? 1 : 0);
+        EXPECT_EQ(k.missed, 0);
+        const int64_t old_last = 30'000'000 + (ch == r2d::kDepthChannel ? 30 : 29) * period;
+        EXPECT_EQ(k.last_utime, n > 0 ? 10'000'000 + 29 * period : old_last);
+      }
+      // Each pose and encoder sample of the new clock from the n-th on.
+      EXPECT_EQ(paired(), n > 0 ? 30 + 31 - n : 30);
+      // One line per stream re-anchored, saying by how much.
+      std::string text(4096, '\0');
+      std::rewind(log);
+      text.resize(std::fread(text.data(), 1, text.size(), log));
+      std::fclose(log);
+      size_t lines = 0;
+      for (size_t at = 0; (at = text.find("stepped back 20.", at)) != std::string::npos; ++at)
+        ++lines;
+      EXPECT_EQ(lines, n > 0 ? 4u : 0u) << text;
+      if (n == 0) {
+        EXPECT_EQ(p.frames_fused(), 10);
+        EXPECT_EQ(p.frames_no_pose(), 0);
+        continue;
+      }
+      // Re-anchored on frame n - 1 of the new clock; from there every third
+      // frame fuses, with its colour. Pose first: that frame fuses at once
+      // and the held one is given up when the pose stream re-anchors; depth
+      // first: that frame has no pose yet on the new clock (given up), the
+      // held one is superseded when the depth stream re-anchors, and
+      // fusing starts one frame later.
+      const int first = depth_first ? n : n - 1;
+      const int fused_after = (30 - first + 2) / 3;
+      EXPECT_EQ(p.frames_fused(), 10 + fused_after);
+      EXPECT_EQ(p.color_frames_fused(), 10 + fused_after);
+      EXPECT_EQ(p.frames_no_pose(), 1);
+      EXPECT_EQ(p.frames_superseded(), depth_first ? 1 : 0);
+      EXPECT_EQ(p.mapper().last_fused_utime(),
+                10'000'000 + (first + 3 * (fused_after - 1)) * period);
+      r2d::status_t s;
+      const auto e = p.encode_status(2, false);
+      ASSERT_GT(s.decode(e.data, 0, static_cast<int>(e.size)), 0);
+      for (int ch = 0; ch < s.nchannels; ++ch)
+        EXPECT_EQ(s.channels[ch].reanchored, ch == r2d::kQueryChannel ? 0 : 1);
+    }
+  }
 }
 
 // A depth-only rover: the same inputs give the same maps, byte for byte,

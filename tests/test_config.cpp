@@ -313,6 +313,32 @@ TEST(Config, FusionRateIsOptionalButCheckedWhenPresent) {
   EXPECT_EQ(r2d::load_config(every).map.max_fusion_rate, 0.0);
 }
 
+// onboard.reanchor_after is optional (a file written before it takes the
+// default's value, which --check-config reports as the value used), not
+// part of the model hash, and range-checked when given.
+TEST(Config, ReanchorAfterIsOptionalButCheckedWhenPresent) {
+  const std::string text = default_text();
+  const std::string line = "  reanchor_after: 10 ";
+  const size_t from = text.find(line);
+  ASSERT_NE(from, std::string::npos);
+  std::string without = text;
+  without.erase(from, text.find('\n', from) + 1 - from);
+  std::string path;
+  ASSERT_EQ(load_error(without, &path), "");
+  const r2d::Config c = r2d::load_config(path), d = r2d::load_config(kDefault);
+  EXPECT_EQ(c.onboard.reanchor_after, 10);
+  EXPECT_EQ(d.onboard.reanchor_after, 10);
+  EXPECT_EQ(r2d::model_relevant_hash(c), r2d::model_relevant_hash(d));
+  for (const char* bad :
+       {"  reanchor_after: -1 ", "  reanchor_after: 1e9 ", "  reanchor_after: x "})
+    EXPECT_NE(load_error(replace(text, line, bad)).find("onboard.reanchor_after"),
+              std::string::npos)
+        << bad;
+  std::string never;
+  ASSERT_EQ(load_error(replace(text, line, "  reanchor_after: 0 "), &never), "");
+  EXPECT_EQ(r2d::load_config(never).onboard.reanchor_after, 0);
+}
+
 // DEM-Kin's wheel contact: optional (a file without it gets the rim),
 // checked when present, and part of the model hash - a model fitted on the
 // flat patch keeps the hash it was written with only under `patch`

@@ -196,3 +196,74 @@ TEST(TimeGate, GenuineJumpIsReanchoredOnTheSecondMessage) {
   EXPECT_EQ(feed(66'020'000), Reason::kAccepted);  // exactly max_jump: fine
   EXPECT_EQ(feed(0), Reason::kOutOfRange);
 }
+
+TEST(TimeGate, AClockSteppedBackWaitsForItsOldTimeWhenReanchoringIsOff) {
+  r2d::TimeGate g(5'000'000, 0);
+  auto feed = [&](int64_t t) { return check_and_commit(g, t); };
+  EXPECT_EQ(feed(30'000'000), Reason::kAccepted);
+  // 20 s back, then 50 Hz: refused until the stream passes 30 s again.
+  int refused = 0;
+  int64_t t = 10'000'000;
+  while (feed(t) == Reason::kTimeBackwards) ++refused, t += 20'000;
+  EXPECT_EQ(refused, 1000);
+  EXPECT_EQ(g.reanchors(), 0);
+}
+
+TEST(TimeGate, AClockSteppedBackIsReanchoredOnTheNthOlderMessageInARow) {
+  r2d::TimeGate g(5'000'000, 5);
+  auto feed = [&](int64_t t) { return check_and_commit(g, t); };
+  EXPECT_EQ(feed(30'000'000), Reason::kAccepted);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(feed(10'000'000 + k * 20'000), Reason::kTimeBackwards);
+  EXPECT_EQ(g.check(10'080'000), Reason::kAccepted);
+  EXPECT_TRUE(g.commit(10'080'000, Reason::kAccepted));  // says it re-anchored
+  EXPECT_EQ(g.last(), 10'080'000);
+  EXPECT_EQ(g.reanchors(), 1);
+  EXPECT_EQ(feed(10'100'000), Reason::kAccepted);  // the new clock goes on
+  EXPECT_FALSE(g.commit(10'120'000, g.check(10'120'000)));
+  // The old clock's late messages are now ahead: within max_jump of the
+  // new one they would pass, 20 s ahead they are a jump, refused once.
+  EXPECT_EQ(feed(30'020'000), Reason::kTimeJump);
+  EXPECT_EQ(g.last(), 10'120'000);
+}
+
+TEST(TimeGate, StaleOrReorderedMessagesNeverMoveTheClockBack) {
+  r2d::TimeGate g(5'000'000, 5);
+  auto feed = [&](int64_t t) { return check_and_commit(g, t); };
+  EXPECT_EQ(feed(30'000'000), Reason::kAccepted);
+  // Reordering: older messages mixed with newer ones. Each newer one ends
+  // the run of older ones, so none is ever accepted.
+  int64_t now = 30'000'000;
+  for (int k = 0; k < 40; ++k) {
+    if (k % 4 == 3) {
+      EXPECT_EQ(feed(now += 20'000), Reason::kAccepted);
+    } else {
+      EXPECT_EQ(feed(now - 100'000 + k), Reason::kTimeBackwards);
+    }
+  }
+  // Old messages out of their own order (a replayed burst): the run
+  // restarts at each step back within it.
+  for (int k = 0; k < 20; ++k)
+    EXPECT_EQ(feed(20'000'000 + (k % 2 == 0 ? k : -k) * 1'000), Reason::kTimeBackwards);
+  // Old messages further apart than max_jump are not one clock either.
+  for (int k = 0; k < 20; ++k)
+    EXPECT_EQ(feed(1'000'000 + k * 6'000'000LL % 29'000'000), Reason::kTimeBackwards);
+  EXPECT_EQ(g.reanchors(), 0);
+  EXPECT_EQ(g.last(), now);
+}
+
+TEST(InputValidator, SaysWhichAcceptedMessageReanchoredItsStream) {
+  r2d::InputValidator v(r2d::ValidationLimits{64, 48, 2 * 64 * 48, 5'000'000, 0, 2});
+  r2d::PoseSample p{};
+  p.orientation[0] = 1;
+  p.utime = 9'000'000;
+  EXPECT_EQ(v.check(p), Reason::kAccepted);
+  EXPECT_FALSE(v.reanchored());
+  p.utime = 1'000'000;
+  EXPECT_EQ(v.check(p), Reason::kTimeBackwards);
+  p.utime = 1'020'000;
+  EXPECT_EQ(v.check(p), Reason::kAccepted);
+  EXPECT_TRUE(v.reanchored());
+  p.position[0] = std::nan("");  // refused before its time is looked at
+  EXPECT_EQ(v.check(p), Reason::kNonFinite);
+  EXPECT_FALSE(v.reanchored());
+}

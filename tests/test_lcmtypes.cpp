@@ -253,6 +253,7 @@ TEST(LcmTypes, Status) {
     for (int64_t& v : cs.rejected) v = rndi<int64_t>(0, 1000);
     cs.last_utime = 4;
     cs.missed = 2;
+    cs.reanchored = c;
     s.channels.push_back(cs);
   }
   s.queue_dropped = 3;
@@ -268,6 +269,7 @@ TEST(LcmTypes, Status) {
   const auto d = round_trip(s);
   EXPECT_EQ(d.channels[1].channel, "B");
   EXPECT_EQ(d.channels[1].rejected[7], s.channels[1].rejected[7]);
+  EXPECT_EQ(d.channels[1].reanchored, 1);
   EXPECT_EQ(d.stage_name[1], "map");
   EXPECT_EQ(d.stage_interval_runs, s.stage_interval_runs);
   EXPECT_EQ(d.stage_worst_ms, s.stage_worst_ms);

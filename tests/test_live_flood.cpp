@@ -435,12 +435,22 @@ TEST_F(FloodFixture, UtimeJumpsAndSigtermMidFloodStillGiveTheFinalReport) {
   StatusListener status(url, cfg.channels.status);
   ASSERT_TRUE(status.wait_for([](const r2d::status_t&) { return true; }, 20));
   Flood flood(cfg, templates, url, port);
+  const double rates[3] = {cfg.camera.rate, cfg.onboard.pose_rate, cfg.onboard.chassis_rate};
   const double seconds = std::min(16.0, std::max(8.0, flood_seconds() / 4));
-  bool back = false, ahead = false, term = false;
-  std::thread stopper;
+  bool stepped = false, ahead = false, term = false;
+  int64_t fused_before_step = -1, fused_before_ahead = -1;
   flood.run(seconds, 10.0, [&](double t) {
-    if (!back && t > seconds * 0.25) back = true, flood.jump_utime(-20'000'000);       // 20 s back
-    if (!ahead && t > seconds * 0.5) ahead = true, flood.jump_utime(3'600'000'000LL);  // 1 h on
+    if (!stepped && t > seconds * 0.25) {
+      stepped = true;
+      const auto r = status.reports();
+      fused_before_step = r.empty() ? 0 : r.back().second.frames_fused;
+      flood.jump_utime(-20'000'000);  // 20 s back
+    }
+    if (!ahead && t > seconds * 0.5) {
+      ahead = true;
+      fused_before_ahead = status.reports().back().second.frames_fused;
+      flood.jump_utime(3'600'000'000LL);  // 1 h on
+    }
     if (!term && t > seconds * 0.75) term = true, onboard.signal(SIGTERM);
   });
   // SIGTERM arrived while the flood was on: the process stops within its
@@ -451,21 +461,36 @@ TEST_F(FloodFixture, UtimeJumpsAndSigtermMidFloodStillGiveTheFinalReport) {
   r2d::status_t last;
   for (const auto& r : status.reports())
     if (r.second.shutting_down) last = r.second;
+  const int n = cfg.onboard.reanchor_after;
+  ASSERT_GT(n, 1);
+  // Fusing went on after the step back (the last report before the jump
+  // ahead came at least a second after it; at 10x, 100 frames a second are
+  // fused).
+  EXPECT_GT(fused_before_ahead, fused_before_step + 20)
+      << "fused " << fused_before_step << " before the step back";
+  std::printf("  frames fused: %lld before the step back, %lld before the jump ahead, %lld\n",
+              static_cast<long long>(fused_before_step), static_cast<long long>(fused_before_ahead),
+              static_cast<long long>(last.frames_fused));
   for (int c = 0; c < 3; ++c) {
     const r2d::channel_stats_t& k = last.channels[c];
     SCOPED_TRACE(k.channel);
     const int64_t rejected = total_rejected(k);
     EXPECT_EQ(k.received, k.accepted + rejected);
-    // Backwards: refused until the stream is past its last accepted utime;
-    // forwards by an hour: refused once, then re-anchored.
-    EXPECT_GT(k.rejected[static_cast<int>(r2d::Reason::kTimeBackwards)], 0);
+    // Backwards by 20 s: re-anchored on the n-th older message in a row
+    // (not 20 s of messages later, as before re-anchoring); forwards by an
+    // hour: refused once, then re-anchored.
+    const int64_t back = k.rejected[static_cast<int>(r2d::Reason::kTimeBackwards)];
+    EXPECT_EQ(k.reanchored, 1);
+    EXPECT_GE(back, n - 1);
+    EXPECT_LT(back, 2 * n);  // a stray old-clock message restarts the run at most once
     EXPECT_GE(k.rejected[static_cast<int>(r2d::Reason::kTimeJump)], 1);
     EXPECT_GT(k.accepted, 0);
-    std::printf("  %-12s received %lld accepted %lld backwards %lld jump %lld missed %lld\n",
-                k.channel.c_str(), static_cast<long long>(k.received),
-                static_cast<long long>(k.accepted),
-                static_cast<long long>(k.rejected[static_cast<int>(r2d::Reason::kTimeBackwards)]),
-                static_cast<long long>(k.rejected[static_cast<int>(r2d::Reason::kTimeJump)]),
-                static_cast<long long>(k.missed));
+    std::printf(
+        "  %-12s received %lld accepted %lld backwards %lld reanchored %lld jump %lld missed %lld"
+        " (20 s of this stream: %lld messages)\n",
+        k.channel.c_str(), static_cast<long long>(k.received), static_cast<long long>(k.accepted),
+        static_cast<long long>(back), static_cast<long long>(k.reanchored),
+        static_cast<long long>(k.rejected[static_cast<int>(r2d::Reason::kTimeJump)]),
+        static_cast<long long>(k.missed), static_cast<long long>(20 * rates[c]));
   }
 }

@@ -271,6 +271,8 @@ static Config read_config(const std::string& path) {
   ob.pose_rate = r.number("onboard.pose_rate", 0.1, 10000.0);
   ob.chassis_rate = r.number("onboard.chassis_rate", 0.1, 10000.0);
   ob.max_time_jump = r.number("onboard.max_time_jump", 0.01, 86400.0);
+  if (r.has("onboard.reanchor_after"))
+    ob.reanchor_after = r.integer("onboard.reanchor_after", 0, 100000);
   ob.max_depth_width = r.integer("onboard.max_depth_width", 8, 8192);
   ob.max_depth_height = r.integer("onboard.max_depth_height", 8, 8192);
   ob.max_query_poses = r.integer("onboard.max_query_poses", 1, 1000000);

@@ -97,6 +97,11 @@ struct OnboardConfig {
   double pose_rate;      // Hz, nominal; used to estimate lost messages
   double chassis_rate;   // Hz, nominal
   double max_time_jump;  // s, largest forward step of utime accepted at once
+  // Consecutive messages older than a stream's last accepted utime after
+  // which the stream is taken to have stepped back (a clock correction) and
+  // is re-anchored; 0: never (the stream waits until its time passes the
+  // last accepted one). Optional key: absent is the default's 10.
+  int reanchor_after = 10;
   int max_depth_width;
   int max_depth_height;
   int max_query_poses;

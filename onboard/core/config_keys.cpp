@@ -51,6 +51,7 @@ const std::vector<std::string>& optional_config_keys() {
       "experience.appearance",
       "experience.appearance_prototypes",
       "experience.appearance_max_count",
+      "onboard.reanchor_after",
   };
   return keys;
 }

@@ -38,6 +38,12 @@ class ExperienceRecorder {
   void on_chassis(const ChassisSample& c, const ElevationGrid& grid,
                   const ColorGrid* color = nullptr);
 
+  // The pose or encoder clock stepped back: pairs resume below the old
+  // clock's last (a sample of the old clock cannot pair with one of the
+  // new: they are further apart than the pairing window). The memory keeps
+  // what it took.
+  void clock_stepped_back() { last_paired_ = 0; }
+
   ExperienceMemory& memory() { return memory_; }
   const ExperienceMemory& memory() const { return memory_; }
   // Null unless uses_appearance_experience().

@@ -39,9 +39,18 @@ bool TimeGate::confirms_candidate(int64_t utime) const {
   return candidate_ > 0 && utime >= candidate_ && utime - candidate_ <= max_jump_;
 }
 
+int TimeGate::backward_run_with(int64_t utime) const {
+  const bool continues =
+      backward_run_ > 0 && utime >= backward_last_ && utime - backward_last_ <= max_jump_;
+  return continues ? backward_run_ + 1 : 1;
+}
+
 Reason TimeGate::check(int64_t utime) const {
   if (utime <= 0) return Reason::kOutOfRange;
-  if (utime < last_) return Reason::kTimeBackwards;
+  if (utime < last_) {
+    const bool stepped_back = reanchor_after_ > 0 && backward_run_with(utime) >= reanchor_after_;
+    return stepped_back ? Reason::kAccepted : Reason::kTimeBackwards;
+  }
   // last_ >= 0 and utime >= last_, so the difference cannot overflow.
   if (last_ > 0 && utime - last_ > max_jump_ && !confirms_candidate(utime)) {
     return Reason::kTimeJump;
@@ -49,18 +58,27 @@ Reason TimeGate::check(int64_t utime) const {
   return Reason::kAccepted;
 }
 
-void TimeGate::commit(int64_t utime, Reason verdict) {
+bool TimeGate::commit(int64_t utime, Reason verdict) {
+  bool reanchored = false;
   if (verdict == Reason::kAccepted) {
+    reanchored = utime < last_;  // only a completed backward run is accepted older
+    if (reanchored) ++reanchors_;
     last_ = utime;
     candidate_ = 0;
+    backward_run_ = 0;
   } else if (verdict == Reason::kTimeJump) {
     candidate_ = utime;
+    backward_run_ = 0;
+  } else if (verdict == Reason::kTimeBackwards) {
+    backward_run_ = backward_run_with(utime);
+    backward_last_ = utime;
   }
+  return reanchored;
 }
 
 Reason InputValidator::check_time(TimeGate& gate, int64_t utime) {
   const Reason r = gate.check(utime);
-  gate.commit(utime, r);
+  reanchored_ = gate.commit(utime, r);
   return r;
 }
 
@@ -95,6 +113,7 @@ Reason InputValidator::check_image(int width, int height, size_t nbytes, int64_t
 }
 
 Reason InputValidator::check(const DepthFrameView& f) {
+  reanchored_ = false;
   const double intr[] = {f.fx, f.fy, f.cx, f.cy, f.metres_per_unit};
   const Reason image = check_image(f.width, f.height, f.nbytes, limits_.max_bytes, intr, 5);
   if (image != Reason::kAccepted) return image;
@@ -114,6 +133,7 @@ Reason InputValidator::check(const DepthFrameView& f) {
 }
 
 Reason InputValidator::check(const ColorFrameView& f) {
+  reanchored_ = false;
   const double intr[] = {f.fx, f.fy, f.cx, f.cy};
   const Reason image = check_image(f.width, f.height, f.nbytes, limits_.max_color_bytes, intr, 4);
   if (image != Reason::kAccepted) return image;
@@ -132,6 +152,7 @@ Reason InputValidator::check(const ColorFrameView& f) {
 }
 
 Reason InputValidator::check(const PoseSample& p) {
+  reanchored_ = false;
   if (!all_finite(p.position, 3) || !all_finite(p.orientation, 4) ||
       !all_finite(p.position_std, 3) || !all_finite(p.attitude_std, 3)) {
     return Reason::kNonFinite;
@@ -148,6 +169,7 @@ Reason InputValidator::check(const PoseSample& p) {
 }
 
 Reason InputValidator::check(const ChassisSample& c) {
+  reanchored_ = false;
   constexpr int8_t kAllValid = ChassisSample::kValidBogieLeft | ChassisSample::kValidBogieRight |
                                ChassisSample::kValidRocker;
   if ((c.valid & ~kAllValid) != 0) return Reason::kOutOfRange;

@@ -11,6 +11,14 @@ void RejectLog::note(int channel, Reason reason, const char* detail) {
   }
 }
 
+void RejectLog::note_reanchored(int channel, int64_t step_us, int after) {
+  if (out_ == nullptr) return;
+  std::fprintf(out_,
+               "r2d-onboard: %s stepped back %.6f s in time: re-anchored after %d older messages "
+               "in a row\n",
+               names_[channel] ? names_[channel] : "?", static_cast<double>(step_us) * 1e-6, after);
+}
+
 void RejectLog::close_interval() {
   for (int c = 0; c < kMaxInputChannels; ++c) {
     for (int r = 0; r < kNumReasons; ++r) {

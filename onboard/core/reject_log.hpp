@@ -19,6 +19,9 @@ class RejectLog {
   void set_channel_name(int channel, const char* name) { names_[channel] = name; }
 
   void note(int channel, Reason reason, const char* detail);
+  // A stream re-anchored after its clock stepped back by step_us: always
+  // logged (it happens once per clock correction, not per message).
+  void note_reanchored(int channel, int64_t step_us, int after);
   // Reports the suppressed counts and opens a new interval.
   void close_interval();
 

@@ -34,6 +34,7 @@ struct ChannelCounters {
   // gap is the only evidence. 0 disables the estimate.
   int64_t nominal_period_us = 0;
   int64_t missed = 0;
+  int64_t reanchored = 0;  // clock steps back the stream was re-anchored after
 
   void count(Reason r) {
     ++received;
@@ -43,7 +44,8 @@ struct ChannelCounters {
       ++rejected[static_cast<int>(r)];
     }
   }
-  // Records the utime of an accepted message (never older than the last).
+  // Records the utime of an accepted message (older than the last only when
+  // the stream was re-anchored after a step back: no gap, no loss).
   // Gaps longer than max_gap_us are a pause or a clock reset, not losses.
   void accepted_at(int64_t utime, int64_t max_gap_us) {
     const int64_t gap = utime - last_utime;

@@ -43,6 +43,7 @@ class RoverExperience {
                   const ColorGrid* color = nullptr) {
     recorder_.on_chassis(c, grid, color);
   }
+  void clock_stepped_back() { recorder_.clock_stepped_back(); }
 
   // What an in-line refresh conditions on.
   ExperienceMemory& memory() { return recorder_.memory(); }

@@ -15,7 +15,7 @@ OnboardProcess::OnboardProcess(const Config& cfg, int8_t mode, std::FILE* log,
       decoder_(cfg.max_depth_bytes(), cfg.channels.color.empty() ? 0 : cfg.max_color_bytes()),
       validator_(ValidationLimits{cfg.onboard.max_depth_width, cfg.onboard.max_depth_height,
                                   cfg.max_depth_bytes(), cfg.max_time_jump_us(),
-                                  cfg.max_color_bytes()}),
+                                  cfg.max_color_bytes(), cfg.onboard.reanchor_after}),
       rejects_(log),
       mapper_(cfg),
       experience_(RoverExperience::create(cfg, model, mode == status_t::MODE_LIVE)),
@@ -153,7 +153,7 @@ void OnboardProcess::fuse(const DepthFrameView& f) {
 void OnboardProcess::fuse_depth(const DepthFrameView& f) {
   // Before the image is decoded: a skipped frame costs nothing. Only a fused
   // frame restarts the clock, so a refused one never delays the next.
-  if (fusion_gap_us_ > 0 && frames_fused_ > 0 && f.utime - last_fused_utime_ < fusion_gap_us_) {
+  if (fusion_gap_us_ > 0 && rate_gate_utime_ > 0 && f.utime - rate_gate_utime_ < fusion_gap_us_) {
     ++frames_rate_skipped_;
     return;
   }
@@ -161,10 +161,37 @@ void OnboardProcess::fuse_depth(const DepthFrameView& f) {
   switch (mapper_.add_frame(f)) {
     case FrameResult::kFused:
       ++frames_fused_;
-      last_fused_utime_ = f.utime;
+      last_fused_utime_ = rate_gate_utime_ = f.utime;
       break;
     case FrameResult::kNoPose: ++frames_no_pose_; break;
     case FrameResult::kBadImage: ++frames_bad_image_; break;
+  }
+}
+
+void OnboardProcess::restart_clock(int ch) {
+  switch (ch) {
+    case kPoseChannel:
+      mapper_.clear_poses();
+      last_pose_utime_ = 0;
+      // A frame held for a pose of the old clock will never have one.
+      if (has_pending_) ++frames_no_pose_;
+      has_pending_ = false;
+      if (experience_) experience_->clock_stepped_back();
+      break;
+    case kDepthChannel:
+      if (has_pending_) ++frames_superseded_;  // by the new clock's frames
+      has_pending_ = false;
+      rate_gate_utime_ = 0;
+      last_depth_done_utime_ = 0;
+      break;
+    case kColorChannel:
+      if (has_color_pending_) ++colors_unpaired_;
+      has_color_pending_ = false;
+      break;
+    case kChassisChannel:
+      if (experience_) experience_->clock_stepped_back();
+      break;
+    default: break;
   }
 }
 
@@ -338,8 +365,14 @@ bool OnboardProcess::handle(const char* channel, const void* data, size_t len, i
 template <typename Sample>
 Reason OnboardProcess::validate(int ch, Reason decoded, const Sample& s) {
   const Reason r = decoded == Reason::kAccepted ? validator_.check(s) : decoded;
-  if (r == Reason::kAccepted)
-    counters_[ch].accepted_at(s.utime, validator_.limits().max_time_jump_us);
+  if (r != Reason::kAccepted) return r;
+  if (validator_.reanchored()) {
+    ++counters_[ch].reanchored;
+    rejects_.note_reanchored(ch, counters_[ch].last_utime - s.utime,
+                             validator_.limits().reanchor_after);
+    restart_clock(ch);
+  }
+  counters_[ch].accepted_at(s.utime, validator_.limits().max_time_jump_us);
   return r;
 }
 
@@ -366,6 +399,7 @@ EncodedMessage OnboardProcess::encode_status(int64_t now_utime, bool final_repor
     std::memcpy(s.rejected, k.rejected.data(), sizeof s.rejected);
     s.last_utime = k.last_utime;
     s.missed = k.missed;
+    s.reanchored = k.reanchored;
   }
   status_.queue_dropped = 0;  // inputs are handled as they arrive; no queue yet
   const bool timings = mode_ == status_t::MODE_LIVE;

@@ -121,6 +121,9 @@ class OnboardProcess {
   void fuse(const DepthFrameView& f);  // the depth frame, then any colour held for it
   void fuse_depth(const DepthFrameView& f);
   void fuse_color(const ColorFrameView& f);
+  // A stream re-anchored after its clock stepped back: what was held or
+  // gated in its old time order would otherwise wait for that time again.
+  void restart_clock(int ch);
 
   // ingest, map, rigid, r2d, query, and color when colour is configured.
   static constexpr int kStages = 6;
@@ -182,6 +185,7 @@ class OnboardProcess {
   elevation_map_t map_msg_;
   std::vector<uint8_t> map_buf_;
   int64_t next_map_utime_ = 0, map_period_us_ = 0, last_fused_utime_ = 0;
+  int64_t rate_gate_utime_ = 0;  // the last fused frame's on the depth clock now (0: none)
   int64_t start_utime_ = 0;
   int64_t next_status_utime_ = 0;
   int64_t status_period_us_;

@@ -7,17 +7,18 @@
 namespace r2d {
 
 void print_status_table(const status_t& s, std::FILE* out) {
-  std::fprintf(out, "%-14s %9s %9s %9s %7s", "channel", "received", "accepted", "rejected",
-               "missed");
+  std::fprintf(out, "%-14s %9s %9s %9s %7s %10s", "channel", "received", "accepted", "rejected",
+               "missed", "reanchored");
   for (int r = 0; r < kNumReasons; ++r)
     std::fprintf(out, "  %s", reason_name(static_cast<Reason>(r)));
   std::fprintf(out, "\n");
   for (const channel_stats_t& c : s.channels) {
     int64_t rej = 0;
     for (int64_t v : c.rejected) rej += v;
-    std::fprintf(out, "%-14s %9lld %9lld %9lld %7lld", c.channel.c_str(),
+    std::fprintf(out, "%-14s %9lld %9lld %9lld %7lld %10lld", c.channel.c_str(),
                  static_cast<long long>(c.received), static_cast<long long>(c.accepted),
-                 static_cast<long long>(rej), static_cast<long long>(c.missed));
+                 static_cast<long long>(rej), static_cast<long long>(c.missed),
+                 static_cast<long long>(c.reanchored));
     for (int r = 0; r < kNumReasons; ++r) {
       const int w =
           static_cast<int>(std::snprintf(nullptr, 0, "  %s", reason_name(static_cast<Reason>(r))));

@@ -65,6 +65,7 @@ class ElevationMapper {
   ElevationMapper(const Config& cfg, const MapperParams& p = MapperParams{});
 
   void add_pose(const PoseSample& p) { poses_.push(p); }
+  void clear_poses() { poses_.clear(); }  // the pose clock stepped back
   FrameResult add_frame(const DepthFrameView& f, FrameStats* stats = nullptr);
 
   // The colour frame registered to the last fused depth frame: its pixels

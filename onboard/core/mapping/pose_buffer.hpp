@@ -22,6 +22,9 @@ class PoseBuffer {
   explicit PoseBuffer(size_t capacity) : ring_(capacity) {}
   // Samples must arrive in time order (the validator guarantees it).
   void push(const PoseSample& p);
+  // Forgets every sample: the pose clock stepped back, and an old sample
+  // would bracket a frame of the new clock with a pose of the old.
+  void clear() { head_ = count_ = 0; }
   bool interpolate(int64_t utime, int64_t max_gap_us, RigidPose* out) const;
   size_t size() const { return count_; }
 
