@@ -74,6 +74,10 @@ onboard:
   # ttl=0 keeps traffic on this host; recv_buf_size lets a whole depth frame
   # (hundreds of UDP fragments) queue in the kernel (see README, LCM notes).
   lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+  # Depth and colour frames on a provider of their own (another port: its own
+  # socket, kernel buffer and receive thread), so that a flood of frames cannot
+  # crowd out poses, encoders and queries; "" = on lcm_url with the rest.
+  image_lcm_url: ""           # depth and colour frames' own LCM URL ("" = lcm_url; optional key)
   status_period: 1.0          # s
   pose_rate: 50.0             # Hz, nominal rate of the pose stream
   chassis_rate: 50.0          # Hz, nominal rate of the encoder stream

@@ -13,7 +13,8 @@ target_include_directories(r2d_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(r2d_test_support PUBLIC R2D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(r2d_test_support PUBLIC r2d_io r2d::opencv_imgcodecs PkgConfig::LCM)
 
-# name: test executable; sources follow
+# name: test executable; sources follow. Tests whose name ends in
+# UnderCpuContention keep every core busy on purpose: they run alone.
 function(r2d_test name)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${R2D_WARNINGS})
@@ -23,7 +24,11 @@ function(r2d_test name)
   add_dependencies(${name} r2d-onboard r2d-sim)
   # Labelled by executable, so that a run can pick suites (ctest -L).
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       TEST_FILTER "-*UnderCpuContention"
                        PROPERTIES TIMEOUT ${R2D_TEST_TIMEOUT} LABELS ${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       TEST_FILTER "*UnderCpuContention"
+                       PROPERTIES TIMEOUT ${R2D_TEST_TIMEOUT} LABELS ${name} RUN_SERIAL TRUE)
 endfunction()
 
 r2d_test(test_lcmtypes test_lcmtypes.cpp)

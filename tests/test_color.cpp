@@ -707,8 +707,9 @@ TEST(OnboardClock, AStreamSteppedBackInTimeIsReanchoredAndFusingGoesOn) {
       // With the rover's experience: its pose/encoder pairs go on too.
       const r2d::R2dModel model =
           r2d::test::small_model(6, c, 12, r2d::R2dInputSet::kPaper, /*experience=*/true);
-      std::FILE* log = std::tmpfile();
-      r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, log, &model);
+      // Outlives the process, which writes to it until destroyed.
+      const std::unique_ptr<std::FILE, int (*)(std::FILE*)> log(std::tmpfile(), &std::fclose);
+      r2d::OnboardProcess p(c, r2d::status_t::MODE_REPLAY, log.get(), &model);
       ASSERT_NE(p.experience(), nullptr);
       const auto paired = [&] { return p.experience()->recorder().stats().paired; };
       const FlatView v = flat_view(0, 0, 0);
@@ -760,9 +761,9 @@ TEST(OnboardClock, AStreamSteppedBackInTimeIsReanchoredAndFusingGoesOn) {
       EXPECT_EQ(paired(), n > 0 ? 30 + 31 - n : 30);
       // One line per stream re-anchored, saying by how much.
       std::string text(4096, '\0');
-      std::rewind(log);
-      text.resize(std::fread(text.data(), 1, text.size(), log));
-      std::fclose(log);
+      std::rewind(log.get());
+      text.resize(std::fread(text.data(), 1, text.size(), log.get()));
+      std::fseek(log.get(), 0, SEEK_END);  // the process writes on after this read
       size_t lines = 0;
       for (size_t at = 0; (at = text.find("stepped back 20.", at)) != std::string::npos; ++at)
         ++lines;

@@ -191,10 +191,17 @@ struct Sent {
 
 // Drives the three streams at `speedup` x nominal for `seconds`, mixing in
 // malformed messages; `jump(t)` may shift the streams' utime at wall time t.
+// Depth frames go to frames_url (its port frames_port) when given, else
+// with the rest.
 class Flood {
  public:
-  Flood(const r2d::Config& cfg, const Templates& t, const std::string& url, int port)
-      : cfg_(cfg), t_(t), lcm_(url), torn_(port) {
+  Flood(const r2d::Config& cfg, const Templates& t, const std::string& url, int port,
+        const std::string& frames_url = "", int frames_port = 0)
+      : cfg_(cfg),
+        t_(t),
+        lcm_(url),
+        frames_lcm_(frames_url.empty() ? url : frames_url),
+        torn_(frames_url.empty() ? port : frames_port) {
     const double rates[3] = {cfg.camera.rate, cfg.onboard.pose_rate, cfg.onboard.chassis_rate};
     for (int s = 0; s < 3; ++s) period_us_[s] = std::llround(1e6 / rates[s]);
     const std::string* ch[3] = {&cfg.channels.depth, &cfg.channels.pose, &cfg.channels.chassis};
@@ -209,7 +216,8 @@ class Flood {
     const auto& pool = s == kDepth ? t_.depth : s == kPose ? t_.pose : t_.chassis;
     std::vector<uint8_t> b = pool[static_cast<size_t>(slot_[s]) % pool.size()];
     put_be64(&b, 8, utime(s));
-    lcm_.publish(channel_[s], b.data(), static_cast<unsigned>(b.size()));
+    (s == kDepth ? frames_lcm_ : lcm_)
+        .publish(channel_[s], b.data(), static_cast<unsigned>(b.size()));
     ++slot_[s];
     ++sent_.stream[s];
   }
@@ -270,7 +278,8 @@ class Flood {
         break;
       }
     }
-    lcm_.publish(channel_[s], b.data(), static_cast<unsigned>(b.size()));
+    (s == kDepth ? frames_lcm_ : lcm_)
+        .publish(channel_[s], b.data(), static_cast<unsigned>(b.size()));
     ++sent_.extras[s];
   }
 
@@ -284,13 +293,13 @@ class Flood {
       b[r2d::kDepthNbytesOffset + static_cast<size_t>(i)] =
           static_cast<uint8_t>(nb >> (8 * (3 - i)));
     put_be64(&b, 8, utime(kDepth) - period_us_[kDepth]);
-    lcm_.publish(channel_[kDepth], b.data(), static_cast<unsigned>(b.size()));
+    frames_lcm_.publish(channel_[kDepth], b.data(), static_cast<unsigned>(b.size()));
     ++sent_.extras[kDepth];
   }
 
   const r2d::Config& cfg_;
   const Templates& t_;
-  lcm::LCM lcm_;
+  lcm::LCM lcm_, frames_lcm_;
   TornSender torn_;
   std::string channel_[3];
   int64_t period_us_[3];
@@ -427,6 +436,78 @@ TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) 
   const Periods per(periods);
   EXPECT_NEAR(per.mean, 1.0, 0.1);
   EXPECT_LT(per.worst, 2.0);
+}
+
+// Threads spinning on every core until destroyed: CPU contention, so that
+// the process's handler falls behind the flood.
+class Spinners {
+ public:
+  explicit Spinners(int n) {
+    for (int k = 0; k < n; ++k)
+      threads_.emplace_back([this] {
+        volatile uint64_t x = 0;
+        while (!stop_) x = x + 1;
+      });
+  }
+  ~Spinners() {
+    stop_ = true;
+    for (auto& t : threads_) t.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+};
+
+// The same flood with the machine's cores busy beside the process, frames on
+// the provider of the rest and then on their own (--image-lcm-url, another
+// port): the handler falls behind, and what it must drop is depth frames
+// (a 10 Hz map from a 300 Hz flood loses nothing by it), never poses or
+// encoders. Before the small streams' subscription queues were sized
+// (liblcm's default of 30 messages) poses and encoders lost 3-4 % here and
+// depth 0.2 %.
+TEST_F(FloodFixture, SmallMessagesAreNotStarvedByFramesUnderCpuContention) {
+  const double seconds = std::min(10.0, std::max(6.0, flood_seconds() / 6));
+  const Spinners busy(2);
+  for (bool own : {false, true}) {
+    SCOPED_TRACE(own ? "frames on their own provider" : "one provider");
+    const int frames_port = own ? port + 1 : 0;
+    const std::string frames_url =
+        own ? "udpm://239.255.76.67:" + std::to_string(frames_port) + "?ttl=0&recv_buf_size=4194304"
+            : "";
+    std::vector<std::string> args = {R2D_ONBOARD_BIN, "--config", config,
+                                     "--lcm-url",     url,        "--quiet"};
+    if (own) args.insert(args.end(), {"--image-lcm-url", frames_url});
+    Subprocess onboard(args, dir + "/onboard.txt");
+    StatusListener status(url, cfg.channels.status);
+    ASSERT_TRUE(status.wait_for([](const r2d::status_t&) { return true; }, 20))
+        << r2d::test::read_file(dir + "/onboard.txt");
+    Flood flood(cfg, templates, url, port, frames_url, frames_port);
+    for (int s = 0; s < 3; ++s) flood.send_stream(s);
+    flood.run(seconds, 10.0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    for (int s = 0; s < 3; ++s) flood.send_stream(s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    onboard.signal(SIGTERM);
+    ASSERT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
+    ASSERT_TRUE(status.wait_for([](const r2d::status_t& s) { return s.shutting_down == 1; }, 5));
+    r2d::status_t last;
+    for (const auto& r : status.reports())
+      if (r.second.shutting_down) last = r.second;
+    std::printf("%s:\n", own ? "frames on their own provider" : "one provider");
+    print_figures(last, flood.sent(), 0, 0, {});
+    const Sent& sent = flood.sent();
+    for (int c = 0; c < 3; ++c) {
+      const r2d::channel_stats_t& k = last.channels[c];
+      SCOPED_TRACE(k.channel);
+      EXPECT_EQ(k.received, k.accepted + total_rejected(k));
+      EXPECT_GT(k.accepted, sent.stream[c] / 2);
+      // Poses and encoders: at most one message in 500 lost.
+      if (c != kDepth) {
+        EXPECT_LE(sent.stream[c] - k.accepted, sent.stream[c] / 500);
+      }
+    }
+  }
 }
 
 TEST_F(FloodFixture, UtimeJumpsAndSigtermMidFloodStillGiveTheFinalReport) {

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <memory>
 #include <thread>
 
 #include "core/config.hpp"
@@ -21,9 +22,10 @@ using r2d::test::Subprocess;
 
 namespace {
 
-// A port of this test run's own, so parallel test runs do not hear each other.
-std::string test_url() {
-  const int port = 20000 + static_cast<int>(::getpid() % 20000);
+// A port of this test run's own, so parallel test runs do not hear each other
+// (offset 1: the frames' own provider).
+std::string test_url(int offset = 0) {
+  const int port = 20000 + static_cast<int>((::getpid() + offset) % 20000);
   return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0";
 }
 
@@ -36,9 +38,10 @@ bool wait_for(const std::function<bool()>& cond, double timeout_s) {
   return cond();
 }
 
-}  // namespace
-
-TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
+// frames_apart: depth and colour frames on a provider of their own
+// (--image-lcm-url), played there by a second lcm-logplayer that takes only
+// their channels while the first takes every other one.
+void logplayer_into_onboard_recorded_by_logger(bool frames_apart) {
   const std::string dir = r2d::test::make_temp_dir("live");
   const std::string config = r2d::test::write_test_config(dir, 0.2);
   const r2d::Config cfg = r2d::load_config(config);
@@ -51,17 +54,34 @@ TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
   Subprocess logger({"lcm-logger", "--lcm-url=" + url, "-c", cfg.channels.status,
                      "--flush-interval=20", "-q", "-f", recorded},
                     dir + "/logger.txt");
-  Subprocess onboard({R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url}, dir + "/onboard.txt");
+  const std::string frames_url = test_url(1);
+  std::vector<std::string> args = {R2D_ONBOARD_BIN, "--config", config, "--lcm-url", url};
+  if (frames_apart) args.insert(args.end(), {"--image-lcm-url", frames_url});
+  Subprocess onboard(args, dir + "/onboard.txt");
   // Ready when the logger has recorded a report from the process: both ends
   // are then subscribed and talking on this URL.
   ASSERT_TRUE(wait_for(
       [&] { return !r2d::test::read_status_log(recorded, cfg.channels.status).empty(); }, 20))
       << r2d::test::read_file(dir + "/onboard.txt") << r2d::test::read_file(dir + "/logger.txt");
 
-  ASSERT_EQ(
-      r2d::test::run_command({"lcm-logplayer", "--lcm-url=" + url, input}, 60, dir + "/player.txt"),
-      0)
+  // lcm-logplayer's -e is an LCM channel pattern: anchored, GLib syntax.
+  const std::string frames = "(" + cfg.channels.depth + "|" + cfg.channels.color + ")";
+  std::unique_ptr<Subprocess> frames_player;
+  if (frames_apart)
+    frames_player = std::make_unique<Subprocess>(
+        std::vector<std::string>{"lcm-logplayer", "--lcm-url=" + frames_url, "-e", frames, input},
+        dir + "/frames-player.txt");
+  const std::vector<std::string> rest =
+      frames_apart ? std::vector<std::string>{"-e", "(?!" + frames + "$).*"}
+                   : std::vector<std::string>{};
+  std::vector<std::string> player = {"lcm-logplayer", "--lcm-url=" + url};
+  player.insert(player.end(), rest.begin(), rest.end());
+  player.push_back(input);
+  ASSERT_EQ(r2d::test::run_command(player, 60, dir + "/player.txt"), 0)
       << r2d::test::read_file(dir + "/player.txt");
+  if (frames_player) {
+    ASSERT_EQ(frames_player->wait(60), 0) << r2d::test::read_file(dir + "/frames-player.txt");
+  }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   onboard.signal(SIGTERM);
   ASSERT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
@@ -96,6 +116,20 @@ TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
   // Each rejection reason was logged once, not once per message.
   const std::string said = r2d::test::read_file(dir + "/onboard.txt");
   EXPECT_NE(said.find("rejected R2D_DEPTH message: decode_failed"), std::string::npos) << said;
+  EXPECT_NE(said.find(frames_apart ? "on " + frames_url : "on the same URL"), std::string::npos)
+      << said;
+}
+
+}  // namespace
+
+TEST(LiveLcm, LogplayerIntoOnboardRecordedByLogger) {
+  logplayer_into_onboard_recorded_by_logger(false);
+}
+
+// The same scenario with the frames on their own provider gives the same
+// counts, reason by reason.
+TEST(LiveLcm, FramesOnTheirOwnProviderFromASecondLogplayer) {
+  logplayer_into_onboard_recorded_by_logger(true);
 }
 
 // A model directory replaced on disk (as r2d-train fit --force does: one

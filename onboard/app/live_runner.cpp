@@ -1,4 +1,5 @@
 #include <lcm/lcm.h>
+#include <poll.h>
 
 #include <chrono>
 #include <csignal>
@@ -35,6 +36,26 @@ void on_message(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
   }
 }
 
+// A subscription's queue in liblcm holds 30 messages by default, past which
+// it drops what arrives: at 500 Hz that is 60 ms of poses behind a busy
+// handler. The small streams get room for seconds of input (bounded; a
+// message of theirs is ~100 bytes); frames keep the default, since an old
+// frame queued behind newer ones is worth little.
+constexpr int kSmallMessageQueue = 2000;
+
+// With frames on their own provider: waits up to timeout_ms for either,
+// handles every small message that has arrived (bounded), then one frame,
+// so that a backlog of frames never holds up a pose.
+void handle_split(lcm_t* small, lcm_t* frames, int timeout_ms) {
+  pollfd fds[2] = {{lcm_get_fileno(small), POLLIN, 0}, {lcm_get_fileno(frames), POLLIN, 0}};
+  if (::poll(fds, 2, timeout_ms) <= 0) return;
+  if ((fds[0].revents & POLLIN) != 0) {
+    for (int k = 0; k < kSmallMessageQueue && lcm_handle_timeout(small, 0) > 0; ++k) {
+    }
+  }
+  if ((fds[1].revents & POLLIN) != 0) lcm_handle_timeout(frames, 0);
+}
+
 void publish_status(lcm_t* lcm, OnboardProcess& proc, const std::string& channel, bool final) {
   const EncodedMessage m = proc.encode_status(wall_utime(), final);
   if (lcm_publish(lcm, channel.c_str(), m.data, static_cast<unsigned>(m.size)) != 0) {
@@ -55,9 +76,21 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
     std::fprintf(stderr, "r2d-onboard: cannot open LCM URL '%s'\n", opt.lcm_url.c_str());
     return 2;
   }
+  const bool split = !opt.image_lcm_url.empty() && opt.image_lcm_url != opt.lcm_url;
+  lcm_t* frames = split ? lcm_create(opt.image_lcm_url.c_str()) : lcm;
+  if (frames == nullptr) {
+    std::fprintf(stderr, "r2d-onboard: cannot open the frames' LCM URL '%s'\n",
+                 opt.image_lcm_url.c_str());
+    lcm_destroy(lcm);
+    return 2;
+  }
+  auto close_lcm = [&] {
+    if (split) lcm_destroy(frames);
+    lcm_destroy(lcm);
+  };
   OnboardProcess proc(cfg, status_t::MODE_LIVE, stderr, opt.model);
   if (!within_memory_budget(proc, cfg)) {
-    lcm_destroy(lcm);
+    close_lcm();
     return 2;
   }
   if (proc.experience() != nullptr && !opt.quiet)
@@ -67,20 +100,22 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
   if (proc.experience() != nullptr) proc.experience()->restore(&note);
   if (!note.empty()) std::fprintf(stderr, "r2d-onboard: experience: %s\n", note.c_str());
   Ctx ctx{lcm, &proc, &cfg};
-  for (const std::string* ch :
-       {&cfg.channels.depth, &cfg.channels.pose, &cfg.channels.chassis, &cfg.channels.query}) {
-    lcm_subscribe(lcm, ch->c_str(), on_message, &ctx);
+  for (const std::string* ch : {&cfg.channels.pose, &cfg.channels.chassis, &cfg.channels.query}) {
+    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch->c_str(), on_message, &ctx),
+                                        kSmallMessageQueue);
   }
-  if (!cfg.channels.color.empty()) lcm_subscribe(lcm, cfg.channels.color.c_str(), on_message, &ctx);
+  lcm_subscribe(frames, cfg.channels.depth.c_str(), on_message, &ctx);
+  if (!cfg.channels.color.empty())
+    lcm_subscribe(frames, cfg.channels.color.c_str(), on_message, &ctx);
   if (!opt.quiet) {
     std::fprintf(stderr,
-                 "r2d-onboard: live on %s, inputs %s %s %s %s%s%s, status on %s, %zu bytes "
-                 "preallocated (budget %d MB)\n",
-                 opt.lcm_url.c_str(), cfg.channels.depth.c_str(), cfg.channels.pose.c_str(),
-                 cfg.channels.chassis.c_str(), cfg.channels.query.c_str(),
+                 "r2d-onboard: live on %s, inputs %s %s %s, frames %s%s%s on %s, status on %s, %zu "
+                 "bytes preallocated (budget %d MB)\n",
+                 opt.lcm_url.c_str(), cfg.channels.pose.c_str(), cfg.channels.chassis.c_str(),
+                 cfg.channels.query.c_str(), cfg.channels.depth.c_str(),
                  cfg.channels.color.empty() ? "" : " ", cfg.channels.color.c_str(),
-                 cfg.channels.status.c_str(), proc.preallocated_bytes(),
-                 cfg.onboard.memory_budget_mb);
+                 split ? opt.image_lcm_url.c_str() : "the same URL", cfg.channels.status.c_str(),
+                 proc.preallocated_bytes(), cfg.onboard.memory_budget_mb);
   }
 
   proc.start(wall_utime());
@@ -99,15 +134,21 @@ int run_live(const Config& cfg, const LiveOptions& opt) {
                   static_cast<unsigned>(tm.size));
     }
     // Short timeout: status stays on time and a signal is noticed promptly.
-    lcm_handle_timeout(lcm, 50);
+    if (split) {
+      handle_split(lcm, frames, 50);
+    } else {
+      lcm_handle_timeout(lcm, 50);
+    }
   }
   // Drain what has already arrived, so the final report counts it; bounded,
   // because under a flood more keeps arriving and the report must still come.
   const int64_t drain_end = wall_utime() + 200'000;
-  while (wall_utime() < drain_end && lcm_handle_timeout(lcm, 0) > 0) {
+  for (bool more = true; more && wall_utime() < drain_end;) {
+    more = lcm_handle_timeout(lcm, 0) > 0;
+    if (split) more = lcm_handle_timeout(frames, 0) > 0 || more;
   }
   publish_status(lcm, proc, cfg.channels.status, true);
-  lcm_destroy(lcm);
+  close_lcm();
   std::string err;
   const bool saved = proc.experience() != nullptr && proc.experience()->save(&err);
   if (!err.empty()) std::fprintf(stderr, "r2d-onboard: experience not saved: %s\n", err.c_str());

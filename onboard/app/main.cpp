@@ -27,6 +27,8 @@ const char* kUsage =
     "options:\n"
     "  --config FILE        configuration (YAML or JSON), e.g. config/r2d-default.yaml\n"
     "  --lcm-url URL        live mode: LCM URL (default: onboard.lcm_url from config)\n"
+    "  --image-lcm-url URL  live mode: depth and colour frames' LCM URL (default:\n"
+    "                       onboard.image_lcm_url; empty: the --lcm-url one)\n"
     "  --model DIR          R2D-TTE model directory (default: model.path from config;\n"
     "                       none: rigid predictions only, flagged as such)\n"
     "  --out OUT.log        replay mode: output log (written atomically)\n"
@@ -66,9 +68,9 @@ int usage_error(const char* msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, lcm_url, replay_in, replay_out, model_dir;
+  std::string config_path, lcm_url, image_lcm_url, replay_in, replay_out, model_dir;
   bool have_model = false;
-  bool force = false, quiet = false, have_url = false;
+  bool force = false, quiet = false, have_url = false, have_image_url = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](std::string* dst) {
@@ -95,6 +97,9 @@ int main(int argc, char** argv) {
     } else if (a == "--lcm-url") {
       if (!value(&lcm_url)) return usage_error("--lcm-url needs a URL");
       have_url = true;
+    } else if (a == "--image-lcm-url") {
+      if (!value(&image_lcm_url)) return usage_error("--image-lcm-url needs a URL");
+      have_image_url = true;
     } else if (a == "--model") {
       if (!value(&model_dir)) return usage_error("--model needs a directory");
       have_model = true;
@@ -114,6 +119,8 @@ int main(int argc, char** argv) {
   if (!replay_in.empty() && replay_out.empty()) return usage_error("--replay needs --out");
   if (replay_in.empty() && !replay_out.empty()) return usage_error("--out is only for --replay");
   if (!replay_in.empty() && have_url) return usage_error("--lcm-url is only for live mode");
+  if (!replay_in.empty() && have_image_url)
+    return usage_error("--image-lcm-url is only for live mode");
 
   r2d::Config cfg;
   try {
@@ -147,5 +154,7 @@ int main(int argc, char** argv) {
   if (!replay_in.empty()) {
     return r2d::run_replay(cfg, r2d::ReplayOptions{replay_in, replay_out, force, quiet, mp});
   }
-  return r2d::run_live(cfg, r2d::LiveOptions{have_url ? lcm_url : cfg.onboard.lcm_url, quiet, mp});
+  return r2d::run_live(
+      cfg, r2d::LiveOptions{have_url ? lcm_url : cfg.onboard.lcm_url,
+                            have_image_url ? image_lcm_url : cfg.onboard.image_lcm_url, quiet, mp});
 }

@@ -12,6 +12,7 @@ namespace r2d {
 
 struct LiveOptions {
   std::string lcm_url;
+  std::string image_lcm_url;  // depth and colour frames' provider ("" or lcm_url: the same one)
   bool quiet = false;
   const R2dModel* model = nullptr;  // null: rigid predictions only
 };

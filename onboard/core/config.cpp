@@ -267,6 +267,7 @@ static Config read_config(const std::string& path) {
 
   OnboardConfig& ob = c.onboard;
   ob.lcm_url = r.text("onboard.lcm_url", true);
+  if (r.has("onboard.image_lcm_url")) ob.image_lcm_url = r.text("onboard.image_lcm_url", true);
   ob.status_period = r.number("onboard.status_period", 0.01, 3600.0);
   ob.pose_rate = r.number("onboard.pose_rate", 0.1, 10000.0);
   ob.chassis_rate = r.number("onboard.chassis_rate", 0.1, 10000.0);

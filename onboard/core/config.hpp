@@ -93,6 +93,8 @@ struct Channels {
 
 struct OnboardConfig {
   std::string lcm_url;
+  // Depth and colour frames' own LCM provider ("": lcm_url's). Optional key.
+  std::string image_lcm_url;
   double status_period;
   double pose_rate;      // Hz, nominal; used to estimate lost messages
   double chassis_rate;   // Hz, nominal

@@ -52,6 +52,7 @@ const std::vector<std::string>& optional_config_keys() {
       "experience.appearance_prototypes",
       "experience.appearance_max_count",
       "onboard.reanchor_after",
+      "onboard.image_lcm_url",
   };
   return keys;
 }
