@@ -1,5 +1,6 @@
 #include "input_validator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace r2d {
@@ -42,7 +43,8 @@ bool TimeGate::confirms_candidate(int64_t utime) const {
 int TimeGate::backward_run_with(int64_t utime) const {
   const bool continues =
       backward_run_ > 0 && utime >= backward_last_ && utime - backward_last_ <= max_jump_;
-  return continues ? backward_run_ + 1 : 1;
+  // Capped: a stream that never re-anchors (reanchor_after 0) may run on.
+  return continues ? std::min(backward_run_, 1 << 30) + 1 : 1;
 }
 
 Reason TimeGate::check(int64_t utime) const {
