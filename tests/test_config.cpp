@@ -41,6 +41,16 @@ std::string replace(std::string text, const std::string& from, const std::string
   return text;
 }
 
+// text without the line that holds `line` (an optional key left out).
+std::string without_line(const std::string& text, const std::string& line) {
+  const size_t from = text.find(line);
+  EXPECT_NE(from, std::string::npos) << line;
+  if (from == std::string::npos) return text;
+  std::string out = text;
+  out.erase(from, text.find('\n', from) + 1 - from);
+  return out;
+}
+
 // The default by hand as JSON, without the optional keys (a configuration
 // written before any of them).
 std::string minimal_json() {
@@ -296,10 +306,7 @@ TEST(Config, RegistrationBlockIsOptionalButCheckedWhenPresent) {
 TEST(Config, FusionRateIsOptionalButCheckedWhenPresent) {
   const std::string text = default_text();
   const std::string line = "  max_fusion_rate: 10.0 ";
-  const size_t from = text.find(line);
-  ASSERT_NE(from, std::string::npos);
-  std::string without = text;
-  without.erase(from, text.find('\n', from) + 1 - from);
+  const std::string without = without_line(text, line);
   std::string path;
   ASSERT_EQ(load_error(without, &path), "");
   EXPECT_DOUBLE_EQ(r2d::load_config(path).map.max_fusion_rate, r2d::MapConfig{}.max_fusion_rate);
@@ -319,10 +326,7 @@ TEST(Config, FusionRateIsOptionalButCheckedWhenPresent) {
 TEST(Config, ReanchorAfterIsOptionalButCheckedWhenPresent) {
   const std::string text = default_text();
   const std::string line = "  reanchor_after: 10 ";
-  const size_t from = text.find(line);
-  ASSERT_NE(from, std::string::npos);
-  std::string without = text;
-  without.erase(from, text.find('\n', from) + 1 - from);
+  const std::string without = without_line(text, line);
   std::string path;
   ASSERT_EQ(load_error(without, &path), "");
   const r2d::Config c = r2d::load_config(path), d = r2d::load_config(kDefault);
@@ -347,10 +351,7 @@ TEST(Config, ReanchorAfterIsOptionalButCheckedWhenPresent) {
 TEST(Config, WheelContactIsOptionalCheckedAndHashed) {
   const std::string text = default_text();
   const std::string line = "  wheel_contact: \"rim\" ";
-  const size_t from = text.find(line);
-  ASSERT_NE(from, std::string::npos);
-  std::string without = text;
-  without.erase(from, text.find('\n', from) + 1 - from);
+  const std::string without = without_line(text, line);
   std::string path, patch;
   ASSERT_EQ(load_error(without, &path), "");
   const r2d::Config rim = r2d::load_config(kDefault);
@@ -370,12 +371,10 @@ TEST(Config, WheelContactIsOptionalCheckedAndHashed) {
 TEST(Config, ColourChannelIsOptionalAndChecked) {
   const std::string text = default_text();
   const std::string line = "  color: \"R2D_COLOR\" ";
-  const size_t from = text.find(line);
-  ASSERT_NE(from, std::string::npos);
   EXPECT_EQ(r2d::load_config(kDefault).channels.color, "R2D_COLOR");
   // Without the key (a configuration from before colour): a depth-only rover.
-  std::string without = text, path;
-  without.erase(from, text.find('\n', from) + 1 - from);
+  const std::string without = without_line(text, line);
+  std::string path;
   ASSERT_EQ(load_error(without, &path), "");
   EXPECT_EQ(r2d::load_config(path).channels.color, "");
   ASSERT_EQ(load_error(replace(text, line, "  color: \"\" "), &path), "");
