@@ -251,6 +251,8 @@ class Flood {
 
   void jump_utime(int64_t by_us) { offset_us_ += by_us; }
   const Sent& sent() const { return sent_; }
+  // utime of the last valid message of stream s sent (after the last jump).
+  int64_t last_sent_utime(int s) const { return utime(s) - period_us_[s]; }
 
  private:
   int64_t utime(int s) const { return utime0_ + offset_us_ + slot_[s] * period_us_[s]; }
@@ -312,7 +314,18 @@ struct FloodFixture : ::testing::Test {
   void SetUp() override {
     dir = r2d::test::make_temp_dir("flood");
     config = r2d::test::write_test_config(dir, 1.0);
+    // At 10x, the default 5 s of utime beyond which a gap counts as a pause,
+    // not as losses, is half a second of wall time: a sanitized process
+    // falling behind the flood for that long would make lost depth frames
+    // uncountable. 60 s keeps the accounting exact (the 1 h jump is still
+    // one).
+    const std::string text = r2d::test::read_file(config);
+    const std::string key = "max_time_jump: 5.0";
+    ASSERT_NE(text.find(key), std::string::npos);
+    r2d::test::write_file(
+        config, std::string(text).replace(text.find(key), key.size(), "max_time_jump: 60.0"));
     cfg = r2d::load_config(config);
+    ASSERT_EQ(cfg.onboard.max_time_jump, 60.0);
     templates = load_templates(cfg, dir);
     port = test_port();
     url = "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
@@ -362,6 +375,35 @@ void print_figures(const r2d::status_t& s, const Sent& sent, long rss0, long rss
       static_cast<long long>(sent.torn), rss0, rss1, periods.size(), per.mean, per.worst);
 }
 
+// Waits (up to timeout_s) until the process's reports say it has taken in
+// the last message sent on each of `streams`. A slow process (sanitized, or
+// starved of CPU) may still be working through a backlog of queued input
+// when the flood ends, and its final drain is bounded: a SIGTERM sent then
+// would leave the tail uncounted, which is not what these tests measure.
+bool caught_up(StatusListener& status, const Flood& flood, std::vector<int> streams,
+               double timeout_s) {
+  std::vector<int64_t> want;
+  for (int s : streams) want.push_back(flood.last_sent_utime(s));
+  return status.wait_for(
+      [&](const r2d::status_t& r) {
+        for (size_t k = 0; k < streams.size(); ++k)
+          if (r.channels[streams[k]].last_utime != want[k]) return false;
+        return true;
+      },
+      timeout_s);
+}
+
+// The flood's end: closing messages on every stream, the process given time
+// to take them in - poses and encoders are never dropped, a depth frame may
+// be (its queue full behind a busy handler), so another is sent until one is
+// in - then SIGTERM.
+void close_flood(Flood& flood, StatusListener& status, Subprocess& onboard) {
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (int s = 0; s < 3; ++s) flood.send_stream(s);
+  EXPECT_TRUE(caught_up(status, flood, {kPose, kChassis}, 60)) << "poses and encoders not taken in";
+  for (int k = 0; k < 10 && !caught_up(status, flood, {kDepth}, 3); ++k) flood.send_stream(kDepth);
+  onboard.signal(SIGTERM);
+}
 }  // namespace
 
 TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) {
@@ -382,11 +424,8 @@ TEST_F(FloodFixture, TenTimesNominalRatesWithMalformedOversizedAndTornMessages) 
     }
   });
   const long rss1 = rss_kb(onboard.pid());
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  for (int s = 0; s < 3; ++s) flood.send_stream(s);  // closing messages, surely received
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   ASSERT_TRUE(onboard.running()) << r2d::test::read_file(dir + "/onboard.txt");
-  onboard.signal(SIGTERM);
+  close_flood(flood, status, onboard);
   ASSERT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
   ASSERT_TRUE(status.wait_for([](const r2d::status_t& s) { return s.shutting_down == 1; }, 5));
 
@@ -467,6 +506,11 @@ class Spinners {
 // (liblcm's default of 30 messages) poses and encoders lost 3-4 % here and
 // depth 0.2 %.
 TEST_F(FloodFixture, SmallMessagesAreNotStarvedByFramesUnderCpuContention) {
+#ifdef R2D_SANITIZED
+  // What is dropped under overload is a property of the process's speed; a
+  // sanitized build runs several times slower than the one a rover runs.
+  GTEST_SKIP() << "a timing property: measured on the Release build only";
+#endif
   const double seconds = std::min(10.0, std::max(6.0, flood_seconds() / 6));
   const Spinners busy(2);
   for (bool own : {false, true}) {
@@ -485,10 +529,7 @@ TEST_F(FloodFixture, SmallMessagesAreNotStarvedByFramesUnderCpuContention) {
     Flood flood(cfg, templates, url, port, frames_url, frames_port);
     for (int s = 0; s < 3; ++s) flood.send_stream(s);
     flood.run(seconds, 10.0);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    for (int s = 0; s < 3; ++s) flood.send_stream(s);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    onboard.signal(SIGTERM);
+    close_flood(flood, status, onboard);
     ASSERT_EQ(onboard.wait(10), 0) << r2d::test::read_file(dir + "/onboard.txt");
     ASSERT_TRUE(status.wait_for([](const r2d::status_t& s) { return s.shutting_down == 1; }, 5));
     r2d::status_t last;
