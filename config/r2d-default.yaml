@@ -99,6 +99,17 @@ traversability:
   reuse_tolerance: 0.02       # a node whose R2D-TTE inputs all moved less than this many input std keeps its correction
   height_tolerance: 0.002     # m, the region recomputes what depends on a map cell once its height moved more than this
   appearance_reuse_tolerance: 0.25  # as reuse_tolerance, for the appearance descriptors (optional key; appearance models)
+  bound_confidence: 0.95      # published bounds hold the truth this often (0.95 or 0.99; the model's calibration; optional key)
+  bound_kind: "worst_ground"  # "worst_ground": that often on each kind of ground; "marginal": over ground mixed as in training (optional key)
+# What the rover must not exceed at a pose; a verdict checks each pose's bounds
+# against them (optional section and keys; these are assumed values: set them
+# from the vehicle).
+limits:
+  max_tilt: 0.5236            # rad, body z from vertical (30 deg)
+  max_bogie: 0.6              # rad, |bogie angle| either way
+  max_rocker: 0.35            # rad, |rocker angle| (the differential's; rocker_diff = 2x)
+  min_clearance: 0.03         # m, belly over the terrain under it
+  min_tip_margin: 0.1745      # rad, static tip-over margin (10 deg)
 model:
   path: ""                    # model directory; "" runs rigid predictions only
   inputs: "paper"             # the inputs a model takes: "paper" (the paper's) or "extended" (+ terrain descriptors)

@@ -14,6 +14,7 @@ add_library(r2d_core
   core/document_check.cpp
   core/file_output.cpp
   core/input_validator.cpp
+  core/verdict.cpp
   core/kinematics/curvature.cpp
   core/kinematics/dem_kin.cpp
   core/kinematics/kin_gp_ve.cpp
@@ -31,6 +32,7 @@ add_library(r2d_core
   core/model/kin_gp_ve_file.cpp
   core/gp/conv_kernel.cpp
   core/gp/pitc_evaluator.cpp
+  core/model/r2d_bounds.cpp
   core/model/r2d_model.cpp
   core/r2d_tte.cpp
   core/region_map_copy.cpp

@@ -10,6 +10,7 @@
 #include "core/camera_model.hpp"
 #include "core/config.hpp"
 #include "core/config_keys.hpp"
+#include "core/model/r2d_bounds.hpp"
 #include "support/subprocess.hpp"
 
 namespace {
@@ -342,6 +343,33 @@ TEST(Config, CentreOfMassIsOptionalCheckedAndNotHashed) {
   for (const char* bad :
        {"  com_xyz: [ 0.0, 0.0 ] ", "  com_xyz: [ 0.0, 0.0, 9.0 ] ", "  com_xyz: 0.1 "})
     EXPECT_NE(load_error(replace(text, line, bad)).find("rover.com_xyz"), std::string::npos) << bad;
+}
+
+// The bounds' confidence: optional (0.95 without it), one of the levels a
+// model calibrates (0.95, 0.99), refused otherwise naming the key.
+TEST(Config, BoundConfidenceIsOptionalAndOneOfTheCalibratedLevels) {
+  const std::string text = default_text();
+  const std::string line = "  bound_confidence: 0.95 ";
+  std::string path;
+  ASSERT_EQ(load_error(without_line(text, line), &path), "");
+  EXPECT_EQ(r2d::load_config(path).traversability.bound_confidence, 0.95);
+  std::string high;
+  ASSERT_EQ(load_error(replace(text, line, "  bound_confidence: 0.99 "), &high), "");
+  EXPECT_EQ(r2d::bound_level(r2d::load_config(high).traversability.bound_confidence), 1);
+  for (const char* bad :
+       {"  bound_confidence: 0.9 ", "  bound_confidence: 1.5 ", "  bound_confidence: x "})
+    EXPECT_NE(load_error(replace(text, line, bad)).find("traversability.bound_confidence"),
+              std::string::npos)
+        << bad;
+  // The kind: optional (worst_ground without it), marginal or worst_ground.
+  const std::string kind = "  bound_kind: \"worst_ground\" ";
+  ASSERT_EQ(load_error(without_line(text, kind), &path), "");
+  EXPECT_EQ(r2d::load_config(path).traversability.bound_kind, r2d::BoundKind::kWorstGround);
+  ASSERT_EQ(load_error(replace(text, kind, "  bound_kind: \"marginal\" "), &path), "");
+  EXPECT_EQ(r2d::load_config(path).traversability.bound_kind, r2d::BoundKind::kMarginal);
+  EXPECT_NE(load_error(replace(text, kind, "  bound_kind: \"widest\" "))
+                .find("traversability.bound_kind"),
+            std::string::npos);
 }
 
 TEST(Config, ReanchorAfterIsOptionalButCheckedWhenPresent) {

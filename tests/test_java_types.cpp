@@ -46,10 +46,15 @@ TEST(JavaTypes, EveryTypeDecodesInJava) {
     t.model_id = "m";
     t.nvalues = 1;
     for (auto* v : {&t.roll, &t.pitch, &t.bogie_left, &t.bogie_right, &t.roll_std, &t.pitch_std,
-                    &t.bogie_left_std, &t.bogie_right_std}) {
+                    &t.bogie_left_std, &t.bogie_right_std, &t.roll_bound, &t.pitch_bound,
+                    &t.bogie_left_bound, &t.bogie_right_bound}) {
       v->push_back(7);
     }
     t.p_deform = {9};
+    t.tip_margin_lower = {5};
+    t.verdict = {0};
+    t.binding = {2};
+    t.slack = {250};
     put(t);
     r2d::pose_query_t q{};
     q.nposes = 1;
@@ -65,6 +70,13 @@ TEST(JavaTypes, EveryTypeDecodesInJava) {
     r.pose_color = {0};
     r.tip_margin = {0.6f};
     r.tip_margin_std = {0.02f};
+    r.bound = {{0.01f, 0.02f, 0.03f, 0.04f}};
+    r.tip_margin_lower = {0.5f};
+    r.rocker = {0.01f};
+    r.clearance = {0.12f};
+    r.verdict = {1};
+    r.binding = {5};
+    r.slack = {-0.25f};
     put(r);
     r2d::status_t s{};
     s.nchannels = 1;

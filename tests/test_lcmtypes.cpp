@@ -192,18 +192,37 @@ TEST(LcmTypes, TraversabilityMap) {
   t.model_id = "model-abc";
   t.color = r2d::traversability_map_t::COLOR_USED;
   t.color_share = 0.625f;
+  t.bound_confidence = 0.99f;
+  t.bounds = r2d::traversability_map_t::BOUNDS_ANGLES;
   t.nvalues = 24;
   for (auto* v : {&t.roll, &t.pitch, &t.bogie_left, &t.bogie_right, &t.roll_std, &t.pitch_std,
-                  &t.bogie_left_std, &t.bogie_right_std}) {
+                  &t.bogie_left_std, &t.bogie_right_std, &t.roll_bound, &t.pitch_bound,
+                  &t.bogie_left_bound, &t.bogie_right_bound}) {
     for (int i = 0; i < 24; ++i) v->push_back(rndi<int16_t>(-32768, 32767));
   }
   for (int i = 0; i < 24; ++i) t.p_deform.push_back(rndi<uint8_t>(0, 255));
+  for (int i = 0; i < 24; ++i) {
+    t.tip_margin_lower.push_back(rndi<int16_t>(-32768, 32767));
+    t.verdict.push_back(static_cast<int8_t>(i % 3));
+    t.binding.push_back(static_cast<int8_t>(i % 7 - 1));
+    t.slack.push_back(rndi<int16_t>(-32768, 32767));
+  }
+  for (int i = 0; i < 6; ++i) t.limits[i] = 0.1f * static_cast<float>(i + 1);
   const auto d = round_trip(t);
   EXPECT_EQ(d.model_id, "model-abc");
   EXPECT_EQ(d.color, r2d::traversability_map_t::COLOR_USED);
   EXPECT_EQ(d.color_share, 0.625f);
   EXPECT_EQ(d.bogie_right_std, t.bogie_right_std);
   EXPECT_EQ(d.p_deform, t.p_deform);
+  EXPECT_EQ(d.bound_confidence, 0.99f);
+  EXPECT_EQ(d.bounds, r2d::traversability_map_t::BOUNDS_ANGLES);
+  EXPECT_EQ(d.pitch_bound, t.pitch_bound);
+  EXPECT_EQ(d.bogie_right_bound, t.bogie_right_bound);
+  EXPECT_EQ(d.tip_margin_lower, t.tip_margin_lower);
+  EXPECT_EQ(d.verdict, t.verdict);
+  EXPECT_EQ(d.binding, t.binding);
+  EXPECT_EQ(d.slack, t.slack);
+  EXPECT_EQ(d.limits[5], 0.6f);
 }
 
 TEST(LcmTypes, PoseQueryAndReply) {
@@ -222,6 +241,8 @@ TEST(LcmTypes, PoseQueryAndReply) {
   r.reason = "";
   r.model_id = "m1";
   r.color = r2d::pose_reply_t::COLOR_MAPPED;
+  r.bound_confidence = 0.95f;
+  r.bounds = r2d::pose_reply_t::BOUNDS_CALIBRATED;
   r.nposes = 3;
   for (int i = 0; i < 3; ++i) {
     r.poses.push_back(qpose());
@@ -232,6 +253,13 @@ TEST(LcmTypes, PoseQueryAndReply) {
     r.pose_color.push_back(static_cast<int8_t>(i % 2));
     r.tip_margin.push_back(0.5f - 0.1f * static_cast<float>(i));
     r.tip_margin_std.push_back(0.01f * static_cast<float>(i));
+    r.bound.push_back({0.01f, 0.02f, 0.03f * static_cast<float>(i), 0.04f});
+    r.tip_margin_lower.push_back(0.4f - 0.1f * static_cast<float>(i));
+    r.rocker.push_back(0.02f * static_cast<float>(i));
+    r.clearance.push_back(0.1f + 0.01f * static_cast<float>(i));
+    r.verdict.push_back(static_cast<int8_t>(i));
+    r.binding.push_back(static_cast<int8_t>(i + 2));
+    r.slack.push_back(0.5f - 0.4f * static_cast<float>(i));
   }
   const auto dr = round_trip(r);
   EXPECT_EQ(dr.deform[1].pitch_std, r.deform[1].pitch_std);
@@ -240,6 +268,15 @@ TEST(LcmTypes, PoseQueryAndReply) {
   EXPECT_EQ(dr.pose_color, r.pose_color);
   EXPECT_EQ(dr.tip_margin, r.tip_margin);
   EXPECT_EQ(dr.tip_margin_std, r.tip_margin_std);
+  EXPECT_EQ(dr.bound, r.bound);
+  EXPECT_EQ(dr.tip_margin_lower, r.tip_margin_lower);
+  EXPECT_EQ(dr.rocker, r.rocker);
+  EXPECT_EQ(dr.clearance, r.clearance);
+  EXPECT_EQ(dr.verdict, r.verdict);
+  EXPECT_EQ(dr.binding, r.binding);
+  EXPECT_EQ(dr.slack, r.slack);
+  EXPECT_EQ(dr.bound_confidence, 0.95f);
+  EXPECT_EQ(dr.bounds, r2d::pose_reply_t::BOUNDS_CALIBRATED);
 }
 
 TEST(LcmTypes, Status) {

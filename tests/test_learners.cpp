@@ -14,10 +14,12 @@
 #include <cstdio>
 #include <random>
 
+#include "core/kinematics/tip_over.hpp"
 #include "core/model/r2d_model.hpp"
 #include "data/planted_signal.hpp"
 #include "learn/pipeline.hpp"
 #include "study/study.hpp"
+#include "support/default_config.hpp"
 
 namespace {
 
@@ -358,4 +360,98 @@ TEST(SelectUnion, KeepsThePlantedInputsAndRecoversTheSignal) {
   EXPECT_GE(o.recovered, 0.75);
   EXPECT_GE(o.recovered, all.recovered - 0.02);
   for (int a : {0, 1, 3}) EXPECT_LE(o.ratio[a], 1.02) << a;
+}
+
+// Bounds (issue 25): the experienced angles' noise heavy-tailed (Student t,
+// 3 degrees of freedom, 0.5 degrees RMS) on every traverse. The GP has
+// nothing to learn; the split-conformal multipliers must give held-out
+// bounds that hold their confidence - 3-7 % of the held-out states outside
+// at 95 %, at most 2 % at 99 % - where the normal distribution's would not
+// match the tails: a t's 95 % two-sided quantile is 1.84 of its standard
+// deviation (normal: 1.96), its 99 % 3.37 (normal: 2.58). The tip-over
+// margin's one-sided bound likewise against the experienced configuration's
+// margin.
+TEST(Bounds, SplitConformalMultipliersHoldTheirConfidenceOnHeldOutHeavyTailedNoise) {
+  r2d::TrainingData d = synthetic_data(7);
+  std::mt19937 rng(77);
+  std::student_t_distribution<double> t3(3);
+  const double scale = 0.5 * kDeg / std::sqrt(3.0);  // a t3's variance is 3
+  auto renoise = [&](std::vector<r2d::ExperienceRecord>* recs) {
+    for (r2d::ExperienceRecord& r : *recs)
+      for (int a = 0; a < 4; ++a) r.experienced[a] = r.rigid.gp.mean[a] + scale * t3(rng);
+  };
+  renoise(&d.train);
+  renoise(&d.eval[0]);
+  d.eval[0] = [&] {  // a longer held-out traverse: 99 % needs states
+    auto e = traverse(3, 1200, 5, 300);
+    renoise(&e);
+    return e;
+  }();
+  const r2d::Config& cfg = r2d::test::default_config();
+  r2d::TrainSpec spec = small_spec(r2d::Learner::kGp);
+  spec.calibration.has_rover = true;
+  spec.calibration.rover = cfg.rover;
+  const r2d::RowModel m = r2d::train_row(d, spec, {});
+  const r2d::R2dBounds& b = m.gp.model.bounds;
+  ASSERT_TRUE(b.calibrated);
+  ASSERT_TRUE(b.margin_calibrated);
+  EXPECT_GE(b.rows[0] + b.rows[1], 3000);
+  EXPECT_LT(b.deformed_rows[0] + b.deformed_rows[1], r2d::R2dBounds::kMinBoundRows);
+  for (int a = 0; a < 4; ++a) {
+    std::printf("angle %d: k95 %.2f k99 %.2f (rigid %.2f %.2f)\n", a, b.deform[0][0][0][a],
+                b.deform[0][1][0][a], b.rigid[0][0][a], b.rigid[0][1][a]);
+    EXPECT_LT(b.deform[0][0][0][a], 2.0) << a;
+    EXPECT_GT(b.deform[0][1][0][a], 2.8) << a;
+    // Almost nothing here deformed (the t's tail takes a few states past
+    // the label's 0.1 rad, too few to calibrate on): the bound on each kind
+    // of ground is the marginal one's, or the undeformed states' own.
+    EXPECT_GE(b.deform[1][1][0][a], b.deform[0][1][0][a]) << a;
+    EXPECT_LT(b.deform[1][1][0][a], 1.05 * b.deform[0][1][0][a]) << a;
+  }
+  const auto& recs = d.eval[0];
+  const auto pred = r2d::predict_row(m.gp.model, nullptr, recs, d.kernel.params);
+  std::array<std::array<long long, r2d::kBoundQuantities>, r2d::kBoundLevels> out{}, out_normal{};
+  long long n = 0;
+  for (size_t i = 0; i < recs.size(); ++i) {
+    if (!pred[i].valid) continue;
+    ++n;
+    const double rocker = recs[i].rigid.dem.rocker;
+    const double truth_margin =
+        r2d::tip_over_estimate(cfg.rover, recs[i].experienced, {0, 0, 0, 0}, rocker).margin.angle;
+    const r2d::TipOverEstimate tip =
+        r2d::tip_over_estimate(cfg.rover, pred[i].r2d, pred[i].r2d_sd, rocker);
+    for (int l = 0; l < r2d::kBoundLevels; ++l) {
+      for (int a = 0; a < 4; ++a) {
+        const double e = std::fabs(recs[i].experienced[a] - pred[i].r2d[a]);
+        out[l][a] += e > b.multiplier(r2d::BoundKind::kMarginal, l, false, pred[i].p_deform, a) *
+                             pred[i].r2d_sd[a];
+        out_normal[l][a] += e > r2d::normal_bound_multiplier(l, a) * pred[i].r2d_sd[a];
+      }
+      const int q = r2d::kBoundMargin;
+      out[l][q] += truth_margin < tip.margin.angle - b.multiplier(r2d::BoundKind::kMarginal, l,
+                                                                  false, pred[i].p_deform, q) *
+                                                         tip.sd;
+      out_normal[l][q] +=
+          truth_margin < tip.margin.angle - r2d::normal_bound_multiplier(l, q) * tip.sd;
+    }
+  }
+  ASSERT_GT(n, 5000);
+  double worst_normal99 = 0;
+  for (int q = 0; q < r2d::kBoundQuantities; ++q) {
+    worst_normal99 =
+        std::max(worst_normal99, static_cast<double>(out_normal[1][q]) / static_cast<double>(n));
+    const double r95 = static_cast<double>(out[0][q]) / static_cast<double>(n);
+    const double r99 = static_cast<double>(out[1][q]) / static_cast<double>(n);
+    std::printf(
+        "%s: outside %.2f %% at 95 %%, %.2f %% at 99 %% (normal multipliers: %.2f %%, %.2f %%)\n",
+        r2d::kBoundQuantityNames[q], 100 * r95, 100 * r99,
+        100.0 * static_cast<double>(out_normal[0][q]) / static_cast<double>(n),
+        100.0 * static_cast<double>(out_normal[1][q]) / static_cast<double>(n));
+    EXPECT_GE(r95, 0.03) << r2d::kBoundQuantityNames[q];
+    EXPECT_LE(r95, 0.07) << r2d::kBoundQuantityNames[q];
+    EXPECT_LE(r99, 0.02) << r2d::kBoundQuantityNames[q];
+  }
+  // The normal distribution's multipliers miss the 99 % target here (the
+  // tails are the t's): the calibration is what holds it.
+  EXPECT_GT(worst_normal99, 0.02);
 }

@@ -469,7 +469,16 @@ std::string posterior_as_version(std::string bin, uint32_t version, uint64_t* ch
   *checksum = h.h;
   return bin;
 }
-// A model.yaml body without its appearance_experience block (formats 3, 4).
+// A model.yaml body without its bounds block (formats 3 to 5).
+std::string without_bounds(std::string y) {
+  const size_t a = y.find("# bounds: mean +- k sigma");
+  const size_t b = y.find("fallback: {");
+  EXPECT_NE(a, std::string::npos);
+  EXPECT_NE(b, std::string::npos);
+  return y.erase(a, b - a);
+}
+// A model.yaml body without its appearance_experience block (formats 3, 4;
+// the bounds block after it goes too).
 std::string without_appearance(std::string y) {
   const size_t a = y.find("# the rover's experience keyed by appearance");
   const size_t b = y.find("fallback: {");
@@ -499,12 +508,12 @@ TEST(R2dModel, FormatFourLoadsWithoutAppearanceExperienceAndABadOneIsRefused) {
   };
   uint64_t h4 = 0;
   const std::string b4 = posterior_as_version(bin, 4, &h4);
-  std::string y4 = without_appearance(replace(body, "format_version: 5", "format_version: 4"));
+  std::string y4 = without_appearance(replace(body, "format_version: 6", "format_version: 4"));
   y4 = replace(y4, "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h4) + "\"");
   write(base + "/v4", y4, b4);
   const r2d::R2dModel l = r2d::load_r2d_model(base + "/v4", cfg());
   EXPECT_FALSE(l.has_appearance_experience);
-  // Format 5 without the block, or with an unusable kernel: refused.
+  // Format 6 without the block, or with an unusable kernel: refused.
   write(base + "/missing", without_appearance(body), bin);
   expect_refused(base + "/missing", "appearance_experience", cfg());
   write(base + "/zero-scale", replace(body, "scale: [ 0.01,", "scale: [ 0,"), bin);
@@ -533,7 +542,7 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
   uint64_t h3 = 0;
   const std::string b3 = posterior_as_version(b4, 3, &h3);
   std::string y3 = body_of(y4);
-  y3 = replace_all(y3, "format_version: 5", "format_version: 3");
+  y3 = replace_all(y3, "format_version: 6", "format_version: 3");
   y3 = without_appearance(y3);
   y3 = replace_all(y3, "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h3) + "\"");
   y3 = replace_all(y3, "edges: [ ], ", "");
@@ -547,7 +556,7 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
   EXPECT_EQ(l.calibration[1].bins, 1);
   EXPECT_EQ(l.calibration[1].shrink[0], 0.375);
   EXPECT_EQ(l.calibration[1].shrink_linear[0], 0.625);
-  // A format-3 posterior under a format-5 model.yaml: refused.
+  // A format-3 posterior under a format-6 model.yaml: refused.
   write(
       base + "/mixed-version",
       replace_all(body_of(y4), "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h3) + "\""),
@@ -567,6 +576,84 @@ TEST(R2dModel, FormatThreeLoadsAsOneBinAndBadBinsAreRefused) {
                     "edges: [ 0.5 ], shrink_linear: [ 1 ], shrink: [ 1, 1 ]"),
         b4);
   expect_refused(base + "/counts", "expected 2 numbers", cfg());
-  write(base + "/version", replace_all(y, "format_version: 5", "format_version: 2"), b4);
+  write(base + "/version", replace_all(y, "format_version: 6", "format_version: 2"), b4);
   expect_refused(base + "/version", "format_version 2", cfg());
+}
+
+// Format 6: the bounds' multipliers round-trip exactly; a format-5 model
+// (no bounds block) loads with the normal distribution's, uncalibrated;
+// a format-6 model without the block, with a multiplier that is not a
+// positive number or one smaller at 99 % than at 95 % is refused.
+TEST(R2dModel, BoundsRoundTripAFormatFiveModelLoadsUncalibratedAndBadBoundsAreRefused) {
+  const std::string base = temp_dir("bounds");
+  r2d::R2dModel m = small_model(9);
+  m.bounds.calibrated = true;
+  m.bounds.margin_calibrated = true;
+  m.bounds.com_xyz = {0.01, -0.02, 0.12};
+  m.bounds.rows = {1234, 567};
+  m.bounds.deformed_rows = {12, 345};
+  m.bounds.rigid_rows = 1801;
+  for (int k = 0; k < r2d::kBoundKinds; ++k)
+    for (int l = 0; l < r2d::kBoundLevels; ++l)
+      for (int q = 0; q < r2d::kBoundQuantities; ++q) {
+        m.bounds.rigid[k][l][q] = 1.25 + 0.5 * l + 0.125 * q + 2 * k;
+        for (int g = 0; g < r2d::kBoundGroups; ++g)
+          m.bounds.deform[k][l][g][q] = 1.5 + 0.75 * l + 0.25 * g + 0.0625 * q + 3 * k;
+      }
+  const std::string good = base + "/good";
+  r2d::write_r2d_model(good, &m, cfg(), false);
+  const r2d::R2dModel l = r2d::load_r2d_model(good, cfg());
+  EXPECT_TRUE(l.bounds.calibrated);
+  EXPECT_TRUE(l.bounds.margin_calibrated);
+  EXPECT_EQ(l.bounds.com_xyz, m.bounds.com_xyz);
+  EXPECT_EQ(l.bounds.rows, m.bounds.rows);
+  EXPECT_EQ(l.bounds.deformed_rows, m.bounds.deformed_rows);
+  EXPECT_EQ(l.bounds.rigid_rows, 1801);
+  EXPECT_EQ(l.bounds.rigid, m.bounds.rigid);
+  EXPECT_EQ(l.bounds.deform, m.bounds.deform);
+  // Another centre of mass: the margin's multipliers are the normal's.
+  const r2d::R2dBounds other = l.bounds.for_com({0, 0, 0.3});
+  EXPECT_FALSE(other.margin_calibrated);
+  EXPECT_EQ(other.deform[1][1][1][r2d::kBoundMargin],
+            r2d::normal_bound_multiplier(1, r2d::kBoundMargin));
+  EXPECT_EQ(other.rigid[0][0][r2d::kBoundMargin],
+            r2d::normal_bound_multiplier(0, r2d::kBoundMargin));
+  EXPECT_EQ(other.deform[1][1][1][2], m.bounds.deform[1][1][1][2]);
+  const r2d::R2dBounds& lb = l.bounds;
+  EXPECT_EQ(lb.multiplier(r2d::BoundKind::kWorstGround, 1, false, 0.7, 3), lb.deform[1][1][1][3]);
+  EXPECT_EQ(lb.multiplier(r2d::BoundKind::kMarginal, 0, false, 0.2, 3), lb.deform[0][0][0][3]);
+  EXPECT_EQ(lb.multiplier(r2d::BoundKind::kWorstGround, 0, true, 0.7, 1), lb.rigid[1][0][1]);
+  EXPECT_TRUE(l.bounds.for_com(m.bounds.com_xyz).margin_calibrated);
+
+  const std::string y6 = r2d::test::read_file(good + "/model.yaml");
+  const std::string bin = r2d::test::read_file(good + "/posterior.bin");
+  const std::string body = y6.substr(0, y6.rfind("# fnv1a64"));
+  auto replace = [](std::string s, const std::string& a, const std::string& b) {
+    const size_t at = s.find(a);
+    EXPECT_NE(at, std::string::npos) << a;
+    return at == std::string::npos ? s : s.replace(at, a.size(), b);
+  };
+  uint64_t h5 = 0;
+  const std::string b5 = posterior_as_version(bin, 5, &h5);
+  std::string y5 = without_bounds(replace(body, "format_version: 6", "format_version: 5"));
+  y5 = replace(y5, "fnv1a64: \"" + m.id + "\"", "fnv1a64: \"" + r2d::hex64(h5) + "\"");
+  write_model_dir(good, base + "/v5", y5, b5);
+  const r2d::R2dModel l5 = r2d::load_r2d_model(base + "/v5", cfg());
+  EXPECT_FALSE(l5.bounds.calibrated);
+  EXPECT_EQ(l5.bounds.deform[1][0][1][0], r2d::normal_bound_multiplier(0, 0));
+  EXPECT_NEAR(r2d::normal_bound_multiplier(0, 0), 1.959964, 1e-6);
+  EXPECT_NEAR(r2d::normal_bound_multiplier(1, r2d::kBoundMargin), 2.326348, 1e-6);
+
+  write_model_dir(good, base + "/missing", without_bounds(body), bin);
+  expect_refused(base + "/missing", "bounds: missing", cfg());
+  // The first of rigid's numbers (level 95 %, roll) made negative, then
+  // made larger than its 99 % twin.
+  write_model_dir(good, base + "/negative", replace(body, "rigid: [ 1.25,", "rigid: [ -1.25,"),
+                  bin);
+  expect_refused(base + "/negative", "multipliers must be finite", cfg());
+  write_model_dir(good, base + "/falling", replace(body, "rigid: [ 1.25,", "rigid: [ 9.5,"), bin);
+  expect_refused(base + "/falling", "multipliers must be finite", cfg());
+  write_model_dir(good, base + "/levels",
+                  replace(body, "confidence: [ 0.94999999999999996,", "confidence: [ 0.9,"), bin);
+  expect_refused(base + "/levels", "bounds.confidence", cfg());
 }

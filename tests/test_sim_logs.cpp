@@ -1410,7 +1410,11 @@ TEST(SimLogs, QuickStudyWritesItsTablesAndIsReproducible) {
   EXPECT_EQ(
       cells.substr(0, cells.find('\n')),
       "log,method,family,split,angle,target,n,blocks,rmse_deg,rmse_lo,rmse_hi,p95_deg,"
-      "ratio_kin,ratio_kin_lo,ratio_kin_hi,ratio_dem,ratio_dem_lo,ratio_dem_hi,cover1,cover2");
+      "ratio_kin,ratio_kin_lo,ratio_kin_hi,ratio_dem,ratio_dem_lo,ratio_dem_hi,cover1,cover2,"
+      "outside95,outside95_lo,outside95_hi,half_width95_deg,outside99,outside99_lo,outside99_hi,"
+      "half_width99_deg,worst_outside95,worst_outside95_lo,worst_outside95_hi,worst_half_width95_"
+      "deg,worst_outside99,worst_outside99_lo,worst_outside99_hi,worst_half_width99_deg,two_sd_"
+      "deg");
   EXPECT_NE(r2d::test::read_file(dir + "/a/study.yaml").find("--quick"), std::string::npos);
   // Not replaced without --force; the same command elsewhere, the same numbers.
   EXPECT_NE(study(dir + "/a"), 0);

@@ -153,6 +153,117 @@ TEST(Calibration, VarianceModelRecoversKnownTerms) {
   EXPECT_NEAR(c2[1], 0.5, 0.05);
 }
 
+// The split-conformal multiplier by hand: the ceil((n + 1) c)-th smallest
+// score; a row's weight counts as that many states; past the last score,
+// the largest; nothing, NAN.
+TEST(Conformal, MultiplierIsTheRankedScoreAndWeightsCountAsStates) {
+  std::vector<double> s, w;
+  for (int i = 1; i <= 100; ++i) {
+    s.push_back(101 - i);  // order does not matter
+    w.push_back(1);
+  }
+  EXPECT_EQ(r2d::conformal_multiplier(s, w, 0.95), 96);    // ceil(101 * 0.95) = 96
+  EXPECT_EQ(r2d::conformal_multiplier(s, w, 0.99), 100);   // ceil(99.99) = 100
+  EXPECT_EQ(r2d::conformal_multiplier(s, w, 0.50), 51);    // ceil(50.5) = 51
+  EXPECT_EQ(r2d::conformal_multiplier(s, w, 0.999), 100);  // past the last: the largest
+  // 98 states at score 1 as one row of weight 98: ceil(101 * 0.95) = 96 <= 98.
+  EXPECT_EQ(r2d::conformal_multiplier({3, 1, 2}, {1, 98, 1}, 0.95), 1);
+  // ceil(99.99) = 100: the cumulative weight is 98, 99, 100 at scores 1, 2, 3.
+  EXPECT_EQ(r2d::conformal_multiplier({3, 1, 2}, {1, 98, 1}, 0.99), 3);
+  // Rows of no weight and scores that are not numbers do not count.
+  EXPECT_EQ(r2d::conformal_multiplier({5, NAN, 1}, {0, 1, 1}, 0.5), 1);
+  EXPECT_TRUE(std::isnan(r2d::conformal_multiplier({}, {}, 0.95)));
+}
+
+// Split-conformal's guarantee, by Monte Carlo: scores from one heavy-tailed
+// distribution (|t3| times a state's own scale, divided by that scale: the
+// normalised score), n = 200 calibration scores per trial, and fresh states
+// fall at or under the multiplier with probability between c and
+// c + 1 / (n + 1) (Lei et al. 2018, Theorem 2.2), whatever the distribution.
+TEST(Conformal, FreshStatesFallUnderTheMultiplierAsOftenAsTheTheoremSays) {
+  std::mt19937 rng(5);
+  std::student_t_distribution<double> t3(3);
+  const int n = 200, trials = 3000, fresh = 20;
+  for (double c : {0.95, 0.99}) {
+    long long in = 0, total = 0;
+    std::vector<double> s(n), w(n, 1.0);
+    for (int t = 0; t < trials; ++t) {
+      for (double& v : s) v = std::fabs(t3(rng));
+      const double k = r2d::conformal_multiplier(s, w, c);
+      for (int j = 0; j < fresh; ++j, ++total) in += std::fabs(t3(rng)) <= k;
+    }
+    const double cover = static_cast<double>(in) / static_cast<double>(total);
+    std::printf("c %.2f: covered %.4f (theorem: %.4f to %.4f)\n", c, cover, c, c + 1.0 / (n + 1));
+    // The Monte Carlo's own spread is about 0.002 at 0.95 (trials share k).
+    EXPECT_GE(cover, c - 0.005);
+    EXPECT_LE(cover, c + 1.0 / (n + 1) + 0.005);
+  }
+}
+
+// The study's bound scores on states of known errors: Gaussian errors of
+// each state's own sigma under the normal distribution's multipliers fall
+// outside 5 % / 1 % of the time (two-sided angles; the one-sided margin
+// likewise); the half-width is k times the mean sigma, beside 2 sigma.
+TEST(Study, BoundScoresOfKnownErrors) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  const int n = 40000;
+  std::vector<r2d::ExperienceRecord> recs(n);
+  r2d::MethodPredictions dem, kin, row;
+  dem.name = "DEM-Kin";
+  kin.name = "Kin-GP-VE";
+  row.name = "paper";
+  const r2d::R2dBounds normal = r2d::R2dBounds::normal();
+  row.bounds = &normal;
+  std::vector<double> exp_margin(n);
+  double mean_sd = 0;
+  for (int i = 0; i < n; ++i) {
+    recs[i].utime = 1'000'000LL * i / 5;
+    recs[i].log_index = 0;
+    r2d::Angles sd{}, mean{};
+    for (int a = 0; a < 4; ++a) {
+      sd[a] = 0.01 * u(rng);
+      recs[i].experienced[a] = 0;
+      mean[a] = sd[a] * g(rng);
+    }
+    mean_sd += sd[2];
+    recs[i].rigid.gp.mean = recs[i].experienced;
+    dem.mean.push_back(recs[i].experienced);
+    kin.mean.push_back(recs[i].experienced);
+    kin.sd.push_back(sd);
+    row.mean.push_back(mean);
+    row.sd.push_back(sd);
+    row.p_deform.push_back(0);
+    exp_margin[i] = 0.5;
+    row.margin.push_back(0.5 + sd[0] * g(rng));
+    row.margin_sd.push_back(sd[0]);
+  }
+  mean_sd /= n;
+  const std::vector<uint8_t> valid(n, 1);
+  r2d::ScoreOptions so;
+  so.boot.replicates = 200;
+  const r2d::LogScore s = r2d::score_log("known", recs, valid, {dem, kin, row}, so, exp_margin);
+  const r2d::ScoreCell* c = r2d::find_cell(s, "paper", 0, 0, 2, r2d::Target::kExperienced);
+  ASSERT_NE(c, nullptr);
+  ASSERT_TRUE(c->has_bounds);
+  EXPECT_NEAR(c->outside[0][0].value, 0.05, 0.005);
+  EXPECT_NEAR(c->outside[0][1].value, 0.01, 0.003);
+  EXPECT_LT(c->outside[0][0].lo, c->outside[0][0].value);
+  EXPECT_GT(c->outside[0][0].hi, c->outside[0][0].value);
+  EXPECT_NEAR(c->half_width[0][0], r2d::normal_bound_multiplier(0, 2) * mean_sd * 180 / M_PI, 1e-9);
+  EXPECT_NEAR(c->two_sd, 2 * mean_sd * 180 / M_PI, 1e-9);
+  // Kin-GP-VE without bounds (bounds null) has none.
+  const r2d::ScoreCell* k = r2d::find_cell(s, "Kin-GP-VE", 0, 0, 2, r2d::Target::kExperienced);
+  ASSERT_NE(k, nullptr);
+  EXPECT_FALSE(k->has_bounds);
+  const r2d::ScoreCell* m = r2d::find_margin_cell(s, "paper", 0, 0);
+  ASSERT_NE(m, nullptr);
+  EXPECT_NEAR(m->outside[0][0].value, 0.05, 0.005);  // one-sided 1.645 sigma
+  EXPECT_NEAR(m->outside[0][1].value, 0.01, 0.003);
+  EXPECT_EQ(r2d::find_margin_cell(s, "Kin-GP-VE", 0, 0), nullptr);  // no margins given
+}
+
 TEST(Study, RowSpecificationsParseAndBadOnesAreRefused) {
   r2d::TrainSpec base;
   r2d::StudyRow row;

@@ -435,9 +435,14 @@ long long expect_same_nodes(const r2d::TraversabilityRegion& a, const r2d::Trave
     for (int r = 0; r < a.pub_rows(); ++r)
       for (int c = 0; c < a.pub_cols(); ++c) {
         const r2d::NodeEstimate &x = a.at(h, r, c), &y = b.at(h, r, c);
-        const bool same = x.status == y.status && x.rigid == y.rigid && x.rigid_sd == y.rigid_sd &&
-                          x.deform == y.deform && x.deform_sd == y.deform_sd &&
-                          x.p_deform == y.p_deform && x.color == y.color;
+        bool same = x.status == y.status && x.rigid == y.rigid && x.rigid_sd == y.rigid_sd &&
+                    x.deform == y.deform && x.deform_sd == y.deform_sd &&
+                    x.p_deform == y.p_deform && x.color == y.color;
+        if (x.status != r2d::kNodeUnknown) {
+          // What a verdict reads besides: the rocker and the belly's clearance.
+          const r2d::PoseGeometry gx = a.node_geometry(h, r, c), gy = b.node_geometry(h, r, c);
+          same &= gx.rocker == gy.rocker && gx.clearance == gy.clearance;
+        }
         known += x.status != r2d::kNodeUnknown;
         if (!same && ++differ <= 3)
           ADD_FAILURE() << when << ": node (" << h << ", " << r << ", " << c << ") differs: status "
@@ -833,4 +838,63 @@ TEST(TraversabilityRegion, AppearanceExperienceConditionsByTheNodesLookWherePosi
   EXPECT_EQ(r2d::test::disarm_alloc_counter(), 0);
   EXPECT_EQ(reg.last_stats().r2d_estimated, 0);
   EXPECT_GT(reg.last_stats().conditioned_appearance, 1000);
+}
+
+// The belly's clearance at each published node is DEM-Kin's at that pose on
+// the region's map copy (DemKin::at, which reads the cells by coordinates
+// and places the rover itself), within the floats the region keeps; an
+// interpolated answer takes the smallest of the nodes around it; a rock
+// under the belly, where no wheel stands, lowers it on the next refresh.
+TEST(TraversabilityRegion, BellyClearanceIsDemKinsAtTheNodeAndFollowsARockUnderTheBelly) {
+  r2d::Config c = cfg();
+  c.traversability.height_tolerance = 0;
+  r2d::ElevationGrid g = terrain();
+  r2d::TraversabilityRegion reg(c, r2d::default_kin_gp_ve_params(), nullptr);
+  ASSERT_TRUE(reg.refresh(g, 0.0, 0.0, 0.0, 1, false));
+  const r2d::DemKin kin(c.rover, c.map.resolution);
+  const double pres = reg.pub_resolution(), half = 0.5 * c.map.resolution;
+  const double bw = 2 * M_PI / reg.pub_headings();
+  auto node_x = [&](int col) { return reg.pub_origin_x() + col * pres + half; };
+  auto node_y = [&](int row) { return reg.pub_origin_y() + row * pres + half; };
+  int checked = 0;
+  double lowest = 1e9;
+  for (int h = 0; h < reg.pub_headings(); h += 3)
+    for (int r = 0; r < reg.pub_rows(); r += 4)
+      for (int col = 0; col < reg.pub_cols(); col += 4) {
+        if (reg.at(h, r, col).status == r2d::kNodeUnknown) continue;
+        const r2d::DemKinResult d = kin.at(reg.map_copy(), node_x(col), node_y(r), h * bw);
+        ASSERT_TRUE(d.valid);
+        const r2d::PoseGeometry pg = reg.node_geometry(h, r, col);
+        if (!std::isfinite(d.belly_clearance)) {
+          EXPECT_FALSE(std::isfinite(pg.clearance));
+          continue;
+        }
+        EXPECT_NEAR(pg.clearance, d.belly_clearance, 2e-6) << h << "," << r << "," << col;
+        EXPECT_NEAR(pg.rocker, d.rocker, 1e-6);
+        lowest = std::min(lowest, pg.clearance);
+        ++checked;
+      }
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(lowest, 0.05);  // 6 cm of relief under a 17 cm belly
+  // Between nodes: the smallest of the eight around.
+  const double x = node_x(30) + 0.3 * pres, y = node_y(30) + 0.6 * pres, yaw = 0.4 * bw;
+  r2d::NodeEstimate e;
+  r2d::PoseGeometry pg;
+  ASSERT_TRUE(reg.interpolate(x, y, yaw, &e, &pg));
+  double smallest = 1e9;
+  for (int k = 0; k < 8; ++k)
+    smallest = std::min(
+        smallest, reg.node_geometry((k >> 2) & 1, 30 + ((k >> 1) & 1), 30 + (k & 1)).clearance);
+  EXPECT_EQ(pg.clearance, smallest);
+  // A 12 cm rock under node (0, 30, 30)'s belly centre: no wheel stands on
+  // that cell, yet the next refresh's clearance there is DEM-Kin's again.
+  const double before = reg.node_geometry(0, 30, 30).clearance;
+  const size_t i = g.index(g.gx_of(node_x(30)), g.gy_of(node_y(30)));
+  g.fuse(i, g.height(i) + 0.12f, 1e-8f, 5, 1e9f, 3, 1e-9f);
+  ASSERT_TRUE(reg.refresh(g, 0.0, 0.0, 0.0, 2, false));
+  EXPECT_FALSE(reg.last_stats().full);
+  const double after = reg.node_geometry(0, 30, 30).clearance;
+  const r2d::DemKinResult d = kin.at(reg.map_copy(), node_x(30), node_y(30), 0.0);
+  EXPECT_NEAR(after, d.belly_clearance, 2e-6);
+  EXPECT_LT(after, before - 0.05);
 }

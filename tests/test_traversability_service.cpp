@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/kinematics/tip_over.hpp"
+#include "core/verdict.hpp"
 #include "io/onboard_process.hpp"
 #include "io/traversability_service.hpp"
 #include "support/alloc_counter.hpp"
@@ -120,9 +121,9 @@ TEST(TraversabilityService, MapAndRepliesCarryTheRegionsEstimatesAndAllocateNoth
   int margins = 0;
   for (size_t i = 0; i < poses.size(); ++i) {
     r2d::NodeEstimate e;
-    double rocker = 0;
+    r2d::PoseGeometry geom;
     // Between the nodes; the tip-over margin of that configuration.
-    const bool answered = reg.interpolate(poses[i].x, poses[i].y, poses[i].heading, &e, &rocker);
+    const bool answered = reg.interpolate(poses[i].x, poses[i].y, poses[i].heading, &e, &geom);
     EXPECT_EQ(r.poses[i].x, poses[i].x);
     EXPECT_EQ(r.pose_status[i], e.status) << i;
     EXPECT_EQ(r.rigid[i].pitch, e.rigid[1]) << i;
@@ -135,7 +136,7 @@ TEST(TraversabilityService, MapAndRepliesCarryTheRegionsEstimatesAndAllocateNoth
     }
     const r2d::TipOverEstimate t = r2d::tip_over_estimate(
         cfg().rover, {e.deform[0], e.deform[1], e.deform[2], e.deform[3]},
-        {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, rocker);
+        {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, geom.rocker);
     EXPECT_EQ(r.tip_margin[i], static_cast<float>(t.margin.angle)) << i;
     EXPECT_EQ(r.tip_margin_std[i], static_cast<float>(t.sd)) << i;
     // On this 6 cm relief the default rover is far from tipping.
@@ -153,6 +154,238 @@ TEST(TraversabilityService, MapAndRepliesCarryTheRegionsEstimatesAndAllocateNoth
   const r2d::pose_reply_t stale = decode_reply(s);
   EXPECT_EQ(stale.pose_status[0], r2d::pose_reply_t::POSE_STALE);
   EXPECT_EQ(stale.pose_status[3], r2d::pose_reply_t::POSE_UNKNOWN);
+}
+
+// Bounds: each answer's bound is its sigma times the model's multiplier
+// for the configured confidence (99 % here), its group of P(deform) and its
+// kind (Kin-GP-VE's where the answer is rigid only); the margin's lower
+// bound is the margin less its multiplier times its sigma; the published
+// map carries the same per node within its quantisation; what the
+// multipliers are is said (calibrated, the angles' only when the centre of
+// mass is not the model's, the normal distribution's without a model).
+TEST(TraversabilityService, BoundsAreTheModelsMultipliersOfEachAnswersSigma) {
+  const r2d::ElevationGrid g = r2d::test::fractal_terrain(cfg());
+  r2d::Config c = cfg();
+  c.traversability.bound_confidence = 0.99;
+  r2d::R2dModel m = r2d::test::small_model(1, c);
+  r2d::R2dBounds& b = m.bounds;
+  b.calibrated = b.margin_calibrated = true;
+  b.com_xyz = c.rover.com_xyz;
+  // Each kind its own numbers: the configured one (worst_ground) must be used.
+  for (int k = 0; k < r2d::kBoundKinds; ++k)
+    for (int l = 0; l < r2d::kBoundLevels; ++l)
+      for (int q = 0; q < r2d::kBoundQuantities; ++q) {
+        b.rigid[k][l][q] = 1.1 + l + 0.1 * q + 3 * k;
+        b.deform[k][l][0][q] = 1.3 + l + 0.1 * q + 3 * k;
+        b.deform[k][l][1][q] = 1.7 + l + 0.1 * q + 3 * k;
+      }
+  ASSERT_EQ(c.traversability.bound_kind, r2d::BoundKind::kWorstGround);
+  constexpr int W = static_cast<int>(r2d::BoundKind::kWorstGround);
+  r2d::TraversabilityService s(c, &m);
+  const int64_t t0 = 1'000'000;
+  const r2d::EncodedBytes mb = s.refresh(g, pose_at(0, 0, 0, t0), t0, false);
+  r2d::traversability_map_t map;
+  ASSERT_EQ(map.decode(mb.data, 0, static_cast<int>(mb.size)), static_cast<int>(mb.size));
+  EXPECT_FLOAT_EQ(map.bound_confidence, 0.99f);
+  EXPECT_EQ(map.bounds, r2d::traversability_map_t::BOUNDS_CALIBRATED);
+  EXPECT_EQ(map.bound_kind, r2d::traversability_map_t::BOUND_WORST_GROUND);
+  const r2d::TraversabilityRegion& reg = s.region();
+  int nodes = 0;
+  for (int h = 0; h < map.nheadings; h += 3)
+    for (int r = 0; r < map.rows; r += 4)
+      for (int col = 0; col < map.cols; col += 4) {
+        const size_t k = (static_cast<size_t>(h) * map.rows + r) * map.cols + col;
+        const r2d::NodeEstimate& e = reg.at(h, r, col);
+        if (e.status == r2d::kNodeUnknown) {
+          EXPECT_EQ(map.bogie_left_bound[k], -32768);
+          continue;
+        }
+        const bool rigid = e.status == r2d::kNodeRigidOnly;
+        const double k2 = rigid ? b.rigid[W][1][2] : b.deform[W][1][e.p_deform >= 0.5][2];
+        EXPECT_NEAR(map.bogie_left_bound[k] * map.std_scale, k2 * e.deform_sd[2],
+                    0.51 * map.std_scale);
+        ++nodes;
+      }
+  EXPECT_GT(nodes, 100);
+  std::vector<r2d::query_pose_t> poses;
+  for (int i = 0; i < 600; ++i) poses.push_back(qp(1.0 + 0.005 * i, -1.2 + 0.004 * i, 0.01 * i));
+  const std::vector<uint8_t> q = encode_query(5, poses);
+  bool reply = false;
+  ASSERT_EQ(s.handle_query(q.data(), q.size(), t0 + 10, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t rep = decode_reply(s);
+  EXPECT_FLOAT_EQ(rep.bound_confidence, 0.99f);
+  EXPECT_EQ(rep.bounds, r2d::pose_reply_t::BOUNDS_CALIBRATED);
+  EXPECT_EQ(rep.bound_kind, r2d::pose_reply_t::BOUND_WORST_GROUND);
+  int answered = 0, groups[2] = {0, 0};
+  for (size_t i = 0; i < poses.size(); ++i) {
+    r2d::NodeEstimate e;
+    r2d::PoseGeometry geom;
+    if (!reg.interpolate(poses[i].x, poses[i].y, poses[i].heading, &e, &geom)) {
+      for (int a = 0; a < 4; ++a) EXPECT_EQ(rep.bound[i][a], 0.f) << i;
+      EXPECT_EQ(rep.tip_margin_lower[i], 0.f) << i;
+      continue;
+    }
+    ++answered;
+    const bool rigid = e.status == r2d::kNodeRigidOnly;
+    const int grp = e.p_deform >= 0.5;
+    groups[grp] += !rigid;
+    for (int a = 0; a < 4; ++a) {
+      const double k = rigid ? b.rigid[W][1][a] : b.deform[W][1][grp][a];
+      EXPECT_FLOAT_EQ(rep.bound[i][a], static_cast<float>(k) * e.deform_sd[a]) << i << " " << a;
+    }
+    const double km =
+        rigid ? b.rigid[W][1][r2d::kBoundMargin] : b.deform[W][1][grp][r2d::kBoundMargin];
+    EXPECT_NEAR(rep.tip_margin_lower[i], rep.tip_margin[i] - km * rep.tip_margin_std[i], 1e-6) << i;
+    EXPECT_LT(rep.tip_margin_lower[i], rep.tip_margin[i]) << i;
+  }
+  EXPECT_GT(answered, 400);
+  EXPECT_GT(groups[0] + groups[1], 300);
+
+  // Another centre of mass: the angles' bounds stand, the margin's are the normal's.
+  r2d::Config moved = c;
+  moved.rover.com_xyz[2] += 0.05;
+  r2d::TraversabilityService sm(moved, &m);
+  EXPECT_EQ(sm.bounds().deform[W][1][0][0], b.deform[W][1][0][0]);
+  EXPECT_EQ(sm.bounds().deform[W][1][0][r2d::kBoundMargin],
+            r2d::normal_bound_multiplier(1, r2d::kBoundMargin));
+  const r2d::EncodedBytes mm = sm.refresh(g, pose_at(0, 0, 0, t0), t0, false);
+  ASSERT_EQ(map.decode(mm.data, 0, static_cast<int>(mm.size)), static_cast<int>(mm.size));
+  EXPECT_EQ(map.bounds, r2d::traversability_map_t::BOUNDS_ANGLES);
+  // Without a model: Kin-GP-VE's answers under the normal distribution's 99 %.
+  r2d::TraversabilityService sr(c, nullptr);
+  const r2d::EncodedBytes mr = sr.refresh(g, pose_at(0, 0, 0, t0), t0, false);
+  ASSERT_EQ(map.decode(mr.data, 0, static_cast<int>(mr.size)), static_cast<int>(mr.size));
+  EXPECT_EQ(map.bounds, r2d::traversability_map_t::BOUNDS_NORMAL);
+  ASSERT_EQ(sr.handle_query(q.data(), q.size(), t0 + 10, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t rr = decode_reply(sr);
+  EXPECT_EQ(rr.bounds, r2d::pose_reply_t::BOUNDS_NORMAL);
+  int rigid_answers = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    if (rr.pose_status[i] == r2d::pose_reply_t::POSE_UNKNOWN) continue;
+    ++rigid_answers;
+    EXPECT_NEAR(rr.bound[i][1], 2.5758293 * rr.deform[i].pitch_std, 1e-6) << i;
+  }
+  EXPECT_GT(rigid_answers, 400);
+  // The marginal kind, configured: its multipliers.
+  r2d::Config mc = c;
+  mc.traversability.bound_kind = r2d::BoundKind::kMarginal;
+  r2d::TraversabilityService smg(mc, &m);
+  smg.refresh(g, pose_at(0, 0, 0, t0), t0, false);
+  ASSERT_EQ(smg.handle_query(q.data(), q.size(), t0 + 10, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t rm = decode_reply(smg);
+  EXPECT_EQ(rm.bound_kind, r2d::pose_reply_t::BOUND_MARGINAL);
+  int marginal = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    if (rm.pose_status[i] != r2d::pose_reply_t::POSE_OK) continue;
+    ++marginal;
+    const double k = b.deform[0][1][rm.p_deform[i] >= 0.5][2];
+    EXPECT_FLOAT_EQ(rm.bound[i][2],
+                    static_cast<float>(k) * static_cast<float>(rm.deform[i].bogie_left_std))
+        << i;
+  }
+  EXPECT_GT(marginal, 300);
+}
+
+// Verdicts: every answer is judged against the configured limits on its own
+// bounds (reply: the interpolated answer, its bounds, DEM-Kin's rocker and
+// smallest clearance around the pose; map: each node's); a bogie limit that
+// the relief crosses makes poses unsafe with the bogie binding; stale
+// answers are not judged.
+TEST(TraversabilityService, VerdictsJudgeEachAnswersBoundsAgainstTheLimits) {
+  const r2d::ElevationGrid g = r2d::test::fractal_terrain(cfg());
+  r2d::Config c = cfg();
+  c.limits.max_bogie = 0.06;  // the 6 cm relief tilts the bogies past it in places
+  const r2d::R2dModel m = r2d::test::small_model(1, c);
+  r2d::TraversabilityService s(c, &m);
+  const int64_t t0 = 1'000'000;
+  const r2d::EncodedBytes mb = s.refresh(g, pose_at(0, 0, 0, t0), t0, false);
+  r2d::traversability_map_t map;
+  ASSERT_EQ(map.decode(mb.data, 0, static_cast<int>(mb.size)), static_cast<int>(mb.size));
+  EXPECT_FLOAT_EQ(map.limits[r2d::traversability_map_t::LIMIT_BOGIE_LEFT], 0.06f);
+  EXPECT_FLOAT_EQ(map.limits[r2d::traversability_map_t::LIMIT_TIP_MARGIN],
+                  static_cast<float>(c.limits.min_tip_margin));
+  const r2d::TraversabilityRegion& reg = s.region();
+  const r2d::R2dBounds& b = s.bounds();
+  int count[3] = {0, 0, 0};
+  for (int h = 0; h < map.nheadings; h += 2)
+    for (int r = 0; r < map.rows; r += 3)
+      for (int col = 0; col < map.cols; col += 3) {
+        const size_t k = (static_cast<size_t>(h) * map.rows + r) * map.cols + col;
+        const r2d::NodeEstimate& e = reg.at(h, r, col);
+        ++count[map.verdict[k]];
+        if (e.status == r2d::kNodeUnknown) {
+          EXPECT_EQ(map.verdict[k], r2d::traversability_map_t::VERDICT_UNKNOWN);
+          EXPECT_EQ(map.binding[k], r2d::traversability_map_t::LIMIT_NONE);
+          continue;
+        }
+        const r2d::PoseGeometry pg = reg.node_geometry(h, r, col);
+        const bool rigid = e.status == r2d::kNodeRigidOnly;
+        r2d::PoseBounds pb;
+        for (int a = 0; a < 4; ++a) {
+          pb.angle[a] = e.deform[a];
+          pb.half[a] = static_cast<float>(
+                           b.multiplier(c.traversability.bound_kind, 0, rigid, e.p_deform, a)) *
+                       e.deform_sd[a];
+        }
+        const r2d::TipOverEstimate t = r2d::tip_over_estimate(
+            c.rover, {e.deform[0], e.deform[1], e.deform[2], e.deform[3]},
+            {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, pg.rocker);
+        pb.rocker = pg.rocker;
+        pb.clearance = pg.clearance;
+        pb.tip_margin_lower = t.margin.angle - b.multiplier(c.traversability.bound_kind, 0, rigid,
+                                                            e.p_deform, r2d::kBoundMargin) *
+                                                   t.sd;
+        const r2d::PoseVerdict v = r2d::judge(c.limits, pb);
+        EXPECT_EQ(map.verdict[k], static_cast<int8_t>(v.verdict)) << k;
+        EXPECT_EQ(map.binding[k], static_cast<int8_t>(v.binding)) << k;
+        EXPECT_NEAR(map.slack[k] * 1e-3, v.slack, 0.51e-3) << k;
+        EXPECT_NEAR(map.tip_margin_lower[k] * map.angle_scale, pb.tip_margin_lower,
+                    0.51 * map.angle_scale);
+        EXPECT_GT(pg.clearance, 0.05);  // 6 cm of relief under a 17 cm belly
+      }
+  EXPECT_GT(count[r2d::traversability_map_t::VERDICT_SAFE], 50);
+  EXPECT_GT(count[r2d::traversability_map_t::VERDICT_UNSAFE], 50);
+
+  std::vector<r2d::query_pose_t> poses;
+  for (int i = 0; i < 800; ++i) poses.push_back(qp(1.0 + 0.004 * i, -1.3 + 0.0035 * i, 0.011 * i));
+  const std::vector<uint8_t> q = encode_query(9, poses);
+  bool reply = false;
+  ASSERT_EQ(s.handle_query(q.data(), q.size(), t0 + 10, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t rep = decode_reply(s);
+  int unsafe_bogie = 0, safe = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    r2d::NodeEstimate e;
+    r2d::PoseGeometry pg;
+    if (!reg.interpolate(poses[i].x, poses[i].y, poses[i].heading, &e, &pg)) {
+      EXPECT_EQ(rep.verdict[i], r2d::pose_reply_t::VERDICT_UNKNOWN) << i;
+      continue;
+    }
+    EXPECT_EQ(rep.clearance[i], static_cast<float>(pg.clearance)) << i;
+    EXPECT_EQ(rep.rocker[i], static_cast<float>(pg.rocker)) << i;
+    r2d::PoseBounds pb;
+    for (int a = 0; a < 4; ++a) pb.half[a] = rep.bound[i][a];
+    pb.angle = {rep.deform[i].roll, rep.deform[i].pitch, rep.deform[i].bogie_left,
+                rep.deform[i].bogie_right};
+    pb.rocker = pg.rocker;
+    pb.clearance = pg.clearance;
+    pb.tip_margin_lower = rep.tip_margin_lower[i];
+    const r2d::PoseVerdict v = r2d::judge(c.limits, pb);
+    EXPECT_EQ(rep.verdict[i], static_cast<int8_t>(v.verdict)) << i;
+    EXPECT_EQ(rep.binding[i], static_cast<int8_t>(v.binding)) << i;
+    EXPECT_NEAR(rep.slack[i], v.slack, 1e-5) << i;
+    safe += rep.verdict[i] == r2d::pose_reply_t::VERDICT_SAFE;
+    unsafe_bogie += rep.verdict[i] == r2d::pose_reply_t::VERDICT_UNSAFE &&
+                    (rep.binding[i] == r2d::pose_reply_t::LIMIT_BOGIE_LEFT ||
+                     rep.binding[i] == r2d::pose_reply_t::LIMIT_BOGIE_RIGHT);
+  }
+  EXPECT_GT(safe, 50);
+  EXPECT_GT(unsafe_bogie, 50);
+  // On a stale pose nothing is judged.
+  s.refresh(g, pose_at(0, 0, 0, t0 + 20), t0 + 20, true);
+  ASSERT_EQ(s.handle_query(q.data(), q.size(), t0 + 30, &reply), r2d::Reason::kAccepted);
+  const r2d::pose_reply_t st = decode_reply(s);
+  for (size_t i = 0; i < poses.size(); ++i)
+    EXPECT_EQ(st.verdict[i], r2d::pose_reply_t::VERDICT_UNKNOWN) << i;
 }
 
 // The margin a reply gives against the closed form: a rover across a plane

@@ -354,6 +354,8 @@ Trained train(const r2d::Config& cfg, const Args& a, const r2d::R2dFitOptions& f
   spec.experience = r2d::experience_spec(cfg);
   spec.appearance = r2d::appearance_spec(cfg);
   spec.layer_side = cfg.map.size_cells * cfg.map.resolution;
+  spec.calibration.has_rover = true;
+  spec.calibration.rover = cfg.rover;
   Trained t;
   t.t = r2d::train_row(d, spec, a.quiet ? r2d::Progress{} : r2d::Progress(say)).gp;
   t.kernel_seconds = d.kernel_seconds;
@@ -487,6 +489,8 @@ int cmd_study(const Args& a) {
   so.base.experience = so.experience = r2d::experience_spec(cfg);
   so.base.appearance = r2d::appearance_spec(cfg);
   so.base.layer_side = cfg.map.size_cells * cfg.map.resolution;
+  so.base.calibration.has_rover = true;
+  so.base.calibration.rover = cfg.rover;
   // The reference row is the paper's inputs; other input sets are rows.
   so.base.data.inputs = r2d::R2dInputSet::kPaper;
   if (a.inputs_given) usage_error("study: choose input sets with --row NAME:inputs=...");

@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 #include <sstream>
 
+#include "core/model/r2d_bounds.hpp"
 #include "document_check.hpp"
 #include "file_output.hpp"
 
@@ -296,6 +297,17 @@ static Config read_config(const std::string& path) {
   tv.height_tolerance = r.number("traversability.height_tolerance", 0.0, 0.1);
   if (r.has("traversability.appearance_reuse_tolerance"))
     tv.appearance_reuse_tolerance = r.number("traversability.appearance_reuse_tolerance", 0.0, 1.0);
+  if (r.has("traversability.bound_confidence")) {
+    tv.bound_confidence = r.number("traversability.bound_confidence", 0.0, 1.0);
+    if (bound_level(tv.bound_confidence) < 0)
+      r.fail("traversability.bound_confidence",
+             "expected 0.95 or 0.99 (the levels models calibrate)");
+  }
+  if (r.has("traversability.bound_kind")) {
+    const std::string k = r.text("traversability.bound_kind", false);
+    if (!parse_bound_kind(k, &tv.bound_kind))
+      r.fail("traversability.bound_kind", "expected worst_ground or marginal, got '" + k + "'");
+  }
   if (c.heading_bins % tv.publish_heading_stride != 0)
     r.fail("traversability.publish_heading_stride", "must divide headings.bins");
   if (tv.region_cells % tv.publish_stride != 0)
@@ -327,6 +339,13 @@ static Config read_config(const std::string& path) {
     e.appearance_prototypes = r.integer("experience.appearance_prototypes", 2, 4096);
   if (r.has("experience.appearance_max_count"))
     e.appearance_max_count = r.number("experience.appearance_max_count", 1.0, 1e6);
+  LimitsConfig& lim = c.limits;
+  if (r.has("limits.max_tilt")) lim.max_tilt = r.number("limits.max_tilt", 0.01, 1.5);
+  if (r.has("limits.max_bogie")) lim.max_bogie = r.number("limits.max_bogie", 0.01, 1.5);
+  if (r.has("limits.max_rocker")) lim.max_rocker = r.number("limits.max_rocker", 0.01, 1.5);
+  if (r.has("limits.min_clearance")) lim.min_clearance = r.number("limits.min_clearance", 0.0, 1.0);
+  if (r.has("limits.min_tip_margin"))
+    lim.min_tip_margin = r.number("limits.min_tip_margin", 0.0, 1.5);
   return c;
 }
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "core/model/r2d_bounds.hpp"
+
 namespace r2d {
 
 // Rocker-bogie geometry. x along the body, z relative to the rocker pivot,
@@ -130,6 +132,11 @@ struct TraversabilityConfig {
   // The same as reuse_tolerance for the appearance descriptors (in input
   // std): fused colour moves a little with every frame the camera adds.
   double appearance_reuse_tolerance = 0.25;
+  // The confidence of the published bounds (core/model/r2d_bounds.hpp).
+  double bound_confidence = 0.95;
+  // Which bound (core/model/r2d_bounds.hpp): on each kind of ground, or
+  // over ground mixed as in training.
+  BoundKind bound_kind = BoundKind::kWorstGround;
 };
 
 // The rover's own experience (core/experience).
@@ -149,6 +156,20 @@ struct ExperienceConfig {
   double appearance_max_count = 200;  // states a prototype remembers (older ones fade)
 };
 
+// What the rover must not exceed at a pose: the limits a verdict checks
+// the bounds against (core/verdict.hpp), as flight planners check tilt,
+// suspension travel and belly clearance (Otsu et al., "Fast approximate
+// clearance evaluation for rovers with articulated suspension systems",
+// JFR 37(5), 2020). The section and its keys are optional; the defaults are
+// assumed, not measured on any rover: set them from the vehicle.
+struct LimitsConfig {
+  double max_tilt = 0.5236;        // rad, body z from vertical (30 deg)
+  double max_bogie = 0.6;          // rad, |bogie angle| either way
+  double max_rocker = 0.35;        // rad, |rocker angle| (the differential: rocker_diff = 2x)
+  double min_clearance = 0.03;     // m, belly over the terrain under it
+  double min_tip_margin = 0.1745;  // rad, static tip-over margin (10 deg)
+};
+
 struct Config {
   std::string source;  // file it was read from
   RoverGeometry rover;
@@ -164,6 +185,7 @@ struct Config {
   // others is refused onboard.
   std::string model_inputs;
   ExperienceConfig experience;
+  LimitsConfig limits;
 
   // Largest raw depth payload the onboard process accepts, in bytes.
   int64_t max_depth_bytes() const {

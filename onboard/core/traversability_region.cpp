@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <type_traits>
 
@@ -87,6 +88,7 @@ TraversabilityRegion::TraversabilityRegion(const Config& cfg, const KinGpVeParam
   }
   dem_ok_.assign(all, 0);
   dem_rocker_.assign(all, 0.f);
+  dem_clearance_.assign(all, 0.f);
   support_.assign(all, 0);
   dk_dirty_.assign(all, 0);
   gp_dirty_.assign(layer * pub_b_, 0);
@@ -170,7 +172,7 @@ size_t TraversabilityRegion::bytes() const {
              (cell_gx_.size() + cell_gy_.size()) * sizeof(int64_t);
   for (int a = 0; a < kNumAngles; ++a)
     b += (dem_[a].size() + dem_sd_[a].size() + mean_[a].size() + var_[a].size()) * sizeof(float);
-  b += dem_rocker_.size() * sizeof(float);
+  b += (dem_rocker_.size() + dem_clearance_.size()) * sizeof(float);
   b += est_.size() * (sizeof(NodeEstimate) + 2 * sizeof(int64_t) + sizeof(corr_[0]) +
                       sizeof(off_sd_[0]) + sizeof(float) + 3);
   b += feat_.size() * sizeof(double);
@@ -224,6 +226,12 @@ bool TraversabilityRegion::run_dem_kin(bool full, const Stop& stop) {
         // The rocker is kept whatever else happens: nothing downstream
         // depends on it (answers read it as they are asked).
         dem_rocker_[k] = static_cast<float>(d.rocker);
+        // So is a published pose's belly clearance (a verdict reads it).
+        if (b % stride_h_ == 0 && r % stride_ == 0 && c % stride_ == 0)
+          dem_clearance_[k] = d.valid ? static_cast<float>(kin_.belly_clearance_at(
+                                            map_.map(), plans_[b], map_.row_storage() + r + reach_,
+                                            map_.col_storage() + c + reach_, d))
+                                      : 0.f;
         // What depends on this pose is recomputed only if it changed (a
         // pose new to the region always has).
         bool same = dirty == kPoseReread && dem_ok_[k] == ok;
@@ -376,6 +384,16 @@ void TraversabilityRegion::mark_dem_kin(bool full) {
           const int c = cx - dx, r = cy - dy;
           if (c >= 0 && r >= 0 && c < n_ && r < n_)
             d[static_cast<size_t>(r) * n_ + c] = kPoseReread;
+        }
+        // ... and every published pose whose belly covers one: its
+        // clearance (only) may have changed.
+        if (b % stride_h_ != 0) continue;
+        for (const BellyCell& bc : plans_[b].belly) {
+          const int c = cx - bc.dgx, r = cy - bc.dgy;
+          if (c < 0 || r < 0 || c >= n_ || r >= n_ || r % stride_ != 0 || c % stride_ != 0)
+            continue;
+          uint8_t& p = d[static_cast<size_t>(r) * n_ + c];
+          if (p == kPoseClean) p = kPoseReread;
         }
       }
     }
@@ -748,8 +766,13 @@ uint8_t worse_status(uint8_t a, uint8_t b) {
 }
 }  // namespace
 
+PoseGeometry TraversabilityRegion::node_geometry(int h, int r, int c) const {
+  const size_t k = local(h * stride_h_, r * stride_, c * stride_);
+  return {dem_rocker_[k], dem_clearance_[k]};
+}
+
 bool TraversabilityRegion::interpolate(double x, double y, double yaw, NodeEstimate* out,
-                                       double* rocker) const {
+                                       PoseGeometry* geom) const {
   if (!lookup(x, y, yaw, out) || out->status == kNodeUnknown) return false;
   // Node (r, c) stands at its cell's centre: u = c there.
   const double top = static_cast<double>(pub_n_ - 1);
@@ -761,7 +784,7 @@ bool TraversabilityRegion::interpolate(double x, double y, double yaw, NodeEstim
   const int c0 = std::min(static_cast<int>(u), last), r0 = std::min(static_cast<int>(v), last);
   const double tu = u - c0, tv = v - r0, th = fh - h0f;
   const int h0 = static_cast<int>(floor_mod(static_cast<int64_t>(h0f), pub_b_));
-  double w_sum = 0, p = 0, rk = 0;
+  double w_sum = 0, p = 0, rk = 0, clear = std::numeric_limits<double>::infinity();
   std::array<double, kNumAngles> rm{}, rv{}, dm{}, dv{};
   uint8_t status = kNodeOk, color = 0;
   for (int k = 0; k < 8; ++k) {
@@ -773,7 +796,9 @@ bool TraversabilityRegion::interpolate(double x, double y, double yaw, NodeEstim
     if (e.status == kNodeUnknown) continue;
     w_sum += w;
     // A known node stands on a valid DEM-Kin pose (estimate_node).
-    rk += w * dem_rocker_[local(hn * stride_h_, rn * stride_, cn * stride_)];
+    const size_t pose = local(hn * stride_h_, rn * stride_, cn * stride_);
+    rk += w * dem_rocker_[pose];
+    clear = std::min(clear, static_cast<double>(dem_clearance_[pose]));
     // Second moments: the variance is the nodes' own plus their spread
     // about the weighted mean (the mixture's), so that where the angle
     // changes fast between nodes the answer's σ says it is less sure of the
@@ -804,7 +829,7 @@ bool TraversabilityRegion::interpolate(double x, double y, double yaw, NodeEstim
   out->p_deform = static_cast<float>(p / w_sum);
   out->status = status;
   out->color = color;
-  if (rocker) *rocker = rk / w_sum;
+  if (geom) *geom = {rk / w_sum, clear};
   return true;
 }
 

@@ -48,6 +48,13 @@ struct NodeEstimate {
   uint8_t color = 0;
 };
 
+// What DEM-Kin places at a pose besides the four angles: the rest of the
+// configuration a tip-over margin needs, and the belly's clearance.
+struct PoseGeometry {
+  double rocker = 0;     // rad, the left rocker relative to the body
+  double clearance = 0;  // m, lowest gap between the belly and the terrain under it
+};
+
 struct RegionStats {
   long long r2d_evaluated = 0, r2d_reused = 0, gp_full = 0, gp_partial = 0, gp_none = 0;
   long long gp_solves = 0;      // partial Kin-GP-VE windows solved for
@@ -127,11 +134,15 @@ class TraversabilityRegion {
   // colour flag is set if any of them had colour. The footprint is
   // lookup()'s: false (unknown) where the nearest node is unknown or the
   // pose is outside the region; between the outermost nodes and the
-  // region's edge the estimate is that of the edge. rocker, if given, gets
-  // DEM-Kin's rocker weighted alike (the rest of the configuration a
-  // tip-over margin needs).
+  // region's edge the estimate is that of the edge. geom, if given, gets
+  // DEM-Kin's rocker weighted alike and the smallest belly clearance of the
+  // nodes that count (the conservative one).
   bool interpolate(double x, double y, double yaw, NodeEstimate* out,
-                   double* rocker = nullptr) const;
+                   PoseGeometry* geom = nullptr) const;
+  // DEM-Kin's rocker and the belly's clearance at published node (h, r, c)
+  // (+inf where no cell under the belly is known); meaningful where the
+  // node is known.
+  PoseGeometry node_geometry(int h, int r, int c) const;
 
   bool has_model() const { return tte_ != nullptr; }
   // The last refresh computed the appearance descriptors from colour for
@@ -201,6 +212,9 @@ class TraversabilityRegion {
   // DEM-Kin's rocker at each pose (the four angles' chain leaves it out):
   // the tip-over margin of an answer needs the whole configuration.
   std::vector<float> dem_rocker_;
+  // ... and, at published poses, the belly's clearance (a verdict checks
+  // it): a cell taken under a published pose's belly re-places that pose.
+  std::vector<float> dem_clearance_;
   // Region-relative work lists of a refresh: DEM-Kin poses to compute
   // (bins x n x n), Kin-GP-VE nodes to compute (published headings, n x n),
   // and a scratch plane with a margin of the window's half-size.

@@ -53,6 +53,24 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
     : cfg_(cfg), region_(cfg, model ? model->rigid.params : default_kin_gp_ve_params(), model) {
   model_id_.reserve(32);
   if (model) model_id_ = model->id;
+  has_model_ = model != nullptr;
+  bounds_ = model ? model->bounds.for_com(cfg.rover.com_xyz) : R2dBounds::normal();
+  level_ = std::max(0, bound_level(cfg.traversability.bound_confidence));
+  const int8_t bounds = !bounds_.calibrated         ? traversability_map_t::BOUNDS_NORMAL
+                        : bounds_.margin_calibrated ? traversability_map_t::BOUNDS_CALIBRATED
+                                                    : traversability_map_t::BOUNDS_ANGLES;
+  map_.bound_confidence = reply_.bound_confidence =
+      static_cast<float>(kBoundConfidence[static_cast<size_t>(level_)]);
+  map_.bounds = reply_.bounds = bounds;
+  kind_ = cfg.traversability.bound_kind;
+  map_.bound_kind = reply_.bound_kind = static_cast<int8_t>(kind_);
+  const LimitsConfig& lim = cfg.limits;
+  const float limits[kLimits] = {
+      static_cast<float>(lim.max_tilt),      static_cast<float>(lim.max_bogie),
+      static_cast<float>(lim.max_bogie),     static_cast<float>(lim.max_rocker),
+      static_cast<float>(lim.min_clearance), static_cast<float>(lim.min_tip_margin)};
+  std::copy(limits, limits + kLimits, map_.limits);
+  std::copy(limits, limits + kLimits, reply_.limits);
   if (cfg.traversability.refresh_rate > 0)
     period_us_ = static_cast<int64_t>(std::llround(1e6 / cfg.traversability.refresh_rate));
   const int n = region_.pub_rows() * region_.pub_cols() * region_.pub_headings();
@@ -68,9 +86,14 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
   map_.color_share = 0;
   map_.nvalues = n;
   for (auto* v : {&map_.roll, &map_.pitch, &map_.bogie_left, &map_.bogie_right, &map_.roll_std,
-                  &map_.pitch_std, &map_.bogie_left_std, &map_.bogie_right_std})
+                  &map_.pitch_std, &map_.bogie_left_std, &map_.bogie_right_std, &map_.roll_bound,
+                  &map_.pitch_bound, &map_.bogie_left_bound, &map_.bogie_right_bound})
     v->assign(n, kUnknown);
   map_.p_deform.assign(n, 0);
+  map_.tip_margin_lower.assign(n, kUnknown);
+  map_.verdict.assign(n, traversability_map_t::VERDICT_UNKNOWN);
+  map_.binding.assign(n, traversability_map_t::LIMIT_NONE);
+  map_.slack.assign(n, 0);
   map_buf_.resize(static_cast<size_t>(map_.getEncodedSize()));
   // age and refreshes_skipped follow the fixed-size header fields: hash,
   // utime, origin_x, origin_y, resolution, rows, cols, nheadings, source,
@@ -88,6 +111,13 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
   reply_.pose_color.resize(maxq);
   reply_.tip_margin.resize(maxq);
   reply_.tip_margin_std.resize(maxq);
+  reply_.bound.assign(maxq, std::vector<float>(kNumAngles, 0.f));
+  reply_.tip_margin_lower.resize(maxq);
+  reply_.rocker.resize(maxq);
+  reply_.clearance.resize(maxq);
+  reply_.verdict.resize(maxq);
+  reply_.binding.resize(maxq);
+  reply_.slack.resize(maxq);
   reply_.nposes = maxq;
   reply_.reason.assign(159, 'x');  // the longest reason, for the buffer size
   reply_.model_id.assign(31, 'x');
@@ -97,9 +127,44 @@ TraversabilityService::TraversabilityService(const Config& cfg, const R2dModel* 
 
 size_t TraversabilityService::bytes() const {
   return region_.bytes() + map_buf_.capacity() + reply_buf_.capacity() +
-         static_cast<size_t>(map_.nvalues) * (8 * sizeof(int16_t) + 1) +
+         static_cast<size_t>(map_.nvalues) * (14 * sizeof(int16_t) + 3) +
          static_cast<size_t>(cfg_.onboard.max_query_poses) *
-             (2 * sizeof(query_pose_t) + 2 * sizeof(config_estimate_t) + sizeof(float) + 2);
+             (2 * sizeof(query_pose_t) + 2 * sizeof(config_estimate_t) +
+              (7 + kNumAngles) * sizeof(float) + 4 + sizeof(std::vector<float>));
+}
+
+std::array<float, kNumAngles> TraversabilityService::half_widths(const NodeEstimate& e) const {
+  const bool rigid_only = !has_model_ || e.status == kNodeRigidOnly;
+  std::array<float, kNumAngles> h{};
+  for (int a = 0; a < kNumAngles; ++a)
+    h[a] = static_cast<float>(bounds_.multiplier(kind_, level_, rigid_only, e.p_deform, a)) *
+           e.deform_sd[a];
+  return h;
+}
+
+TraversabilityService::Hazard TraversabilityService::hazard_of(const NodeEstimate& e,
+                                                               const PoseGeometry& g) const {
+  Hazard h;
+  h.tip =
+      tip_over_estimate(cfg_.rover, {e.deform[0], e.deform[1], e.deform[2], e.deform[3]},
+                        {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, g.rocker);
+  const bool rigid_only = !has_model_ || e.status == kNodeRigidOnly;
+  h.tip_lower = h.tip.margin.angle -
+                bounds_.multiplier(kind_, level_, rigid_only, e.p_deform, kBoundMargin) * h.tip.sd;
+  h.half = half_widths(e);
+  // Stale or unknown ground is not judged: the planner must not take an
+  // old answer for a safe one.
+  if (e.status == kNodeUnknown || e.status == kNodeStale) return h;
+  PoseBounds b;
+  for (int a = 0; a < kNumAngles; ++a) {
+    b.angle[a] = e.deform[a];
+    b.half[a] = h.half[a];
+  }
+  b.rocker = g.rocker;
+  b.clearance = g.clearance;
+  b.tip_margin_lower = h.tip_lower;
+  h.verdict = judge(cfg_.limits, b);
+  return h;
 }
 
 namespace {
@@ -159,7 +224,13 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
           map_.roll[k] = map_.pitch[k] = map_.bogie_left[k] = map_.bogie_right[k] = kUnknown;
           map_.roll_std[k] = map_.pitch_std[k] = map_.bogie_left_std[k] = map_.bogie_right_std[k] =
               kUnknown;
+          map_.roll_bound[k] = map_.pitch_bound[k] = map_.bogie_left_bound[k] =
+              map_.bogie_right_bound[k] = kUnknown;
           map_.p_deform[k] = 0;
+          map_.tip_margin_lower[k] = kUnknown;
+          map_.verdict[k] = traversability_map_t::VERDICT_UNKNOWN;
+          map_.binding[k] = traversability_map_t::LIMIT_NONE;
+          map_.slack[k] = 0;
           continue;
         }
         map_.roll[k] = quantise(e.deform[0], kAngleScale, -32767);
@@ -172,6 +243,15 @@ EncodedBytes TraversabilityService::refresh(const ElevationGrid& grid, const Pos
         map_.bogie_right_std[k] = quantise(e.deform_sd[3], kStdScale, 0);
         map_.p_deform[k] =
             static_cast<uint8_t>(std::lround(std::clamp(e.p_deform, 0.f, 1.f) * 255.f));
+        const Hazard hz = hazard_of(e, region_.node_geometry(h, r, c));
+        map_.roll_bound[k] = quantise(hz.half[0], kStdScale, 0);
+        map_.pitch_bound[k] = quantise(hz.half[1], kStdScale, 0);
+        map_.bogie_left_bound[k] = quantise(hz.half[2], kStdScale, 0);
+        map_.bogie_right_bound[k] = quantise(hz.half[3], kStdScale, 0);
+        map_.tip_margin_lower[k] = quantise(static_cast<float>(hz.tip_lower), kAngleScale, -32767);
+        map_.verdict[k] = static_cast<int8_t>(hz.verdict.verdict);
+        map_.binding[k] = static_cast<int8_t>(hz.verdict.binding);
+        map_.slack[k] = quantise(static_cast<float>(hz.verdict.slack), 1e-3f, -32767);
       }
     }
   }
@@ -242,8 +322,8 @@ Reason TraversabilityService::handle_query(const void* data, size_t len, int64_t
   for (int i = 0; i < n; ++i) {
     const query_pose_t& q = query_.poses[i];
     reply_.poses[i] = q;
-    double rocker = 0;
-    const bool known = region_.interpolate(q.x, q.y, q.heading, &e, &rocker);
+    PoseGeometry geom;
+    const bool known = region_.interpolate(q.x, q.y, q.heading, &e, &geom);
     fill(&reply_.rigid[i], e.rigid, e.rigid_sd);
     fill(&reply_.deform[i], e.deform, e.deform_sd);
     reply_.p_deform[i] = e.p_deform;
@@ -251,13 +331,24 @@ Reason TraversabilityService::handle_query(const void* data, size_t len, int64_t
     reply_.pose_color[i] = static_cast<int8_t>(e.color);
     reply_.tip_margin[i] = 0.f;  // unknown
     reply_.tip_margin_std[i] = 0.f;
-    if (known) {
-      const TipOverEstimate tip = tip_over_estimate(
-          cfg_.rover, {e.deform[0], e.deform[1], e.deform[2], e.deform[3]},
-          {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, rocker);
-      reply_.tip_margin[i] = static_cast<float>(tip.margin.angle);
-      reply_.tip_margin_std[i] = static_cast<float>(tip.sd);
-    }
+    reply_.tip_margin_lower[i] = 0.f;
+    reply_.rocker[i] = reply_.clearance[i] = 0.f;
+    reply_.verdict[i] = pose_reply_t::VERDICT_UNKNOWN;
+    reply_.binding[i] = pose_reply_t::LIMIT_NONE;
+    reply_.slack[i] = 0.f;
+    std::vector<float>& bound = reply_.bound[i];
+    std::fill(bound.begin(), bound.end(), 0.f);
+    if (!known) continue;
+    const Hazard hz = hazard_of(e, geom);
+    reply_.tip_margin[i] = static_cast<float>(hz.tip.margin.angle);
+    reply_.tip_margin_std[i] = static_cast<float>(hz.tip.sd);
+    reply_.tip_margin_lower[i] = static_cast<float>(hz.tip_lower);
+    std::copy(hz.half.begin(), hz.half.end(), bound.begin());
+    reply_.rocker[i] = static_cast<float>(geom.rocker);
+    reply_.clearance[i] = static_cast<float>(geom.clearance);
+    reply_.verdict[i] = static_cast<int8_t>(hz.verdict.verdict);
+    reply_.binding[i] = static_cast<int8_t>(hz.verdict.binding);
+    reply_.slack[i] = static_cast<float>(hz.verdict.slack);
   }
   encode_reply(now, request_id, pose_reply_t::STATUS_OK, "", n);
   *reply = true;

@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "core/inputs.hpp"
+#include "core/kinematics/tip_over.hpp"
 #include "core/rejection.hpp"
 #include "core/traversability_region.hpp"
+#include "core/verdict.hpp"
 
 namespace r2d {
 
@@ -81,14 +83,32 @@ class TraversabilityService {
   void invalidate() { region_.invalidate(); }
   const std::string& model_id() const { return model_id_; }
   const TraversabilityRegion& region() const { return region_; }
+  // The multipliers the bounds are made with (the model's for this
+  // configuration's centre of mass; the normal distribution's without one).
+  const R2dBounds& bounds() const { return bounds_; }
   size_t bytes() const;
 
  private:
+  // An estimate's bound half-widths at the configured confidence (rad).
+  std::array<float, kNumAngles> half_widths(const NodeEstimate& e) const;
+  // An estimate's hazard: its tip-over margin (and sigma, lower bound) and
+  // its verdict against the configured limits.
+  struct Hazard {
+    TipOverEstimate tip;
+    double tip_lower = 0;
+    std::array<float, kNumAngles> half{};
+    PoseVerdict verdict;
+  };
+  Hazard hazard_of(const NodeEstimate& e, const PoseGeometry& g) const;
   void encode_reply(int64_t now, int64_t request_id, int8_t status, const char* reason, int n);
 
   const Config& cfg_;
   TraversabilityRegion region_;
   std::string model_id_;
+  R2dBounds bounds_;
+  int level_ = 0;  // of cfg.traversability.bound_confidence
+  BoundKind kind_ = BoundKind::kWorstGround;
+  bool has_model_ = false;
   int64_t period_us_ = 0, next_utime_ = 0;
   int64_t inputs_rx_ = 0;  // receive time of the region's inputs
   traversability_map_t map_;

@@ -68,6 +68,9 @@ R2D_FUZZ_TARGET(pose_query) {
     const float pd = r.p_deform[i];
     R2D_FUZZ_CHECK(std::isnan(pd) || (pd >= 0 && pd <= 1));
     R2D_FUZZ_CHECK(ok(r.rigid[i]) && ok(r.deform[i]));
+    // A bound is a half-width; the margin's lower bound is not above it.
+    for (int a = 0; a < 4; ++a) R2D_FUZZ_CHECK(ok_sd(r.bound[i][a]));
+    R2D_FUZZ_CHECK(!(r.tip_margin_lower[i] > r.tip_margin[i]));
   }
   if (r.nposes > 0) ++r2d::fuzz::inputs_accepted;
   return 0;

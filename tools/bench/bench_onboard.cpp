@@ -135,16 +135,16 @@ void BM_RegionAnswer1000(benchmark::State& state) {
   r2d::NodeEstimate e;
   for (auto _ : state) {
     for (const auto& q : fx().poses) {
-      double rocker = 0;
+      r2d::PoseGeometry geom;
       if (kAnswer == Answer::kNearest)
         reg.lookup(q.x, q.y, q.heading, &e);
       else
-        reg.interpolate(q.x, q.y, q.heading, &e, &rocker);
+        reg.interpolate(q.x, q.y, q.heading, &e, &geom);
       benchmark::DoNotOptimize(e.deform[0]);
       if (kAnswer == Answer::kInterpolatedWithTipOver) {
         const r2d::TipOverEstimate t = r2d::tip_over_estimate(
             cfg().rover, {e.deform[0], e.deform[1], e.deform[2], e.deform[3]},
-            {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, rocker);
+            {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, geom.rocker);
         benchmark::DoNotOptimize(t.sd);
       }
     }

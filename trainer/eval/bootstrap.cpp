@@ -117,6 +117,20 @@ Interval bootstrap_rms_ratio(const std::vector<double>& a, const std::vector<dou
   });
 }
 
+Interval bootstrap_mean(const std::vector<double>& x, const std::vector<long long>& block,
+                        const BootstrapOptions& o) {
+  const auto g = group(block);
+  std::vector<std::vector<double>> sums(g.size(), std::vector<double>(2, 0.0));
+  for (size_t k = 0; k < g.size(); ++k) {
+    for (size_t i : g[k]) {
+      sums[k][0] += x[i];
+      sums[k][1] += 1;
+    }
+  }
+  return from_block_sums(sums, o,
+                         [](const std::vector<double>& t) { return t[1] > 0 ? t[0] / t[1] : NAN; });
+}
+
 Interval bootstrap_auc(const std::vector<double>& score, const std::vector<int>& label,
                        const std::vector<long long>& block, const BootstrapOptions& o) {
   Interval out;

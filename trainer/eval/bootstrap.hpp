@@ -38,6 +38,11 @@ Interval bootstrap_rms(const std::vector<double>& e, const std::vector<long long
 Interval bootstrap_rms_ratio(const std::vector<double>& a, const std::vector<double>& b,
                              const std::vector<long long>& block, const BootstrapOptions& o);
 
+// The mean of x over the states (a rate, for x in {0, 1}), with its
+// interval. NAN everywhere when x is empty.
+Interval bootstrap_mean(const std::vector<double>& x, const std::vector<long long>& block,
+                        const BootstrapOptions& o);
+
 // ROC AUC of score against label (ties half), resampled in blocks; NAN
 // when a replicate lacks a class is skipped (the interval then rests on
 // the replicates that have both).

@@ -6,6 +6,7 @@
 #include <limits>
 #include <set>
 
+#include "core/kinematics/tip_over.hpp"
 #include "core/r2d_tte.hpp"
 #include "eval/r2d_eval.hpp"
 #include "learn/bounded_minimiser.hpp"
@@ -51,6 +52,25 @@ double sigmoid(double t) { return 1.0 / (1.0 + std::exp(-t)); }
 constexpr size_t kMinShareRows = 100;
 
 }  // namespace
+
+double conformal_multiplier(const std::vector<double>& s, const std::vector<double>& w, double c) {
+  std::vector<std::pair<double, double>> v;
+  double W = 0;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (!(w[i] > 0) || !std::isfinite(s[i])) continue;
+    v.emplace_back(s[i], w[i]);
+    W += w[i];
+  }
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double target = std::ceil((W + 1) * c - 1e-9);
+  double acc = 0;
+  for (const auto& [score, weight] : v) {
+    acc += weight;
+    if (acc >= target) return score;
+  }
+  return v.back().first;
+}
 
 std::string share_text(const R2dAngleCalibration& c, bool linear) {
   std::string s;
@@ -249,6 +269,127 @@ std::vector<int> assign_folds(const std::vector<ExperienceRecord>& recs, const R
   return fold;
 }
 
+namespace {
+
+// The bounds' multipliers from each held-out row's residuals (experienced
+// minus the calibrated mean: res; experienced minus Kin-GP-VE: the
+// dataset's outputs) and sigmas. Scores: |residual| / sigma for an angle;
+// for the tip-over margin, (predicted - experienced margin) / its sigma
+// (one-sided), the experienced configuration's margin on DEM-Kin's rocker
+// as onboard. Per group of P(deform) and, for kWorstGround, per
+// deformation label within it (label: each row's, >= 0.5 deformed).
+void calibrate_bounds(R2dModel* m, const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
+                      const CalibrationOptions& o, const std::vector<double>& p,
+                      const std::array<std::vector<double>, kNumAngles>& res,
+                      const std::array<std::vector<double>, kNumAngles>& sig,
+                      const std::array<std::vector<double>, kNumAngles>& sig_kin,
+                      const std::vector<double>& weight, const std::vector<double>& label) {
+  const size_t N = ds.row_record.size();
+  R2dBounds b = R2dBounds::normal();
+  std::array<std::vector<double>, kBoundQuantities> sd, sk;  // scores: R2D-TTE, Kin-GP-VE
+  for (auto& v : sd) v.assign(N, NAN);
+  for (auto& v : sk) v.assign(N, NAN);
+  for (size_t i = 0; i < N; ++i) {
+    std::array<double, 4> kin{}, mean{}, truth{}, s{}, s_kin{};
+    for (int a = 0; a < kNumAngles; ++a) {
+      const double r = ds.out_mean[a] + ds.out_std[a] * ds.data.Y(static_cast<Eigen::Index>(i), a);
+      const ExperienceRecord& rec = recs[ds.row_record[i]];
+      kin[a] = rec.rigid.gp.mean[a];
+      truth[a] = kin[a] + r;
+      mean[a] = truth[a] - res[a][i];
+      s[a] = sig[a][i];
+      s_kin[a] = sig_kin[a][i];
+      if (s[a] > 0) sd[a][i] = std::fabs(res[a][i]) / s[a];
+      if (s_kin[a] > 0) sk[a][i] = std::fabs(r) / s_kin[a];
+    }
+    if (!o.has_rover) continue;
+    const double rocker = recs[ds.row_record[i]].rigid.dem.rocker;
+    const double mt = tip_over_estimate(o.rover, truth, {0, 0, 0, 0}, rocker).margin.angle;
+    const TipOverEstimate md = tip_over_estimate(o.rover, mean, s, rocker);
+    const TipOverEstimate mk = tip_over_estimate(o.rover, kin, s_kin, rocker);
+    if (md.sd > 0) sd[kBoundMargin][i] = (md.margin.angle - mt) / md.sd;
+    if (mk.sd > 0) sk[kBoundMargin][i] = (mk.margin.angle - mt) / mk.sd;
+  }
+  // The rows of group g (-1: any) and label y (-1: any), as weights, and
+  // their total.
+  auto rows_of = [&](int g, int y, std::vector<double>* w) {
+    w->assign(N, 0.0);
+    double n = 0;
+    for (size_t i = 0; i < N; ++i) {
+      if ((g >= 0 && bound_group(p[i]) != g) || (y >= 0 && (label[i] >= 0.5) != (y == 1))) continue;
+      (*w)[i] = weight[i];
+      n += weight[i];
+    }
+    return n;
+  };
+  std::vector<double> w;
+  for (int g = 0; g < kBoundGroups; ++g) {
+    b.rows[g] = static_cast<long long>(rows_of(g, -1, &w));
+    b.deformed_rows[g] = static_cast<long long>(rows_of(g, 1, &w));
+  }
+  b.rigid_rows = static_cast<long long>(rows_of(-1, -1, &w));
+  const double enough = static_cast<double>(R2dBounds::kMinBoundRows);
+  // The multiplier of scores s on the rows of (g, y); NAN with too few.
+  auto multiplier = [&](const std::vector<double>& s, int g, int y, double c, int q) -> double {
+    if (rows_of(g, y, &w) < enough) return NAN;
+    const double k = conformal_multiplier(s, w, c);
+    // A margin's score may be negative (truth above the prediction):
+    // the bound is then the prediction itself, never above it.
+    return std::isfinite(k) ? (q == kBoundMargin ? std::max(k, 0.0) : k) : NAN;
+  };
+  const int marginal = static_cast<int>(BoundKind::kMarginal);
+  const int worst = static_cast<int>(BoundKind::kWorstGround);
+  bool ok = true;
+  for (int l = 0; l < kBoundLevels; ++l) {
+    const double c = kBoundConfidence[l];
+    for (int q = 0; q < kBoundQuantities; ++q) {
+      if (q == kBoundMargin && !o.has_rover) continue;
+      const double pooled = multiplier(sd[q], -1, -1, c, q);
+      // Each label's over every group, for a group with too few of it.
+      const double label_k[2] = {multiplier(sd[q], -1, 0, c, q), multiplier(sd[q], -1, 1, c, q)};
+      for (int g = 0; g < kBoundGroups; ++g) {
+        const double own = multiplier(sd[q], g, -1, c, q);
+        const double mg = std::isfinite(own) ? own : pooled;
+        double wg = mg;
+        for (int y = 0; y < 2; ++y) {
+          const double k = multiplier(sd[q], g, y, c, q);
+          const double ky = std::isfinite(k) ? k : label_k[y];
+          if (std::isfinite(ky)) wg = std::max(wg, ky);
+        }
+        b.deform[marginal][l][g][q] = mg;
+        b.deform[worst][l][g][q] = wg;
+        ok &= std::isfinite(mg) && std::isfinite(wg);
+      }
+      const double rk = multiplier(sk[q], -1, -1, c, q);
+      double rw = rk;
+      for (int y = 0; y < 2; ++y) {
+        const double k = multiplier(sk[q], -1, y, c, q);
+        if (std::isfinite(k)) rw = std::max(rw, k);
+      }
+      b.rigid[marginal][l][q] = rk;
+      b.rigid[worst][l][q] = rw;
+      ok &= std::isfinite(rk) && std::isfinite(rw);
+    }
+  }
+  // Monotone in the confidence (ties in a small group could invert it).
+  for (int k = 0; k < kBoundKinds; ++k)
+    for (int q = 0; q < kBoundQuantities; ++q) {
+      for (int g = 0; g < kBoundGroups; ++g)
+        b.deform[k][1][g][q] = std::max(b.deform[k][1][g][q], b.deform[k][0][g][q]);
+      b.rigid[k][1][q] = std::max(b.rigid[k][1][q], b.rigid[k][0][q]);
+    }
+  b.calibrated = ok && b.rigid_rows >= R2dBounds::kMinBoundRows;
+  b.margin_calibrated = o.has_rover;
+  if (o.has_rover) b.com_xyz = o.rover.com_xyz;
+  if (!b.calibrated) {
+    b = R2dBounds::normal();
+    return;
+  }
+  m->bounds = b;
+}
+
+}  // namespace
+
 void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<ExperienceRecord>& recs,
                      const CalibrationOptions& o, const std::vector<std::string>& log_names,
                      CalibrationReport* report, const FitProgress& progress,
@@ -269,6 +410,7 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
   m->fallback.enabled = o.fallback;
   m->fallback.base_rate = std::clamp(base, 0.0, 1.0);
   m->calibration = {};
+  m->bounds = R2dBounds::normal();
   m->training.folds = 0;
   // The link on the two parts of the label's mean (a part that does not
   // rank the labels gets a weight near zero).
@@ -364,6 +506,9 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
   for (int i = 0; i < N; ++i)
     p[i] = sigmoid(m->link_a_linear * s_lin[i] + m->link_a * s_gp[i] + m->link_b);
   const R2dTte full(*m);  // its prior variances: the folds' too (same hyperparameters)
+  // Per angle and row: the calibrated residual and sigma, Kin-GP-VE's sigma
+  // (the bounds' scores).
+  std::array<std::vector<double>, kNumAngles> res, sig, sig_kin;
   for (int a = 0; a < kNumAngles; ++a) {
     std::vector<double> r(N), lin(N), gpp(N);
     for (int i = 0; i < N; ++i) {
@@ -388,6 +533,14 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
     c.rigid = coef[1];
     c.deform = coef[2];
     c.floor = coef[3];
+    res[a] = e;
+    sig[a].resize(N);
+    sig_kin[a].resize(N);
+    for (int i = 0; i < N; ++i) {
+      sig[a][i] = std::sqrt(std::max(
+          c.gp * f[i][0] + c.rigid * f[i][1] + c.deform * f[i][2] + c.floor * f[i][3], 0.0));
+      sig_kin[a][i] = std::sqrt(std::max(f[i][1], 0.0));
+    }
     if (report) {
       double sw = 0, ws = 0;
       for (int i = 0; i < N; ++i) {
@@ -397,6 +550,7 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
       report->shrink[a] = ws > 0 ? sw / ws : 0;
     }
   }
+  calibrate_bounds(m, ds, recs, o, p, res, sig, sig_kin, weight, label);
   if (oof_out) *oof_out = std::move(oof);
 }
 

@@ -15,7 +15,12 @@
 //    var = gp * v + rigid * s_rigid^2 + deform * P(deform) + floor with
 //    non-negative terms, fitted by maximum likelihood on the held-out
 //    residuals;
-//  - the fallback's base rate.
+//  - the fallback's base rate;
+//  - the bounds' split-conformal multipliers (core/model/r2d_bounds.hpp) on
+//    the scores of the same held-out rows under the calibrated mean and
+//    sigma. The variance model's four coefficients are fitted on those rows
+//    too, which makes the multipliers a little optimistic; the held-out logs
+//    of the study measure by how much.
 #pragma once
 
 #include <array>
@@ -45,6 +50,10 @@ struct CalibrationOptions {
   // The fit's input mask (R2dFitOptions::input_mask): each fold's linear
   // part is refitted with it.
   std::vector<uint8_t> input_mask;
+  // The rover, for the tip-over margin's bound (without it the margin keeps
+  // the normal distribution's multipliers).
+  bool has_rover = false;
+  RoverGeometry rover{};
 };
 
 // Per fold, what the held-out prediction did (degrees; ratios against
@@ -79,6 +88,12 @@ void calibrate_model(R2dModel* m, const R2dDataset& ds, const std::vector<Experi
 // per held-out row), into c->bins and c->edge (exposed for tests).
 void choose_share_bins(const std::vector<double>& rho, const std::vector<double>& w, int bins,
                        R2dAngleCalibration* c);
+
+// The split-conformal multiplier at confidence c: with scores s (one per
+// row) of weights w (the states a row stands for), the smallest score whose
+// cumulative weight reaches ceil((W + 1) c), W the total weight - the
+// largest score when that exceeds W. NAN without rows.
+double conformal_multiplier(const std::vector<double>& s, const std::vector<double>& w, double c);
 
 // One angle's held-out evidence, a row each: the residual to explain
 // (experienced - Kin-GP-VE), the correction's linear and GP parts as the

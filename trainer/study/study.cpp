@@ -16,6 +16,7 @@
 #include "core/file_output.hpp"
 #include "core/gp/conv_mogp.hpp"
 #include "core/gp/pitc_evaluator.hpp"
+#include "core/kinematics/tip_over.hpp"
 #include "core/r2d_tte.hpp"
 #include "eval/r2d_eval.hpp"
 #include "learn/appearance_experience.hpp"
@@ -117,14 +118,26 @@ std::string study_fit_key(const TrainSpec& s) {
 namespace {
 
 // Each method's predictions on one log's records.
+// bounds: each row's bounds (null: none, e.g. the trees'); Kin-GP-VE takes
+// the first row's rigid multipliers. With rover, every method's tip-over
+// margin (DEM-Kin's rocker) and the experienced configuration's, into
+// exp_margin.
 std::vector<MethodPredictions> methods_for(const std::vector<ExperienceRecord>& recs,
                                            const std::vector<std::vector<StatePrediction>>& rows,
                                            const std::vector<std::string>& names,
-                                           std::vector<uint8_t>* valid) {
+                                           const std::vector<const R2dBounds*>& bounds,
+                                           std::vector<uint8_t>* valid,
+                                           const RoverGeometry* rover = nullptr,
+                                           std::vector<double>* exp_margin = nullptr) {
   std::vector<MethodPredictions> ms(2 + rows.size());
   ms[0].name = "DEM-Kin";
   ms[1].name = "Kin-GP-VE";
-  for (size_t k = 0; k < rows.size(); ++k) ms[2 + k].name = names[k];
+  ms[1].bounds = bounds.empty() ? nullptr : bounds[0];
+  ms[1].rigid_bounds = true;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    ms[2 + k].name = names[k];
+    ms[2 + k].bounds = bounds[k];
+  }
   valid->assign(recs.size(), 1);
   for (size_t i = 0; i < recs.size(); ++i) {
     for (const auto& p : rows)
@@ -137,6 +150,23 @@ std::vector<MethodPredictions> methods_for(const std::vector<ExperienceRecord>& 
       ms[2 + k].mean.push_back(rows[k][i].r2d);
       ms[2 + k].sd.push_back(rows[k][i].r2d_sd);
       ms[2 + k].p_deform.push_back(rows[k][i].p_deform);
+    }
+  }
+  if (rover == nullptr || exp_margin == nullptr) return ms;
+  exp_margin->assign(recs.size(), NAN);
+  for (MethodPredictions& m : ms) {
+    m.margin.assign(recs.size(), NAN);
+    m.margin_sd.assign(recs.size(), 0);
+  }
+  const Angles zero{};
+  for (size_t i = 0; i < recs.size(); ++i) {
+    const double rocker = recs[i].rigid.dem.rocker;
+    (*exp_margin)[i] = tip_over_estimate(*rover, recs[i].experienced, zero, rocker).margin.angle;
+    for (MethodPredictions& m : ms) {
+      const TipOverEstimate t =
+          tip_over_estimate(*rover, m.mean[i], m.sd.empty() ? zero : m.sd[i], rocker);
+      m.margin[i] = t.margin.angle;
+      m.margin_sd[i] = t.sd;
     }
   }
   return ms;
@@ -848,8 +878,12 @@ void score_held_out(const Config& cfg, const TrainingData& d, const StudyOptions
       res->appearance_curves.push_back(
           appearance_curve(o.eval_logs[li], recs, preds[0], res->rows[0], o, so));
     std::vector<uint8_t> valid;
-    const auto methods = methods_for(recs, preds, names, &valid);
-    res->scores.push_back(score_log(o.eval_logs[li], recs, valid, methods, so));
+    std::vector<const R2dBounds*> bounds;
+    for (const StudyRowResult& rr : res->rows)
+      bounds.push_back(rr.trees ? nullptr : &rr.model.bounds);
+    std::vector<double> exp_margin;
+    const auto methods = methods_for(recs, preds, names, bounds, &valid, &cfg.rover, &exp_margin);
+    res->scores.push_back(score_log(o.eval_logs[li], recs, valid, methods, so, exp_margin));
     res->series.push_back(series_of(recs, preds[0], valid, so.threshold));
     say("[score] " + o.eval_logs[li] + ": " + std::to_string(res->scores.back().scored) + " of " +
         std::to_string(recs.size()) + " states scored, " +
@@ -907,8 +941,10 @@ void run_sensitivity(const Config& cfg, const StudyOptions& o, const CollectOpti
       std::vector<std::vector<StatePrediction>> preds{
           predict_row(t.gp.model, t.trees.get(), sd.eval[li], sd.kernel.params)};
       std::vector<uint8_t> valid;
-      const auto methods = methods_for(sd.eval[li], preds, {"paper"}, &valid);
-      sr.scores.push_back(score_log(set.eval[li], sd.eval[li], valid, methods, so));
+      std::vector<double> exp_margin;
+      const auto methods = methods_for(sd.eval[li], preds, {"paper"}, {&t.gp.model.bounds}, &valid,
+                                       &cfg.rover, &exp_margin);
+      sr.scores.push_back(score_log(set.eval[li], sd.eval[li], valid, methods, so, exp_margin));
     }
     res->sensitivity.push_back(sr);
   }

@@ -203,20 +203,34 @@ void planted_section(const StudyResult& r, const std::vector<std::string>& st,
 void csv_cells(const StudyResult& r, std::string* o) {
   *o +=
       "log,method,family,split,angle,target,n,blocks,rmse_deg,rmse_lo,rmse_hi,p95_deg,"
-      "ratio_kin,ratio_kin_lo,ratio_kin_hi,ratio_dem,ratio_dem_lo,ratio_dem_hi,cover1,cover2\n";
+      "ratio_kin,ratio_kin_lo,ratio_kin_hi,ratio_dem,ratio_dem_lo,ratio_dem_hi,cover1,cover2,"
+      "outside95,outside95_lo,outside95_hi,half_width95_deg,outside99,outside99_lo,outside99_hi,"
+      "half_width99_deg,worst_outside95,worst_outside95_lo,worst_outside95_hi,worst_half_width95_"
+      "deg,worst_outside99,worst_outside99_lo,worst_outside99_hi,worst_half_width99_deg,two_sd_"
+      "deg\n";
   auto num = [&](double v) {
     *o += ',';
     if (std::isfinite(v)) *o += f2(v, "%.6g");
   };
   for (const LogScore& s : r.scores) {
-    for (const ScoreCell& c : s.cells) {
+    std::vector<const ScoreCell*> cells;
+    for (const ScoreCell& c : s.cells) cells.push_back(&c);
+    for (const ScoreCell& c : s.margin_cells) cells.push_back(&c);
+    for (const ScoreCell* cp : cells) {
+      const ScoreCell& c = *cp;
       *o += s.log + "," + c.method + "," + split_family_name(c.family) + "," +
-            split_name(c.family, c.split) + "," + kAngleNames[c.angle] + "," +
+            split_name(c.family, c.split) + "," + kBoundQuantityNames[c.angle] + "," +
             (c.target == Target::kTruth ? "truth" : "experienced");
       *o += "," + std::to_string(c.n) + "," + std::to_string(c.blocks);
       for (double v : {c.rmse.value, c.rmse.lo, c.rmse.hi, c.p95, c.vs_kin.value, c.vs_kin.lo,
                        c.vs_kin.hi, c.vs_dem.value, c.vs_dem.lo, c.vs_dem.hi, c.cover1, c.cover2})
         num(v);
+      for (int k = 0; k < kBoundKinds; ++k)
+        for (int l = 0; l < kBoundLevels; ++l) {
+          const Interval& i = c.outside[k][l];
+          for (double v : {i.value, i.lo, i.hi, c.half_width[k][l]}) num(c.has_bounds ? v : NAN);
+        }
+      num(c.has_bounds ? c.two_sd : NAN);
       *o += '\n';
     }
   }
@@ -553,6 +567,126 @@ void criteria_section(const StudyResult& r, const std::vector<std::string>& st,
 
 // Per held-out log: every split and angle against experience and truth, the
 // ablations, the other splits, ground driven again, P(deform), the figures.
+// The bounds' violation rates (issue 25): per held-out log, ground split
+// (by the truth) and quantity, against the experienced configuration, for
+// every row with bounds and Kin-GP-VE, both kinds of bound. Targets: at
+// 95 %, 3-7 % of states outside; at 99 %, at most 2 %.
+bool bound_ok(const Interval& i, int level) {
+  return level == 0 ? i.value >= 0.03 && i.value <= 0.07 : i.value <= 0.02;
+}
+
+std::string bound_rate(const Interval& i, int level) {
+  const std::string t = f2(100 * i.value, "%.1f") + " [" + f2(100 * i.lo, "%.1f") + ", " +
+                        f2(100 * i.hi, "%.1f") + "]";
+  return bound_ok(i, level) ? t : "**" + t + "**";
+}
+
+// The cell of a quantity (an angle, or kBoundMargin) of one method.
+const ScoreCell* bound_cell(const LogScore& s, const std::string& method, int split, int q) {
+  const int family = split < 0 ? 0 : 1, sp = std::max(split, 0);
+  return q == kBoundMargin ? find_margin_cell(s, method, family, sp)
+                           : find_cell(s, method, family, sp, q, Target::kExperienced);
+}
+
+void bounds_section(const StudyResult& r, const std::vector<std::string>& st,
+                    std::ostringstream& md) {
+  const R2dBounds* b = r.rows.empty() ? nullptr : &r.rows[0].model.bounds;
+  if (b == nullptr) return;
+  md << "\n## Bounds\n\nA bound is the mean +- k sigma (angles) or margin - k sigma (the "
+        "static tip-over margin, one-sided), k split-conformal on the training logs' held-out "
+        "folds per group of the model's own P(deform) (below / at or above 0.5; "
+        "`core/model/r2d_bounds.hpp`). `marginal` holds its confidence over ground mixed as "
+        "in training; `worst_ground` on each kind of ground (the largest k of the states "
+        "labelled deformed and of the others). The reference row's bounds are "
+     << (b->calibrated ? "calibrated" : "**not calibrated** (the normal distribution's)") << " on "
+     << b->rows[0] << " + " << b->rows[1] << " held-out states (P(deform) < 0.5, >= 0.5; "
+     << b->deformed_rows[0] << " + " << b->deformed_rows[1]
+     << " labelled deformed). Multipliers k at 95 % / 99 %:\n\n"
+     << "| | roll | pitch | bogie left | bogie right | tip margin |\n"
+        "|---|---|---|---|---|---|\n";
+  auto krow = [&](const std::string& what, auto get) {
+    md << "| " << what;
+    for (int q = 0; q < kBoundQuantities; ++q)
+      md << " | " << f2(get(0)[q]) << " / " << f2(get(1)[q]);
+    md << " |\n";
+  };
+  for (int k = 0; k < kBoundKinds; ++k) {
+    const std::string kind = bound_kind_name(static_cast<BoundKind>(k));
+    for (int g = 0; g < kBoundGroups; ++g)
+      krow("`paper` " + kind + (g ? ", P(deform) >= 0.5" : ", P(deform) < 0.5"),
+           [&](int l) { return b->deform[k][l][g]; });
+    krow("Kin-GP-VE " + kind, [&](int l) { return b->rigid[k][l]; });
+  }
+  // Every row with bounds: the cells (log x ground x quantity x level) each
+  // kind meets.
+  md << "\nCells (held-out log x ground: all, rigid, deformable x the five quantities x the two "
+        "levels) where the share of states outside meets its target (95 %: 3-7 %; 99 %: <= 2 "
+        "%), and the worst share on each ground at 95 %:\n\n"
+     << "| row | bound | cells met | worst at 95 %, rigid | worst at 95 %, deformable | mean "
+        "half-width / 2 sigma, bogies at 95 % |\n|---|---|---|---|---|---|\n";
+  std::vector<std::string> methods = {"Kin-GP-VE"};
+  for (const StudyRowResult& rr : r.rows)
+    if (!rr.trees) methods.push_back(rr.row.name);
+  for (const std::string& m : methods) {
+    for (int k = 0; k < kBoundKinds; ++k) {
+      int met = 0, checked = 0;
+      double worst[2] = {0, 0}, hw = 0, two = 0;
+      int nw = 0;
+      for (const LogScore& s : r.scores)
+        for (int split = -1; split < 2; ++split)
+          for (int q = 0; q < kBoundQuantities; ++q) {
+            const ScoreCell* c = bound_cell(s, m, split, q);
+            if (c == nullptr || !c->has_bounds) continue;
+            for (int l = 0; l < kBoundLevels; ++l) {
+              ++checked;
+              met += bound_ok(c->outside[k][l], l);
+            }
+            if (split >= 0) worst[split] = std::max(worst[split], c->outside[k][0].value);
+            if (split < 0 && (q == 2 || q == 3)) {
+              hw += c->half_width[k][0];
+              two += c->two_sd;
+              ++nw;
+            }
+          }
+      if (checked == 0) continue;
+      md << "| " << (m == "Kin-GP-VE" ? m : "`" + m + "`") << " | "
+         << bound_kind_name(static_cast<BoundKind>(k)) << " | " << met << " of " << checked << " | "
+         << pct(worst[0]) << " | " << pct(worst[1]) << " | "
+         << (nw ? f2(hw / nw) + " / " + f2(two / nw) : "–") << " |\n";
+    }
+  }
+  md << "\nThe reference row and Kin-GP-VE per held-out log, ground and quantity: the share "
+        "of states outside (%, block-bootstrap interval; **bold**: target missed) for each "
+        "kind at 95 % and 99 %, the mean half-width at 95 % (degrees) of each kind, and 2 "
+        "sigma:\n\n"
+     << "| log | ground | quantity | method | n | marginal 95 % | marginal 99 % | worst_ground "
+        "95 % | worst_ground 99 % | half-width 95 %: marginal / worst | 2 sigma |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (size_t li = 0; li < r.scores.size(); ++li)
+    for (int split = -1; split < 2; ++split)
+      for (int q = 0; q < kBoundQuantities; ++q)
+        for (const char* m : {"paper", "Kin-GP-VE"}) {
+          const ScoreCell* c = bound_cell(r.scores[li], m, split, q);
+          if (c == nullptr || !c->has_bounds) continue;
+          md << "| " << st[li] << " | " << (split < 0 ? "all" : split_name(1, split)) << " | "
+             << kBoundQuantityNames[q] << " | " << m << " | " << c->n;
+          for (int k = 0; k < kBoundKinds; ++k)
+            for (int l = 0; l < kBoundLevels; ++l) md << " | " << bound_rate(c->outside[k][l], l);
+          md << " | " << f2(c->half_width[0][0]) << " / " << f2(c->half_width[1][0]) << " | "
+             << f2(c->two_sd) << " |\n";
+        }
+  md << "\nThe tip-over margin (rover.com_xyz, DEM-Kin's rocker) against the experienced "
+        "configuration's, RMSE in degrees:";
+  for (size_t li = 0; li < r.scores.size(); ++li)
+    for (const char* m : {"DEM-Kin", "Kin-GP-VE", "paper"}) {
+      const ScoreCell* c = find_margin_cell(r.scores[li], m, 0, 0);
+      if (c != nullptr)
+        md << (li || std::string(m) != "DEM-Kin" ? "; " : " ") << st[li] << " " << m << " "
+           << ci(c->rmse);
+    }
+  md << ".\n";
+}
+
 void held_out_section(const StudyResult& r, const std::vector<std::string>& st,
                       std::ostringstream& md) {
   const Target exp = Target::kExperienced, tru = Target::kTruth;
@@ -873,6 +1007,7 @@ void write_study(const StudyResult& r, const StudyOptions& o, const Config& cfg)
   header_section(r, o, md);
   rows_section(r, md);
   criteria_section(r, st, md);
+  bounds_section(r, st, md);
   reference_learner_section(r, st, md);
   planted_section(r, st, md);
   held_out_section(r, st, md);

@@ -110,9 +110,43 @@ StateSplit split_of(const ExperienceRecord& r, bool by_truth, double threshold) 
   return s;
 }
 
+namespace {
+
+// The bounds of one method on the states ks (of idx) of one cell; q: an
+// angle (two-sided) or kBoundMargin (one-sided: err = predicted - truth).
+void score_bounds(const MethodPredictions& m, const std::vector<size_t>& idx,
+                  const std::vector<size_t>& ks, const std::vector<double>& err_deg,
+                  const std::vector<long long>& blocks, int q, const BootstrapOptions& boot,
+                  ScoreCell* c) {
+  auto sd = [&](size_t i) { return q == kBoundMargin ? m.margin_sd[i] : m.sd[i][q]; };
+  c->has_bounds = true;
+  double two = 0;
+  for (size_t j = 0; j < ks.size(); ++j) two += 2 * sd(idx[ks[j]]) * kDeg;
+  c->two_sd = two / static_cast<double>(ks.size());
+  for (int kind = 0; kind < kBoundKinds; ++kind) {
+    for (int l = 0; l < kBoundLevels; ++l) {
+      std::vector<double> out(ks.size());
+      double hw = 0;
+      for (size_t j = 0; j < ks.size(); ++j) {
+        const size_t i = idx[ks[j]];
+        const double p = m.p_deform.empty() ? 0 : m.p_deform[i];
+        const double h =
+            m.bounds->multiplier(static_cast<BoundKind>(kind), l, m.rigid_bounds, p, q) * sd(i) *
+            kDeg;
+        hw += h;
+        out[j] = (q == kBoundMargin ? err_deg[j] : std::fabs(err_deg[j])) > h ? 1 : 0;
+      }
+      c->half_width[kind][l] = hw / static_cast<double>(ks.size());
+      c->outside[kind][l] = bootstrap_mean(out, blocks, boot);
+    }
+  }
+}
+
+}  // namespace
+
 LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>& recs,
                    const std::vector<uint8_t>& valid, const std::vector<MethodPredictions>& methods,
-                   const ScoreOptions& o) {
+                   const ScoreOptions& o, const std::vector<double>& exp_margin) {
   LogScore out;
   out.log = name;
   out.states = static_cast<long long>(recs.size());
@@ -190,8 +224,50 @@ LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>&
               c.cover1 = static_cast<double>(in1) / static_cast<double>(ks.size());
               c.cover2 = static_cast<double>(in2) / static_cast<double>(ks.size());
             }
+            if (methods[m].bounds != nullptr && !methods[m].sd.empty())
+              score_bounds(methods[m], idx, ks, err[m], b, a, o.boot, &c);
             out.cells.push_back(c);
           }
+        }
+      }
+    }
+  }
+  // The tip-over margin: all states and the ground splits.
+  if (!exp_margin.empty()) {
+    for (int family = 0; family < 2; ++family) {
+      for (int split = 0; split < split_count(family); ++split) {
+        std::vector<size_t> ks;
+        for (size_t k = 0; k < idx.size(); ++k)
+          if (member(k, family, split)) ks.push_back(k);
+        if (ks.empty()) continue;
+        std::vector<long long> b(ks.size());
+        for (size_t j = 0; j < ks.size(); ++j) b[j] = blocks[ks[j]];
+        const size_t nb = count_blocks(b);
+        std::vector<std::vector<double>> err(methods.size());
+        for (size_t m = 0; m < methods.size(); ++m) {
+          if (methods[m].margin.empty()) continue;
+          for (size_t k : ks)
+            err[m].push_back((methods[m].margin[idx[k]] - exp_margin[idx[k]]) * kDeg);
+        }
+        for (size_t m = 0; m < methods.size(); ++m) {
+          if (err[m].empty()) continue;
+          ScoreCell c;
+          c.method = methods[m].name;
+          c.family = family;
+          c.split = split;
+          c.angle = kBoundMargin;
+          c.target = Target::kExperienced;
+          c.n = static_cast<long long>(ks.size());
+          c.blocks = nb;
+          c.rmse = bootstrap_rms(err[m], b, o.boot);
+          const Interval none{NAN, NAN, NAN};
+          c.vs_dem =
+              m == 0 || err[0].empty() ? none : bootstrap_rms_ratio(err[m], err[0], b, o.boot);
+          c.vs_kin =
+              m == 1 || err[1].empty() ? none : bootstrap_rms_ratio(err[m], err[1], b, o.boot);
+          if (methods[m].bounds != nullptr && !methods[m].margin_sd.empty())
+            score_bounds(methods[m], idx, ks, err[m], b, kBoundMargin, o.boot, &c);
+          out.margin_cells.push_back(c);
         }
       }
     }
@@ -254,6 +330,13 @@ const ScoreCell* find_cell(const LogScore& s, const std::string& method, int fam
     if (c.method == method && c.family == family && c.split == split && c.angle == angle &&
         c.target == target)
       return &c;
+  return nullptr;
+}
+
+const ScoreCell* find_margin_cell(const LogScore& s, const std::string& method, int family,
+                                  int split) {
+  for (const ScoreCell& c : s.margin_cells)
+    if (c.method == method && c.family == family && c.split == split) return &c;
   return nullptr;
 }
 

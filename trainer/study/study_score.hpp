@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/model/r2d_bounds.hpp"
 #include "data/log_states.hpp"
 #include "data/state_table.hpp"
 #include "eval/bootstrap.hpp"
@@ -46,6 +47,12 @@ struct MethodPredictions {
   std::string name;
   std::vector<Angles> mean, sd;  // sd empty: no sigma (DEM-Kin)
   std::vector<double> p_deform;  // empty: no P(deform)
+  // The bounds' multipliers (null: no bounds); rigid: Kin-GP-VE's.
+  const R2dBounds* bounds = nullptr;
+  bool rigid_bounds = false;
+  // The static tip-over margin of each prediction and its sigma (rad;
+  // empty: not computed).
+  std::vector<double> margin, margin_sd;
 };
 
 struct ScoreCell {
@@ -58,6 +65,13 @@ struct ScoreCell {
   double p95 = 0;
   Interval vs_kin, vs_dem;  // RMSE ratios, paired (NAN for the method itself)
   double cover1 = NAN, cover2 = NAN;
+  // Per bound kind and level (BoundKind, kBoundConfidence): the share of
+  // states outside the bound, with its block-bootstrap interval, and the
+  // bound's mean half-width (degrees); beside it the mean of 2 sigma.
+  std::array<std::array<Interval, kBoundLevels>, kBoundKinds> outside{};
+  std::array<std::array<double, kBoundLevels>, kBoundKinds> half_width{};
+  double two_sd = NAN;
+  bool has_bounds = false;
 };
 
 struct ReliabilityBin {
@@ -80,6 +94,10 @@ struct LogScore {
   long long states = 0, scored = 0;  // records; records every method predicts
   size_t blocks = 0;
   std::vector<ScoreCell> cells;
+  // The tip-over margin's cells (angle = kBoundMargin; all and ground
+  // splits, against the experienced configuration's margin; its bounds
+  // one-sided: outside where the truth is below the lower bound).
+  std::vector<ScoreCell> margin_cells;
   std::vector<DeformScore> deform;
 };
 
@@ -91,10 +109,15 @@ struct ScoreOptions {
 };
 
 // methods[0] must be DEM-Kin and methods[1] Kin-GP-VE (the references of
-// the ratios); valid[i]: every method predicts record i.
+// the ratios); valid[i]: every method predicts record i. exp_margin (rad;
+// empty: no margin cells): the experienced configuration's tip-over margin
+// of each record, scored against the methods' margins.
 LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>& recs,
                    const std::vector<uint8_t>& valid, const std::vector<MethodPredictions>& methods,
-                   const ScoreOptions& o);
+                   const ScoreOptions& o, const std::vector<double>& exp_margin = {});
+// A cell of the tip-over margin; nullptr if absent.
+const ScoreCell* find_margin_cell(const LogScore& s, const std::string& method, int family,
+                                  int split);
 
 // A cell by its coordinates; nullptr if absent.
 const ScoreCell* find_cell(const LogScore& s, const std::string& method, int family, int split,

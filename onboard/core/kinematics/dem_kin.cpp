@@ -132,13 +132,12 @@ DemKinResult DemKin::at(const ElevationGrid& grid, double x, double y, double ya
   solve(&r);
   // Belly: the highest known cell under the body footprint against the
   // belly plane (level chassis approximation).
-  const double body_incl = -r.pitch;
+  const BellyPlane belly = belly_plane(r);
   double worst = std::numeric_limits<double>::infinity();
   for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
     for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
-      const double bz = r.body_z + g_.belly_z - a * std::sin(body_incl) + b * std::sin(r.roll);
       const float h = grid.height_at(x + c * a - s * b, y + s * a + c * b);
-      if (!std::isnan(h)) worst = std::min(worst, bz - h);
+      if (!std::isnan(h)) worst = std::min(worst, belly.gap(a, b, h));
     }
   }
   r.belly_clearance = worst;
@@ -256,7 +255,30 @@ DemKinPlan DemKin::plan(double yaw) const {
       }
     }
   }
+  for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
+    for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
+      const BellyCell cell{static_cast<int>(std::floor(0.5 + (c * a - s * b) / res_)),
+                           static_cast<int>(std::floor(0.5 + (s * a + c * b) / res_)), a, b};
+      p.belly.push_back(cell);
+      p.reach = std::max({p.reach, std::abs(cell.dgx), std::abs(cell.dgy)});
+    }
+  }
   return p;
+}
+
+double DemKin::belly_clearance_at(const ElevationGrid& grid, const DemKinPlan& plan,
+                                  const int64_t* row, const int64_t* col,
+                                  const DemKinResult& r) const {
+  const BellyPlane belly = belly_plane(r);
+  double worst = std::numeric_limits<double>::infinity();
+  for (const BellyCell& b : plan.belly) {
+    const int64_t rb = row[b.dgy], cb = col[b.dgx];
+    if (rb < 0 || cb < 0) continue;
+    const size_t k = static_cast<size_t>(rb + cb);
+    if (!grid.known(k)) continue;
+    worst = std::min(worst, belly.gap(b.a, b.b, grid.height(k)));
+  }
+  return worst;
 }
 
 void DemKin::wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
@@ -293,16 +315,7 @@ void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows
   // Poses sit at cell centres, so for one heading every wheel's footprint
   // and the belly cover the same cells relative to the pose's cell: work
   // those out once, then each pose is lookups and the closed form.
-  const double c = std::cos(yaw), s = std::sin(yaw);
   plan_ = plan(yaw);
-  plan_belly_.clear();
-  for (double a = -0.5 * g_.body_length; a <= 0.5 * g_.body_length + 1e-9; a += res_) {
-    for (double b = -0.5 * g_.body_width; b <= 0.5 * g_.body_width + 1e-9; b += res_) {
-      plan_belly_.push_back(BellyCell{static_cast<int>(std::floor(0.5 + (c * a - s * b) / res_)),
-                                      static_cast<int>(std::floor(0.5 + (s * a + c * b) / res_)), a,
-                                      b});
-    }
-  }
   const int n = grid.size();
   const int64_t ox = grid.origin_gx(), oy = grid.origin_gy();
   const int wx = static_cast<int>(grid.index(ox, oy) % static_cast<size_t>(n));
@@ -341,13 +354,12 @@ void DemKin::layer(const ElevationGrid& grid, int64_t gx0, int64_t gy0, int rows
       r.known_fraction = total ? static_cast<double>(known) / total : 0;
       if (!all) continue;
       solve(&r);
-      const double si = std::sin(-r.pitch), sr = std::sin(r.roll);
+      const BellyPlane belly = belly_plane(r);
       double worst = std::numeric_limits<double>::infinity();
-      for (const BellyCell& b : plan_belly_) {
+      for (const BellyCell& b : plan_.belly) {
         const long k = local(lx + b.dgx, ly + b.dgy);
         if (k < 0 || !grid.known(static_cast<size_t>(k))) continue;
-        worst = std::min(worst, r.body_z + g_.belly_z - b.a * si + b.b * sr -
-                                    grid.height(static_cast<size_t>(k)));
+        worst = std::min(worst, belly.gap(b.a, b.b, grid.height(static_cast<size_t>(k))));
       }
       r.belly_clearance = worst;
       r.valid = true;

@@ -49,12 +49,20 @@ using DemKinJacobian = std::array<std::array<double, 6>, 4>;
 // The cells each wheel's footprint covers for one heading, as offsets from
 // the pose's cell (poses sit at cell centres, so they are the same for
 // every pose at that heading).
+// A cell under the belly: its offset from the pose's cell and where it lies
+// in the body frame (along, across; m).
+struct BellyCell {
+  int dgx, dgy;
+  double a, b;
+};
+
 struct DemKinPlan {
   std::array<std::vector<std::pair<int, int>>, kNumWheels> wheel;
+  std::vector<BellyCell> belly;  // the cells under the body's footprint
   // Per cell of `wheel`, how far below the axle's lowest point the rim
   // passes over it (m): the wheel rests on the highest height - drop.
   std::array<std::vector<double>, kNumWheels> drop;
-  int reach = 0;  // the largest |offset| in x or y, cells
+  int reach = 0;  // the largest |offset| in x or y (wheels and belly), cells
 };
 
 class DemKin {
@@ -80,6 +88,12 @@ class DemKin {
   DemKinPlan plan(double yaw) const;
   void wheels_at_cell(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
                       const int64_t* col, DemKinResult* out) const;
+  // The belly clearance of a pose wheels_at_cell() placed (valid; its
+  // body_z, roll and pitch), addressed alike: the lowest gap between the
+  // belly plane and the known cells under it (+inf: none known), as at()
+  // and layer() give it. Allocation-free.
+  double belly_clearance_at(const ElevationGrid& grid, const DemKinPlan& plan, const int64_t* row,
+                            const int64_t* col, const DemKinResult& r) const;
 
   // The angles' derivatives with respect to each wheel's contact height at
   // a valid result (the closed form's, analytic), and map_var and
@@ -98,10 +112,15 @@ class DemKin {
   };
   Chain chain(const std::array<double, 6>& contact_z) const;
   void solve(DemKinResult* r) const;
-  struct BellyCell {
-    int dgx, dgy;  // cell offset from the pose's cell
-    double a, b;   // body-frame position (along, across)
+  // The belly plane of a placed pose (level chassis approximation): its
+  // height over the terrain height h at body-frame (a, b).
+  struct BellyPlane {
+    double z0, si, sr;
+    double gap(double a, double b, double h) const { return z0 - a * si + b * sr - h; }
   };
+  BellyPlane belly_plane(const DemKinResult& r) const {
+    return {r.body_z + g_.belly_z, std::sin(-r.pitch), std::sin(r.roll)};
+  }
   // The height a wheel centred at (x, y), heading yaw, rests on (the
   // highest known cell less the rim's rise there); also that cell's
   // variance and the spread of the footprint's cell heights.
@@ -121,7 +140,6 @@ class DemKin {
   double bogie_len_;                // rear axle -> middle axle (level at the nominal pose)
   double front_len_, front_incl0_;  // bogie pivot -> front axle
   mutable DemKinPlan plan_;
-  mutable std::vector<BellyCell> plan_belly_;
 };
 
 }  // namespace r2d

@@ -213,6 +213,32 @@ std::string format_model_yaml(const R2dModel& m, const Config& cfg, const std::s
       << ",\n    prior_count: " << seq(a.prior_count.begin(), a.prior_count.end())
       << ",\n    share: " << seq(a.share.begin(), a.share.end()) << " }\n";
   }
+  {
+    const R2dBounds& b = m.bounds;
+    std::vector<double> d, r;
+    for (int k = 0; k < kBoundKinds; ++k)
+      for (int l = 0; l < kBoundLevels; ++l) {
+        for (int g = 0; g < kBoundGroups; ++g)
+          d.insert(d.end(), b.deform[k][l][g].begin(), b.deform[k][l][g].end());
+        r.insert(r.end(), b.rigid[k][l].begin(), b.rigid[k][l].end());
+      }
+    o << "# bounds: mean +- k sigma (angles), margin - k sigma (tip-over margin), k\n"
+      << "# split-conformal on the held-out folds (calibrated: 0 = the normal\n"
+      << "# distribution's). deform: per kind [marginal, worst_ground], per confidence,\n"
+      << "# per group of P(deform) (below, at or above group_split), per quantity [roll,\n"
+      << "# pitch, bogie_left, bogie_right, tip_margin]; rigid: Kin-GP-VE's, per kind,\n"
+      << "# confidence and quantity. rows: held-out states behind each group (of them\n"
+      << "# labelled deformed: deformed_rows); com_xyz: the centre of mass the margin's\n"
+      << "# were calibrated with\n"
+      << "bounds: { calibrated: " << (b.calibrated ? 1 : 0)
+      << ", margin_calibrated: " << (b.margin_calibrated ? 1 : 0)
+      << ", com_xyz: " << seq(b.com_xyz.begin(), b.com_xyz.end())
+      << ",\n    confidence: " << seq(kBoundConfidence.begin(), kBoundConfidence.end())
+      << ", group_split: " << num(kBoundGroupSplit) << ",\n    rows: [ " << b.rows[0] << ", "
+      << b.rows[1] << " ], deformed_rows: [ " << b.deformed_rows[0] << ", " << b.deformed_rows[1]
+      << " ], rigid_rows: " << b.rigid_rows << ",\n    deform: " << seq(d.begin(), d.end())
+      << ",\n    rigid: " << seq(r.begin(), r.end()) << " }\n";
+  }
   o << "fallback: { enabled: " << (m.fallback.enabled ? 1 : 0)
     << ", width: " << num(m.fallback.width) << ", base_rate: " << num(m.fallback.base_rate)
     << " }\n"
@@ -452,6 +478,59 @@ static R2dModel read_r2d_model(const std::string& dir, const Config& cfg, bool f
       } catch (const std::invalid_argument& e) {
         throw ModelError(ypath + ": " + e.what());
       }
+    }
+  }
+  if (version >= 6) {
+    const cv::FileNode bn = need(root, "bounds");
+    R2dBounds& b = m.bounds;
+    b.calibrated = finite(bn, "calibrated", "bounds") != 0;
+    b.margin_calibrated = finite(bn, "margin_calibrated", "bounds") != 0;
+    read_array(need(bn, "com_xyz"), ypath, "bounds.com_xyz", &b.com_xyz);
+    const std::vector<double> conf =
+        read_vector(need(bn, "confidence"), ypath, "bounds.confidence", kBoundLevels);
+    for (int l = 0; l < kBoundLevels; ++l)
+      if (bound_level(conf[static_cast<size_t>(l)]) != l)
+        throw ModelError(ypath + ": bounds.confidence: this build's levels are 0.95 and 0.99");
+    if (std::fabs(finite(bn, "group_split", "bounds") - kBoundGroupSplit) > 1e-9)
+      throw ModelError(ypath + ": bounds.group_split: this build's is 0.5");
+    const std::vector<double> rows = read_vector(need(bn, "rows"), ypath, "bounds.rows", 2);
+    const std::vector<double> drows =
+        read_vector(need(bn, "deformed_rows"), ypath, "bounds.deformed_rows", 2);
+    for (int g = 0; g < kBoundGroups; ++g) {
+      b.rows[g] = static_cast<long long>(rows[static_cast<size_t>(g)]);
+      b.deformed_rows[g] = static_cast<long long>(drows[static_cast<size_t>(g)]);
+    }
+    b.rigid_rows = static_cast<long long>(finite(bn, "rigid_rows", "bounds"));
+    const std::vector<double> d =
+        read_vector(need(bn, "deform"), ypath, "bounds.deform",
+                    kBoundKinds * kBoundLevels * kBoundGroups * kBoundQuantities);
+    const std::vector<double> r = read_vector(need(bn, "rigid"), ypath, "bounds.rigid",
+                                              kBoundKinds * kBoundLevels * kBoundQuantities);
+    size_t i = 0, j = 0;
+    for (int k = 0; k < kBoundKinds; ++k)
+      for (int l = 0; l < kBoundLevels; ++l) {
+        for (int g = 0; g < kBoundGroups; ++g)
+          for (int q = 0; q < kBoundQuantities; ++q) b.deform[k][l][g][q] = d[i++];
+        for (int q = 0; q < kBoundQuantities; ++q) b.rigid[k][l][q] = r[j++];
+      }
+    // A wider confidence never has a narrower bound; a multiplier is a
+    // finite number, > 0 for an angle, >= 0 for the margin (one-sided: 0 is
+    // the prediction itself).
+    for (int q = 0; q < kBoundQuantities; ++q) {
+      auto fine = [q](double k0, double k1) {
+        return (q == kBoundMargin ? k0 >= 0 : k0 > 0) && k1 >= k0 && std::isfinite(k1);
+      };
+      bool ok = true;
+      for (int k = 0; k < kBoundKinds; ++k) {
+        ok &= fine(b.rigid[k][0][q], b.rigid[k][1][q]);
+        for (int g = 0; g < kBoundGroups; ++g)
+          ok &= fine(b.deform[k][0][g][q], b.deform[k][1][g][q]);
+      }
+      if (!ok)
+        throw ModelError(ypath +
+                         ": bounds: multipliers must be finite, > 0 and not smaller at 0.99 "
+                         "than at 0.95 (" +
+                         kBoundQuantityNames[q] + ")");
     }
   }
   const cv::FileNode fb = need(root, "fallback");

@@ -23,6 +23,7 @@
 #include "core/experience/experience_kernel.hpp"
 #include "core/gp/conv_kernel.hpp"
 #include "core/model/kin_gp_ve_file.hpp"
+#include "core/model/r2d_bounds.hpp"
 
 namespace r2d {
 
@@ -31,7 +32,9 @@ namespace r2d {
 // 4: each angle's shares by the GP's confidence at the state (bins of its
 //    relative variance); a format-3 model still loads, with one bin.
 // 5: the appearance experience kernel (absent before: none learnt).
-constexpr int kR2dModelFormatVersion = 5;
+// 6: the bounds' split-conformal multipliers (before: the normal
+//    distribution's, uncalibrated).
+constexpr int kR2dModelFormatVersion = 6;
 constexpr int kR2dOldestModelFormatVersion = 3;
 constexpr int kR2dOutputs = 5;      // corrections of roll, pitch, a1, a2; deformation label
 constexpr int kR2dPaperInputs = 8;  // [phi, phi_curv, theta, theta_curv, a1, a1_curv, a2, a2_curv]
@@ -147,6 +150,9 @@ struct R2dModel {
   double link_a = 1, link_b = 0, link_a_linear = 1;
   std::array<R2dAngleCalibration, 4> calibration{};
   R2dFallback fallback;
+  // The multipliers of sigma that make conservative bounds, calibrated on
+  // the same held-out folds (core/model/r2d_bounds.hpp).
+  R2dBounds bounds = R2dBounds::normal();
   // The kernel of the rover's own experience (core/experience), learnt
   // from the training logs' held-out residuals; absent without folds.
   bool has_experience = false;

@@ -146,21 +146,25 @@ int main(int argc, char** argv) {
                  r.reason.c_str());
     return 3;
   }
-  std::printf("reply %lld (map %lld, %.2f s old):\n", static_cast<long long>(r.request_id),
-              static_cast<long long>(r.map_utime), r.map_age);
+  std::printf("reply %lld (map %lld, %.2f s old; bounds at %.0f %%, %s):\n",
+              static_cast<long long>(r.request_id), static_cast<long long>(r.map_utime), r.map_age,
+              100.0 * r.bound_confidence,
+              r.bounds == r2d::pose_reply_t::BOUNDS_CALIBRATED ? "calibrated"
+              : r.bounds == r2d::pose_reply_t::BOUNDS_ANGLES   ? "the margin's uncalibrated"
+                                                               : "uncalibrated");
   std::printf("  %8s %8s %7s  %-10s  %-17s %-17s %-17s %-17s %-9s %s\n", "x [m]", "y [m]", "hdg",
               "status", "roll [deg]", "pitch [deg]", "rigid roll", "rigid pitch", "P(deform)",
-              "tip-over margin [deg]");
+              "tip-over margin [deg], its lower bound");
   for (int i = 0; i < r.nposes; ++i) {
     const auto& d = r.deform[i];
     const auto& g = r.rigid[i];
     std::printf(
         "  %8.2f %8.2f %7.1f  %-10s  %6.2f +- %-7.2f %6.2f +- %-7.2f %6.2f +- %-7.2f %6.2f +- "
-        "%-7.2f %-9.2f %6.2f +- %.2f\n",
+        "%-7.2f %-9.2f %6.2f +- %.2f, >= %.2f\n",
         r.poses[i].x, r.poses[i].y, deg(r.poses[i].heading), pose_status_name(r.pose_status[i]),
         deg(d.roll), deg(d.roll_std), deg(d.pitch), deg(d.pitch_std), deg(g.roll), deg(g.roll_std),
         deg(g.pitch), deg(g.pitch_std), r.p_deform[i], deg(r.tip_margin[i]),
-        deg(r.tip_margin_std[i]));
+        deg(r.tip_margin_std[i]), deg(r.tip_margin_lower[i]));
   }
   return 0;
 }
