@@ -221,6 +221,8 @@ TEST(Study, BoundScoresOfKnownErrors) {
   for (int i = 0; i < n; ++i) {
     recs[i].utime = 1'000'000LL * i / 5;
     recs[i].log_index = 0;
+    recs[i].x = -100 + 0.02 * i;  // a straight drive through the origin: never driven before
+    recs[i].y = -0.5;
     r2d::Angles sd{}, mean{};
     for (int a = 0; a < 4; ++a) {
       sd[a] = 0.01 * u(rng);

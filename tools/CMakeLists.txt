@@ -39,6 +39,13 @@ target_include_directories(r2d_eval SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(r2d_eval PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d_eval PUBLIC r2d_sim PkgConfig::LCM r2d::opencv_imgproc ${OCTOMAP_LIBRARIES})
 
+# The example planner (tools/examples/planner_stub), also built here so that
+# the demo can run it live; tools/examples/check.sh builds the same source
+# against an installed r2d.
+add_executable(planner_stub examples/planner_stub/planner_stub.cpp)
+target_compile_options(planner_stub PRIVATE ${R2D_WARNINGS})
+target_link_libraries(planner_stub PRIVATE r2d_core r2d_lcmtypes PkgConfig::LCM)
+
 add_executable(r2d-sim sim/sim_main.cpp)
 target_compile_options(r2d-sim PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d-sim PRIVATE r2d_sim PkgConfig::LCM)

@@ -11,7 +11,9 @@
 #     curvature and R2D-TTE over the region ahead, published as
 #     traversability maps;
 #  4. live: lcm-logplayer -> r2d-onboard (with the model) -> lcm-logger over
-#     UDP multicast with ttl=0 (this host only); every message accepted;
+#     UDP multicast with ttl=0 (this host only); every message accepted; the
+#     example planner plans over each map's hazard layer as it arrives and
+#     reports the worst tip-over margin the simulator's truth drove;
 #  5. a log with deliberately malformed messages: each rejected under its
 #     reason, the process keeps going (its flat ground also sends colour,
 #     fused beside depth);
@@ -83,15 +85,24 @@ lcm-logger --lcm-url="$url" -c 'R2D_STATUS|R2D_TRAVERSABILITY' -q -f "$out/live-
 logger=$!
 "$bin/onboard/r2d-onboard" --config "$(cfg_of harsh)" --model "$out/model" --lcm-url "$url" --quiet &
 onboard=$!
-trap 'kill $logger $onboard 2>/dev/null || true' EXIT
+# The planner: a goal 3 m ahead of the rover, re-planned on every map.
+"$bin/tools/planner_stub" --config "$(cfg_of harsh)" --lcm-url "$url" --maps 100000 --idle 5 \
+  --follow --goal-ahead 3 \
+  --timeout 3600 > "$out/planner.txt" 2>&1 &
+planner=$!
+trap 'kill $logger $onboard $planner 2>/dev/null || true' EXIT
 sleep 1
 lcm-logplayer --lcm-url="$url" -s "$live_speed" "$out/harsh.log"
 sleep 1
+wait $planner
 kill -TERM $onboard && wait $onboard
 sleep 0.3
 kill -INT $logger && wait $logger || true
 trap - EXIT
 "$bin/tools/r2d-logtool" summary --config "$(cfg_of harsh)" "$out/live-outputs.log"
+echo "-- the planner over the hazard layer ($out/planner.txt):"
+grep -E "^(goal|re-planned|last path|the simulator)" "$out/planner.txt"
+grep -E "^plan " "$out/planner.txt" | awk '{found += ($5 != "none")} END {print "   paths found on " found " of " NR " maps"}'
 
 step "5. malformed input: 3 s of flat-ground traffic (depth and colour) plus 5 damaged messages"
 "$bin/tools/r2d-logtool" synth --config config/r2d-default.yaml --out "$out/faults.log" \

@@ -140,6 +140,7 @@ trap 'umount "$chroot_dir/proc" 2>/dev/null || true; [ "$arch" = "$host_arch" ] 
 mkdir -p "$chroot_dir/debs"
 cp "${debs[@]}" "$chroot_dir/debs/"
 cp "$root/tools/examples/planner_stub/CMakeLists.txt" "$root/tools/examples/planner_stub/planner_stub.cpp" \
+  "$root/tools/examples/planner_stub/hazard_planner.hpp" \
   "$chroot_dir/debs/"
 in_root() { chroot "$chroot_dir" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root \
   DEBIAN_FRONTEND=noninteractive "$@"; }

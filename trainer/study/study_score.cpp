@@ -63,9 +63,12 @@ std::vector<int> driven_before(const std::vector<ExperienceRecord>& recs,
   constexpr double kCell = 0.15;
   constexpr int64_t kGap = 6'000'000;  // us
   std::unordered_map<int64_t, std::vector<size_t>> cells;
+  // Unsigned: a cell left of or below the origin shifts its sign bit (a
+  // signed left shift of a negative value is undefined).
   auto key = [](double x, double y) {
-    return (static_cast<int64_t>(std::floor(x / kCell)) << 32) ^
-           (static_cast<int64_t>(std::floor(y / kCell)) & 0xffffffff);
+    const auto cx = static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / kCell)));
+    const auto cy = static_cast<uint64_t>(static_cast<int64_t>(std::floor(y / kCell)));
+    return static_cast<int64_t>((cx << 32) ^ (cy & 0xffffffffu));
   };
   for (size_t i = 0; i < recs.size(); ++i) cells[key(recs[i].x, recs[i].y)].push_back(i);
   std::vector<int> out(idx.size(), 0);

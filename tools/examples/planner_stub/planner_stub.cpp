@@ -1,9 +1,20 @@
-// planner_stub: what a planner does with r2d, in one file. It reads the
-// channel names from r2d's configuration, waits for a traversability map,
-// asks r2d-onboard about three poses (the map's centre at two headings, and
-// one far outside the map) and prints the answer.
+// planner_stub: what a planner does with r2d. It reads the channel names
+// from r2d's configuration, waits for a traversability map, asks
+// r2d-onboard about three poses (the map's centre at two headings, and one
+// far outside the map) and prints the answer; then, with --maps N, it plans
+// a path over the hazard layer (hazard_planner.hpp) from the rover's latest
+// pose to a goal --goal-ahead metres ahead of where it first stood, again
+// on each of N maps as they arrive, checks the last path pose by pose with
+// r2d's exact-at-pose verdicts, and - when the simulator's truth is on the
+// bus - reports the worst static tip-over margin the rover actually had.
 //
 //   planner_stub [--config /etc/r2d/r2d.yaml] [--lcm-url URL] [--timeout S]
+//                [--maps N] [--goal-ahead M] [--idle S]
+//
+// --idle S: after the first plan, stop when no new map came for S seconds
+// (a replay ended) instead of waiting out the timeout. --follow: the goal
+// moves with the rover, --goal-ahead metres ahead of its latest pose at
+// each plan (a look-ahead along a traverse) instead of staying put.
 //
 // Exit: 0 answered (status OK), 1 usage or configuration, 2 no map or no
 // reply within the timeout, 3 r2d refused the query.
@@ -16,24 +27,51 @@
 #include <string>
 
 #include "core/config.hpp"  // r2d::core: the configuration r2d-onboard runs with
+#include "core/kinematics/tip_over.hpp"
+#include "hazard_planner.hpp"
 #include "r2d/pose_query_t.hpp"
 #include "r2d/pose_reply_t.hpp"
+#include "r2d/pose_t.hpp"
+#include "r2d/sim_truth_t.hpp"
 #include "r2d/traversability_map_t.hpp"
 
 namespace {
 
 struct Planner {
   bool have_map = false;
+  long long maps = 0;  // received with a utime of their own
   r2d::traversability_map_t map;
+  bool have_pose = false;
+  r2d::pose_t pose;
+  // The simulator's truth, when it is on the bus: the worst static tip-over
+  // margin of the configuration the rover really had.
+  const r2d::RoverGeometry* rover = nullptr;
+  long long truths = 0;
+  double worst_truth_margin = INFINITY;
   bool have_reply = false;
   r2d::pose_reply_t reply;
   int64_t request_id = 0;
 
   void on_map(const lcm::ReceiveBuffer*, const std::string&, const r2d::traversability_map_t* m) {
-    if (m->nvalues > 0) {
+    // r2d-onboard publishes its latest map at its refresh rate even when
+    // nothing new came in (the map's age says so): a new map is a new utime.
+    if (m->nvalues > 0 && (!have_map || m->utime != map.utime)) {
       map = *m;
       have_map = true;
+      ++maps;
     }
+  }
+  void on_pose(const lcm::ReceiveBuffer*, const std::string&, const r2d::pose_t* p) {
+    pose = *p;
+    have_pose = true;
+  }
+  void on_truth(const lcm::ReceiveBuffer*, const std::string&, const r2d::sim_truth_t* t) {
+    if (rover == nullptr) return;
+    const r2d::TipOverEstimate e =
+        r2d::tip_over_estimate(*rover, {t->roll, t->pitch, t->bogie_left, t->bogie_right},
+                               {0, 0, 0, 0}, 0.5 * t->rocker_diff);
+    worst_truth_margin = std::min(worst_truth_margin, e.margin.angle);
+    ++truths;
   }
   void on_reply(const lcm::ReceiveBuffer*, const std::string&, const r2d::pose_reply_t* r) {
     if (r->request_id == request_id) {
@@ -65,11 +103,25 @@ const char* pose_status_name(int8_t s) {
 
 double deg(double rad) { return rad * 180.0 / M_PI; }
 
+double yaw_of(const r2d::pose_t& p) {
+  const double w = p.orientation[0], x = p.orientation[1], y = p.orientation[2],
+               z = p.orientation[3];
+  return std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+}
+
+const char* limit_name(int8_t l) {
+  static const char* kNames[] = {"tilt",   "bogie_left", "bogie_right",
+                                 "rocker", "clearance",  "tip_margin"};
+  return l >= 0 && l < 6 ? kNames[l] : "none";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string config_path = "/etc/r2d/r2d.yaml", url;
-  double timeout_s = 30.0;
+  double timeout_s = 30.0, goal_ahead = 4.0, idle_s = -1;
+  long long plans = 0;
+  bool follow = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -79,8 +131,18 @@ int main(int argc, char** argv) {
       url = argv[++i];
     } else if (a == "--timeout" && has_value) {
       timeout_s = std::atof(argv[++i]);
+    } else if (a == "--maps" && has_value) {
+      plans = std::atoll(argv[++i]);
+    } else if (a == "--goal-ahead" && has_value) {
+      goal_ahead = std::atof(argv[++i]);
+    } else if (a == "--follow") {
+      follow = true;
+    } else if (a == "--idle" && has_value) {
+      idle_s = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: planner_stub [--config FILE] [--lcm-url URL] [--timeout S]\n");
+      std::fprintf(stderr,
+                   "usage: planner_stub [--config FILE] [--lcm-url URL] [--timeout S] [--maps N] "
+                   "[--goal-ahead M] [--idle S] [--follow]\n");
       return 1;
     }
   }
@@ -102,6 +164,9 @@ int main(int argc, char** argv) {
   Planner planner;
   lcm.subscribe(cfg.channels.traversability, &Planner::on_map, &planner);
   lcm.subscribe(cfg.channels.reply, &Planner::on_reply, &planner);
+  lcm.subscribe(cfg.channels.pose, &Planner::on_pose, &planner);
+  planner.rover = &cfg.rover;
+  if (!cfg.channels.truth.empty()) lcm.subscribe(cfg.channels.truth, &Planner::on_truth, &planner);
 
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1e3));
@@ -166,5 +231,110 @@ int main(int argc, char** argv) {
         deg(g.pitch), deg(g.pitch_std), r.p_deform[i], deg(r.tip_margin[i]),
         deg(r.tip_margin_std[i]), deg(r.tip_margin_lower[i]));
   }
+  if (plans <= 0) return 0;
+
+  // Plan on this map and on each one after it, from the rover's latest pose
+  // to the goal ahead of where it first stood.
+  if (!wait_for(lcm, deadline, [&] { return planner.have_pose; })) {
+    std::fprintf(stderr, "planner_stub: no pose on %s within %.0f s\n", cfg.channels.pose.c_str(),
+                 timeout_s);
+    return 2;
+  }
+  const double yaw0 = yaw_of(planner.pose);
+  double goal_x = planner.pose.position[0] + goal_ahead * std::cos(yaw0);
+  double goal_y = planner.pose.position[1] + goal_ahead * std::sin(yaw0);
+  if (follow)
+    std::printf("goal: %.1f m ahead of the latest pose at each plan\n", goal_ahead);
+  else
+    std::printf("goal (%.2f, %.2f): %.1f m ahead of the first pose\n", goal_x, goal_y, goal_ahead);
+  r2d_example::PlanResult last;
+  long long done = 0, found = 0;
+  long long seen = planner.maps;
+  while (done < plans) {
+    const r2d::traversability_map_t& mp = planner.map;
+    const r2d_example::PlanPose start{planner.pose.position[0], planner.pose.position[1],
+                                      yaw_of(planner.pose)};
+    if (follow) {
+      goal_x = start.x + goal_ahead * std::cos(start.heading);
+      goal_y = start.y + goal_ahead * std::sin(start.heading);
+    }
+    last = r2d_example::plan_path(mp, start, goal_x, goal_y);
+    ++done;
+    // What the hazard layer says overall, and which limits make it unsafe.
+    long long verdicts[3] = {0, 0, 0}, binds[6] = {0, 0, 0, 0, 0, 0};
+    for (size_t k = 0; k < mp.verdict.size(); ++k) {
+      const int8_t v = mp.verdict[k];
+      if (v >= 0 && v < 3) ++verdicts[v];
+      if (v == r2d::traversability_map_t::VERDICT_UNSAFE && mp.binding[k] >= 0 && mp.binding[k] < 6)
+        ++binds[mp.binding[k]];
+    }
+    std::printf("map %lld: %lld safe, %lld unsafe (", static_cast<long long>(mp.utime), verdicts[0],
+                verdicts[1]);
+    for (int l = 0; l < 6; ++l)
+      std::printf("%s%s %lld", l ? ", " : "", limit_name(static_cast<int8_t>(l)), binds[l]);
+    std::printf("), %lld unknown poses\n", verdicts[2]);
+    found += last.found;
+    if (last.found)
+      std::printf(
+          "plan %lld (map %lld): %s path %.2f m, %zu poses, %d turns, least slack %.2f; refused "
+          "%lld "
+          "unsafe and %lld unknown poses; %lld expanded\n",
+          done, static_cast<long long>(mp.utime), last.partial ? "partial" : "full", last.length,
+          last.path.size(), last.turns, last.min_slack, last.refused_unsafe, last.refused_unknown,
+          last.expanded);
+    else
+      std::printf("plan %lld (map %lld): none - %s; refused %lld unsafe and %lld unknown poses\n",
+                  done, static_cast<long long>(mp.utime), last.why.c_str(), last.refused_unsafe,
+                  last.refused_unknown);
+    if (done == plans) break;
+    const auto next =
+        idle_s > 0
+            ? std::min(deadline, std::chrono::steady_clock::now() +
+                                     std::chrono::milliseconds(static_cast<int64_t>(idle_s * 1e3)))
+            : deadline;
+    if (!wait_for(lcm, next, [&] { return planner.maps > seen; })) {
+      std::printf("planner_stub: no further map after %lld plans\n", done);
+      break;
+    }
+    seen = planner.maps;
+  }
+  std::printf("re-planned %lld times on %lld maps, %lld paths found\n", done - 1, done, found);
+  if (last.found && !last.path.empty()) {
+    // The last path pose by pose, as r2d-onboard answers it at the pose.
+    r2d::pose_query_t check;
+    check.utime = planner.map.utime;
+    check.request_id = planner.request_id = 7 + (planner.map.utime & 0xffff);
+    const size_t n = std::min<size_t>(last.path.size(), cfg.onboard.max_query_poses);
+    for (size_t i = 0; i < n; ++i)
+      check.poses.push_back({last.path[i].x, last.path[i].y, last.path[i].heading});
+    check.nposes = static_cast<int32_t>(check.poses.size());
+    planner.have_reply = false;
+    lcm.publish(cfg.channels.query, &check);
+    if (wait_for(lcm, deadline, [&] { return planner.have_reply; }) &&
+        planner.reply.status == r2d::pose_reply_t::STATUS_OK) {
+      const r2d::pose_reply_t& cr = planner.reply;
+      int safe = 0, unsafe = 0, unknown = 0;
+      float least = INFINITY;
+      int8_t binding = -1;
+      for (int i = 0; i < cr.nposes; ++i) {
+        safe += cr.verdict[i] == r2d::pose_reply_t::VERDICT_SAFE;
+        unsafe += cr.verdict[i] == r2d::pose_reply_t::VERDICT_UNSAFE;
+        unknown += cr.verdict[i] == r2d::pose_reply_t::VERDICT_UNKNOWN;
+        if (i > 0 && cr.verdict[i] != r2d::pose_reply_t::VERDICT_UNKNOWN && cr.slack[i] < least) {
+          least = cr.slack[i];
+          binding = cr.binding[i];
+        }
+      }
+      std::printf(
+          "last path checked at its %d poses: %d safe, %d unsafe, %d unknown (the start may be "
+          "either); least slack %.2f (%s)\n",
+          cr.nposes, safe, unsafe, unknown, least, limit_name(binding));
+    }
+  }
+  if (planner.truths > 0)
+    std::printf(
+        "the simulator's truth: worst static tip-over margin driven %.1f deg over %lld "
+        "states\n",
+        deg(planner.worst_truth_margin), planner.truths);
   return 0;
 }
