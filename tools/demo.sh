@@ -86,7 +86,7 @@ logger=$!
 "$bin/onboard/r2d-onboard" --config "$(cfg_of harsh)" --model "$out/model" --lcm-url "$url" --quiet &
 onboard=$!
 # The planner: a goal 3 m ahead of the rover, re-planned on every map.
-"$bin/tools/planner_stub" --config "$(cfg_of harsh)" --lcm-url "$url" --maps 100000 --idle 5 \
+"$bin/tools/planner_stub" --config "$(cfg_of harsh)" --lcm-url "$url" --maps 100000 --idle 15 \
   --follow --goal-ahead 3 \
   --timeout 3600 > "$out/planner.txt" 2>&1 &
 planner=$!
@@ -101,7 +101,7 @@ kill -INT $logger && wait $logger || true
 trap - EXIT
 "$bin/tools/r2d-logtool" summary --config "$(cfg_of harsh)" "$out/live-outputs.log"
 echo "-- the planner over the hazard layer ($out/planner.txt):"
-grep -E "^(goal|re-planned|last path|the simulator)" "$out/planner.txt"
+grep -E "^(goal|re-planned|paths checked|the simulator)" "$out/planner.txt"
 grep -E "^plan " "$out/planner.txt" | awk '{found += ($5 != "none")} END {print "   paths found on " found " of " NR " maps"}'
 
 step "5. malformed input: 3 s of flat-ground traffic (depth and colour) plus 5 damaged messages"

@@ -69,7 +69,8 @@ grep -Eq "^ +1[0-9]{3}\.[0-9]+ .* unknown " "$work/stub.txt"
 # A plan on each of four maps as they arrived, and a path found on the synthetic
 # yard once the map reaches past the rover's own unseen ground.
 grep -Eq "^re-planned 3 times on 4 maps, [1-4] paths found" "$work/stub.txt"
-grep -Eq "^last path checked at its [0-9]+ poses: [0-9]+ safe, 0 unsafe" "$work/stub.txt"
+grep -Eq "^paths checked pose by pose with r2d's exact-at-pose verdicts: [1-9][0-9]* safe, 0 unsafe" \
+  "$work/stub.txt"
 
 echo "== map_to_png.py with the installed Python bindings and PyPI's lcm"
 python3 -m venv "$work/venv"

@@ -179,6 +179,15 @@ LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>&
       default: return redriven[k] == split;
     }
   };
+  // The states (positions in idx) of one split, their blocks, and how many
+  // blocks there are.
+  auto states_of = [&](int family, int split, std::vector<size_t>* ks, std::vector<long long>* b) {
+    for (size_t k = 0; k < idx.size(); ++k)
+      if (member(k, family, split)) ks->push_back(k);
+    b->resize(ks->size());
+    for (size_t j = 0; j < ks->size(); ++j) (*b)[j] = blocks[(*ks)[j]];
+    return count_blocks(*b);
+  };
   for (int t = 0; t < 2; ++t) {
     const Target target = static_cast<Target>(t);
     if (target == Target::kTruth && !out.has_truth) continue;
@@ -186,12 +195,9 @@ LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>&
       if (family == 2 && !out.has_truth) continue;
       for (int split = 0; split < split_count(family); ++split) {
         std::vector<size_t> ks;
-        for (size_t k = 0; k < idx.size(); ++k)
-          if (member(k, family, split)) ks.push_back(k);
+        std::vector<long long> b;
+        const size_t nb = states_of(family, split, &ks, &b);
         if (ks.empty()) continue;
-        std::vector<long long> b(ks.size());
-        for (size_t j = 0; j < ks.size(); ++j) b[j] = blocks[ks[j]];
-        const size_t nb = count_blocks(b);
         for (int a = 0; a < kNumAngles; ++a) {
           // Errors of every method on these states.
           std::vector<std::vector<double>> err(methods.size(), std::vector<double>(ks.size()));
@@ -240,12 +246,9 @@ LogScore score_log(const std::string& name, const std::vector<ExperienceRecord>&
     for (int family = 0; family < 2; ++family) {
       for (int split = 0; split < split_count(family); ++split) {
         std::vector<size_t> ks;
-        for (size_t k = 0; k < idx.size(); ++k)
-          if (member(k, family, split)) ks.push_back(k);
+        std::vector<long long> b;
+        const size_t nb = states_of(family, split, &ks, &b);
         if (ks.empty()) continue;
-        std::vector<long long> b(ks.size());
-        for (size_t j = 0; j < ks.size(); ++j) b[j] = blocks[ks[j]];
-        const size_t nb = count_blocks(b);
         std::vector<std::vector<double>> err(methods.size());
         for (size_t m = 0; m < methods.size(); ++m) {
           if (methods[m].margin.empty()) continue;

@@ -4,7 +4,7 @@
 // far outside the map) and prints the answer; then, with --maps N, it plans
 // a path over the hazard layer (hazard_planner.hpp) from the rover's latest
 // pose to a goal --goal-ahead metres ahead of where it first stood, again
-// on each of N maps as they arrive, checks the last path pose by pose with
+// on each of N maps as they arrive, checks each path pose by pose with
 // r2d's exact-at-pose verdicts, and - when the simulator's truth is on the
 // bus - reports the worst static tip-over margin the rover actually had.
 //
@@ -247,6 +247,29 @@ int main(int argc, char** argv) {
     std::printf("goal: %.1f m ahead of the latest pose at each plan\n", goal_ahead);
   else
     std::printf("goal (%.2f, %.2f): %.1f m ahead of the first pose\n", goal_x, goal_y, goal_ahead);
+  // A path pose by pose, as r2d-onboard answers it at each pose (the
+  // exact-at-pose verdicts, against the same map while it is fresh).
+  long long checked[3] = {0, 0, 0};
+  auto check_path = [&](const r2d_example::PlanResult& p) {
+    r2d::pose_query_t check;
+    check.utime = planner.map.utime;
+    check.request_id = planner.request_id = 7 + (planner.request_id & 0xffff) + 1;
+    const size_t n = std::min<size_t>(p.path.size(), cfg.onboard.max_query_poses);
+    for (size_t i = 1; i < n; ++i)  // the start is where the rover already stands
+      check.poses.push_back({p.path[i].x, p.path[i].y, p.path[i].heading});
+    check.nposes = static_cast<int32_t>(check.poses.size());
+    planner.have_reply = false;
+    lcm.publish(cfg.channels.query, &check);
+    const auto until =
+        std::min(deadline, std::chrono::steady_clock::now() + std::chrono::seconds(2));
+    if (!wait_for(lcm, until, [&] { return planner.have_reply; }) ||
+        planner.reply.status != r2d::pose_reply_t::STATUS_OK)
+      return;
+    for (int i = 0; i < planner.reply.nposes; ++i) {
+      const int8_t v = planner.reply.verdict[i];
+      if (v >= 0 && v < 3) ++checked[v];
+    }
+  };
   r2d_example::PlanResult last;
   long long done = 0, found = 0;
   long long seen = planner.maps;
@@ -274,6 +297,7 @@ int main(int argc, char** argv) {
       std::printf("%s%s %lld", l ? ", " : "", limit_name(static_cast<int8_t>(l)), binds[l]);
     std::printf("), %lld unknown poses\n", verdicts[2]);
     found += last.found;
+    if (last.found) check_path(last);
     if (last.found)
       std::printf(
           "plan %lld (map %lld): %s path %.2f m, %zu poses, %d turns, least slack %.2f; refused "
@@ -299,38 +323,10 @@ int main(int argc, char** argv) {
     seen = planner.maps;
   }
   std::printf("re-planned %lld times on %lld maps, %lld paths found\n", done - 1, done, found);
-  if (last.found && !last.path.empty()) {
-    // The last path pose by pose, as r2d-onboard answers it at the pose.
-    r2d::pose_query_t check;
-    check.utime = planner.map.utime;
-    check.request_id = planner.request_id = 7 + (planner.map.utime & 0xffff);
-    const size_t n = std::min<size_t>(last.path.size(), cfg.onboard.max_query_poses);
-    for (size_t i = 0; i < n; ++i)
-      check.poses.push_back({last.path[i].x, last.path[i].y, last.path[i].heading});
-    check.nposes = static_cast<int32_t>(check.poses.size());
-    planner.have_reply = false;
-    lcm.publish(cfg.channels.query, &check);
-    if (wait_for(lcm, deadline, [&] { return planner.have_reply; }) &&
-        planner.reply.status == r2d::pose_reply_t::STATUS_OK) {
-      const r2d::pose_reply_t& cr = planner.reply;
-      int safe = 0, unsafe = 0, unknown = 0;
-      float least = INFINITY;
-      int8_t binding = -1;
-      for (int i = 0; i < cr.nposes; ++i) {
-        safe += cr.verdict[i] == r2d::pose_reply_t::VERDICT_SAFE;
-        unsafe += cr.verdict[i] == r2d::pose_reply_t::VERDICT_UNSAFE;
-        unknown += cr.verdict[i] == r2d::pose_reply_t::VERDICT_UNKNOWN;
-        if (i > 0 && cr.verdict[i] != r2d::pose_reply_t::VERDICT_UNKNOWN && cr.slack[i] < least) {
-          least = cr.slack[i];
-          binding = cr.binding[i];
-        }
-      }
-      std::printf(
-          "last path checked at its %d poses: %d safe, %d unsafe, %d unknown (the start may be "
-          "either); least slack %.2f (%s)\n",
-          cr.nposes, safe, unsafe, unknown, least, limit_name(binding));
-    }
-  }
+  std::printf(
+      "paths checked pose by pose with r2d's exact-at-pose verdicts: %lld safe, %lld unsafe, %lld "
+      "unknown\n",
+      checked[0], checked[1], checked[2]);
   if (planner.truths > 0)
     std::printf(
         "the simulator's truth: worst static tip-over margin driven %.1f deg over %lld "
