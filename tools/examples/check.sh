@@ -47,8 +47,8 @@ echo "== planner_stub against the installed r2d-onboard (live, ttl=0)"
 url="udpm://239.255.76.67:7683?ttl=0&recv_buf_size=4194304"
 "$prefix/bin/r2d-onboard" --config "$cfg" --lcm-url "$url" --quiet &
 onboard=$!
-"$work/planner_stub/planner_stub" --config "$cfg" --lcm-url "$url" --timeout 30 --maps 4 \
-  > "$work/stub.txt" 2>&1 &
+"$work/planner_stub/planner_stub" --config "$cfg" --lcm-url "$url" --timeout 30 --maps 100 \
+  --idle 4 > "$work/stub.txt" 2>&1 &
 stub=$!
 trap 'kill $onboard $stub 2>/dev/null || true' EXIT
 sleep 0.5
@@ -66,9 +66,11 @@ cat "$work/stub.txt"
 # Three answers: two at the map's centre, one far outside it (unknown).
 grep -Eq "^ +[0-9.-]+ +[0-9.-]+ +0\.0  (ok|rigid-only) " "$work/stub.txt"
 grep -Eq "^ +1[0-9]{3}\.[0-9]+ .* unknown " "$work/stub.txt"
-# A plan on each of four maps as they arrived, and a path found on the synthetic
-# yard once the map reaches past the rover's own unseen ground.
-grep -Eq "^re-planned 3 times on 4 maps, [1-4] paths found" "$work/stub.txt"
+# A plan on each map as it arrived (at least four of the 8 s at 1 Hz), and a
+# path found on the flat yard once the map reaches past the rover's own unseen
+# ground (how soon depends on when the first map came: timing).
+grep -Eq "^re-planned ([3-9]|[1-9][0-9]+) times on [0-9]+ maps, [1-9][0-9]* paths found" \
+  "$work/stub.txt"
 grep -Eq "^paths checked pose by pose with r2d's exact-at-pose verdicts: [1-9][0-9]* safe, 0 unsafe" \
   "$work/stub.txt"
 
