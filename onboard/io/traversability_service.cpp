@@ -133,12 +133,15 @@ size_t TraversabilityService::bytes() const {
               (7 + kNumAngles) * sizeof(float) + 4 + sizeof(std::vector<float>));
 }
 
-std::array<float, kNumAngles> TraversabilityService::half_widths(const NodeEstimate& e) const {
+double TraversabilityService::multiplier(const NodeEstimate& e, int quantity) const {
+  // Kin-GP-VE's multipliers where the answer is Kin-GP-VE's.
   const bool rigid_only = !has_model_ || e.status == kNodeRigidOnly;
+  return bounds_.multiplier(kind_, level_, rigid_only, e.p_deform, quantity);
+}
+
+std::array<float, kNumAngles> TraversabilityService::half_widths(const NodeEstimate& e) const {
   std::array<float, kNumAngles> h{};
-  for (int a = 0; a < kNumAngles; ++a)
-    h[a] = static_cast<float>(bounds_.multiplier(kind_, level_, rigid_only, e.p_deform, a)) *
-           e.deform_sd[a];
+  for (int a = 0; a < kNumAngles; ++a) h[a] = static_cast<float>(multiplier(e, a)) * e.deform_sd[a];
   return h;
 }
 
@@ -148,9 +151,7 @@ TraversabilityService::Hazard TraversabilityService::hazard_of(const NodeEstimat
   h.tip =
       tip_over_estimate(cfg_.rover, {e.deform[0], e.deform[1], e.deform[2], e.deform[3]},
                         {e.deform_sd[0], e.deform_sd[1], e.deform_sd[2], e.deform_sd[3]}, g.rocker);
-  const bool rigid_only = !has_model_ || e.status == kNodeRigidOnly;
-  h.tip_lower = h.tip.margin.angle -
-                bounds_.multiplier(kind_, level_, rigid_only, e.p_deform, kBoundMargin) * h.tip.sd;
+  h.tip_lower = h.tip.margin.angle - multiplier(e, kBoundMargin) * h.tip.sd;
   h.half = half_widths(e);
   // Stale or unknown ground is not judged: the planner must not take an
   // old answer for a safe one.

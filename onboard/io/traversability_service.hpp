@@ -89,6 +89,9 @@ class TraversabilityService {
   size_t bytes() const;
 
  private:
+  // The multiplier of an estimate's sigma for quantity q (an angle or
+  // kBoundMargin) at the configured confidence and kind.
+  double multiplier(const NodeEstimate& e, int quantity) const;
   // An estimate's bound half-widths at the configured confidence (rad).
   std::array<float, kNumAngles> half_widths(const NodeEstimate& e) const;
   // An estimate's hazard: its tip-over margin (and sigma, lower bound) and

@@ -28,6 +28,7 @@
 
 #include "core/config.hpp"  // r2d::core: the configuration r2d-onboard runs with
 #include "core/kinematics/tip_over.hpp"
+#include "core/verdict.hpp"  // the limits' names, by LIMIT_*
 #include "hazard_planner.hpp"
 #include "r2d/pose_query_t.hpp"
 #include "r2d/pose_reply_t.hpp"
@@ -110,9 +111,7 @@ double yaw_of(const r2d::pose_t& p) {
 }
 
 const char* limit_name(int8_t l) {
-  static const char* kNames[] = {"tilt",   "bogie_left", "bogie_right",
-                                 "rocker", "clearance",  "tip_margin"};
-  return l >= 0 && l < 6 ? kNames[l] : "none";
+  return l >= 0 && l < r2d::kLimits ? r2d::kLimitNames[l] : "none";
 }
 
 }  // namespace
@@ -284,7 +283,7 @@ int main(int argc, char** argv) {
     last = r2d_example::plan_path(mp, start, goal_x, goal_y);
     ++done;
     // What the hazard layer says overall, and which limits make it unsafe.
-    long long verdicts[3] = {0, 0, 0}, binds[6] = {0, 0, 0, 0, 0, 0};
+    long long verdicts[3] = {0, 0, 0}, binds[r2d::kLimits] = {};
     for (size_t k = 0; k < mp.verdict.size(); ++k) {
       const int8_t v = mp.verdict[k];
       if (v >= 0 && v < 3) ++verdicts[v];
@@ -293,7 +292,7 @@ int main(int argc, char** argv) {
     }
     std::printf("map %lld: %lld safe, %lld unsafe (", static_cast<long long>(mp.utime), verdicts[0],
                 verdicts[1]);
-    for (int l = 0; l < 6; ++l)
+    for (int l = 0; l < r2d::kLimits; ++l)
       std::printf("%s%s %lld", l ? ", " : "", limit_name(static_cast<int8_t>(l)), binds[l]);
     std::printf("), %lld unknown poses\n", verdicts[2]);
     found += last.found;
