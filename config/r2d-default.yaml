@@ -22,7 +22,10 @@ rover:
   body_width: 0.36            # m
   belly_z: -0.05              # m, underside of the body
   mass: 25.0                  # kg
-  com_xyz: [ 0.0, 0.0, 0.10 ]  # m, centre of mass in the body frame, for the tip-over margin (assumed: measure it on the rover)
+  # Centre of mass in the body frame, for the tip-over margin: where it gives this
+  # geometry the 45 deg static stability in every direction that NASA/JPL states
+  # for Curiosity's rocker-bogie (MSL "Rover: Wheels and Legs"); measure it on the rover.
+  com_xyz: [ 0.02, 0.0, 0.06 ]  # m
 camera:
   width: 640                  # px
   height: 480                 # px

@@ -328,12 +328,12 @@ TEST(Config, FusionRateIsOptionalButCheckedWhenPresent) {
 // present, and no part of the model hash (nothing learnt depends on it).
 TEST(Config, CentreOfMassIsOptionalCheckedAndNotHashed) {
   const std::string text = default_text();
-  const std::string line = "  com_xyz: [ 0.0, 0.0, 0.10 ] ";
+  const std::string line = "  com_xyz: [ 0.02, 0.0, 0.06 ]  # m";
   std::string path;
   ASSERT_EQ(load_error(without_line(text, line), &path), "");
   const r2d::Config c = r2d::load_config(path), d = r2d::load_config(kDefault);
   EXPECT_EQ(c.rover.com_xyz, d.rover.com_xyz);
-  EXPECT_EQ(d.rover.com_xyz[2], 0.10);
+  EXPECT_EQ(d.rover.com_xyz[2], 0.06);
   std::string moved;
   ASSERT_EQ(load_error(replace(text, line, "  com_xyz: [ 0.05, -0.01, 0.2 ] "), &moved), "");
   const r2d::Config m = r2d::load_config(moved);

@@ -300,6 +300,40 @@ TEST(MeshImport, PyramidRasterisesToItsAnalyticHeights) {
   EXPECT_NEAR(w->ground().height(1.0, 1.0), 0.5, 0.01);
 }
 
+// A flank that steepens along x (slope_y_end): the bare ground's rise per
+// metre across is slope_y at x0 and slope_y_end at the far edge, linear in
+// between (measured by differences across y), and the key survives a round
+// trip; without it an area is the plane it was.
+TEST(Scenario, AFlankSteepensLinearlyFromSlopeYToSlopeYEnd) {
+  ScenarioSpec s = preset_scenario("tiny", 1);
+  AreaSpec& a = s.areas[0];
+  a.x0 = 0;
+  a.y0 = 0;
+  a.size_x = 6;
+  a.size_y = 4;
+  a.undulation_amp = 0;
+  a.rock_density = 0;
+  a.piles = 0;
+  a.bedrock_fraction = 0;
+  a.sand_fraction = 0;
+  a.slope_y = 0.1;
+  a.slope_y_end = 0.7;
+  const auto w = generate_world(s, nullptr);
+  for (double x : {1.0, 3.0, 5.0}) {
+    const double rise = (w->ground().height(x, 2.5) - w->ground().height(x, 1.5)) / 1.0;
+    EXPECT_NEAR(rise, 0.1 + 0.6 * x / 6, 0.01) << x;
+  }
+  const std::string dir = r2d::test::make_temp_dir("flank");
+  save_scenario(s, dir + "/flank.yaml");
+  EXPECT_DOUBLE_EQ(load_scenario(dir + "/flank.yaml", 1).areas[0].slope_y_end, 0.7);
+  a.slope_y_end = std::numeric_limits<double>::quiet_NaN();
+  const auto plane = generate_world(s, nullptr);
+  EXPECT_NEAR(plane->ground().height(5.0, 2.5) - plane->ground().height(5.0, 1.5), 0.1, 0.01);
+  save_scenario(s, dir + "/plane.yaml");
+  EXPECT_TRUE(std::isnan(load_scenario(dir + "/plane.yaml", 1).areas[0].slope_y_end));
+  EXPECT_EQ(r2d::test::read_file(dir + "/plane.yaml").find("slope_y_end"), std::string::npos);
+}
+
 TEST(Scenario, PresetsRoundTripThroughTheFileFormat) {
   const std::string dir = r2d::test::make_temp_dir("scen");
   for (const std::string& name : preset_names()) {

@@ -134,6 +134,27 @@ TEST(TipOver, ALevelRoverAndOneOnASideSlopeOrUpASlopeTipAtTheirClosedFormAngles)
               1e-12);
 }
 
+// The default centre of mass is where this geometry gets the static
+// stability NASA/JPL states for Curiosity's rocker-bogie, "at least 45
+// degrees in any direction" (config/r2d-default.yaml): level, it tips at
+// 45 deg sideways, forwards and backwards alike, by the closed form and by
+// the brute force.
+TEST(TipOver, TheDefaultCentreOfMassTipsAtTheStatedFortyFiveDegreesEveryWay) {
+  const r2d::RoverGeometry& g = rover();
+  const Contacts p = r2d::wheel_contacts_body(g, r2d::Joints{});
+  const Eigen::Vector3d com(g.com_xyz[0], g.com_xyz[1], g.com_xyz[2]);
+  const double h = com.z() - (g.axle_z - g.wheel_radius);
+  const double quarter = M_PI / 4;
+  EXPECT_NEAR(std::atan(g.half_track / h), quarter, 1e-9);
+  EXPECT_NEAR(std::atan((g.front_wheel_x - com.x()) / h), quarter, 1e-9);
+  EXPECT_NEAR(std::atan((com.x() - g.rear_wheel_x) / h), quarter, 1e-9);
+  EXPECT_NEAR(r2d::tip_over_margin(p, com, 0.0, 0.0).angle, quarter, 1e-9);
+  EXPECT_NEAR(brute_force_margin(p, com, 0.0, 0.0, 0.002), quarter, 0.003);
+  // A 30 deg cross slope (the tilt limit the same source gives its fault
+  // protection) leaves 15 deg; the 10 deg margin limit breaks past 35 deg.
+  EXPECT_NEAR(r2d::tip_over_margin(p, com, M_PI / 6, 0.0).angle, M_PI / 12, 1e-9);
+}
+
 TEST(TipOver, MarginIsTheSmallestTurnOfGravityThatTipsTheRoverByBruteForce) {
   const r2d::RoverGeometry& g = rover();
   std::mt19937 rng(11);

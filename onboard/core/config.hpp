@@ -42,7 +42,7 @@ struct RoverGeometry {
   double mass;
   // Centre of mass in the body frame (m): what the static tip-over margin
   // stands on. Not part of any model (nothing learnt depends on it).
-  std::array<double, 3> com_xyz{0.0, 0.0, 0.10};
+  std::array<double, 3> com_xyz{0.02, 0.0, 0.06};
 };
 
 struct CameraConfig {

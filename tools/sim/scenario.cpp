@@ -363,6 +363,7 @@ ScenarioSpec load_scenario(const std::string& path, uint64_t seed) {
     rd.num(n, "undulation_wavelength", p, a.undulation_wavelength, 0.1, 100);
     rd.num(n, "slope_x", p, a.slope_x, -1, 1);
     rd.num(n, "slope_y", p, a.slope_y, -1, 1);
+    rd.num(n, "slope_y_end", p, a.slope_y_end, -1, 1);
     rd.text(n, "base_mesh", a.base_mesh);
     rd.num(n, "bedrock_fraction", p, a.bedrock_fraction, 0, 1);
     rd.num(n, "sand_fraction", p, a.sand_fraction, 0, 1);
@@ -455,6 +456,8 @@ void save_scenario(const ScenarioSpec& s, const std::string& path) {
        << "name" << a.name << "x0" << a.x0 << "y0" << a.y0 << "size_x" << a.size_x << "size_y"
        << a.size_y << "undulation_amp" << a.undulation_amp << "undulation_wavelength"
        << a.undulation_wavelength << "slope_x" << a.slope_x << "slope_y" << a.slope_y;
+    // Only for a flank that steepens, so that plane areas read and write as before.
+    if (!std::isnan(a.slope_y_end)) fs << "slope_y_end" << a.slope_y_end;
     if (!a.base_mesh.empty()) fs << "base_mesh" << a.base_mesh;
     fs << "bedrock_fraction" << a.bedrock_fraction << "sand_fraction" << a.sand_fraction
        << "bedrock_roughness" << a.bedrock_roughness << "patch_scale" << a.patch_scale

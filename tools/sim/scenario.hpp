@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,7 +20,11 @@ struct AreaSpec {
   double undulation_amp = 0.05;        // m
   double undulation_wavelength = 2.0;  // m
   double slope_x = 0, slope_y = 0;     // rise per metre
-  std::string base_mesh;               // OBJ/PLY/STL replacing the procedural base where it covers
+  // The cross slope (rise per metre along y) at the area's far x edge: the
+  // slope goes linearly from slope_y at x0 to this at x0 + size_x, a flank
+  // that steepens along the route (NaN: slope_y throughout, a plane).
+  double slope_y_end = std::numeric_limits<double>::quiet_NaN();
+  std::string base_mesh;  // OBJ/PLY/STL replacing the procedural base where it covers
   // Materials.
   double bedrock_fraction = 0.2;
   double sand_fraction = 0.2;

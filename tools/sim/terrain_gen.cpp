@@ -45,6 +45,14 @@ double ripple_profile(double phase) {
   return (std::sin(2 * M_PI * phase) + 0.25 * std::sin(4 * M_PI * phase)) / 1.2;
 }
 
+// The rise per metre along y at x: slope_y, or from slope_y at x0 to
+// slope_y_end at the far edge.
+double cross_slope(const AreaSpec& a, double x) {
+  if (std::isnan(a.slope_y_end)) return a.slope_y;
+  const double u = std::clamp((x - a.x0) / a.size_x, 0.0, 1.0);
+  return a.slope_y + (a.slope_y_end - a.slope_y) * u;
+}
+
 void lay_ground(Terrain& t, const ScenarioSpec& s, const std::vector<AreaFields>& areas) {
   const GridSpec& g = t.spec();
   for (int j = 0; j < g.ny; ++j) {
@@ -61,7 +69,7 @@ void lay_ground(Terrain& t, const ScenarioSpec& s, const std::vector<AreaFields>
         if (x < a.x0 || y < a.y0 || x > a.x0 + a.size_x || y > a.y0 + a.size_y) continue;
         const double base =
             a.undulation_amp * fractal_noise(f.seed + 1, x, y, a.undulation_wavelength, 4) +
-            a.slope_x * (x - a.x0) + a.slope_y * (y - a.y0);
+            a.slope_x * (x - a.x0) + cross_slope(a, x) * (y - a.y0);
         const double ns = fractal_noise(f.seed + 2, x, y, 1.5 * a.patch_scale, 3);
         const double nb = fractal_noise(f.seed + 3, x, y, 1.2 * a.patch_scale, 3);
         const double soft_noise = 0.5 * (1 + fractal_noise(f.seed + 4, x, y, 1.0, 2));
