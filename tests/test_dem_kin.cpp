@@ -75,6 +75,30 @@ TEST(DemKin, SlopeAlongAndAcrossTheHeading) {
   EXPECT_NEAR(across.bogie_left, 0, 0.01);
 }
 
+// Across a steep flank the roll is the cross slope's angle, not the
+// arcsine of its rise (which read a 37 deg flank as 50 deg: the tip-over
+// scenario's finding), up to the tilt limits a rover meets and beyond. At a
+// cell-centred pose (the region's nodes) to within 0.5 deg; anywhere, the
+// cells under each wheel's width put its contact up to a cell off its
+// mid-plane, so the slope's tangent is read to within a cell over the track.
+TEST(DemKin, RollOnASteepCrossSlopeIsTheSlopesAngle) {
+  const DemKin k(cfg().rover, 0.05);
+  const double track = 2 * cfg().rover.half_track;
+  for (double a : {0.3, 0.58, 0.75, 1.0}) {
+    const ElevationGrid g = grid_of([&](double x, double) { return a * x; });
+    const auto r = k.at(g, 0.025, 0.025, -M_PI / 2);  // +x is to the rover's left
+    ASSERT_TRUE(r.valid) << a;
+    EXPECT_NEAR(r.roll, std::atan(a), 0.01) << a;
+    EXPECT_NEAR(r.bogie_left, 0, 0.01) << a;
+    EXPECT_NEAR(r.bogie_right, 0, 0.01) << a;
+    for (double p : {0.0, 0.0125, 0.031, 0.04}) {
+      const auto q = k.at(g, p, 0.01, -M_PI / 2);
+      ASSERT_TRUE(q.valid) << a << " " << p;
+      EXPECT_NEAR(std::tan(q.roll) / a, 1.0, 0.05 / track + 1e-3) << a << " " << p;
+    }
+  }
+}
+
 TEST(DemKin, StepUnderBothMiddleWheelsGivesTheBogieAngle) {
   const r2d::RoverGeometry& rg = cfg().rover;
   const double h = 0.04;

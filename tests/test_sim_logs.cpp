@@ -1223,12 +1223,12 @@ TEST(SimLogs, ReducedDemoRunsEndToEndAndWritesTheReport) {
   const std::string said = r2d::test::read_file(out + "/demo.txt");
   EXPECT_NE(said.find("demo done"), std::string::npos);
   const std::string md = r2d::test::read_file(out + "/report/report.md");
-  for (const char* s :
-       {"## validate", "## harsh", "| rigid", "| deformable", "AUC", "From r2d-onboard's replay"})
+  for (const char* s : {"## validate", "## harsh", "| rigid", "| deformable", "AUC",
+                        "From r2d-onboard's replay", "The hazard layer", "Planned paths: "})
     EXPECT_NE(md.find(s), std::string::npos) << s;
   for (const char* log : {"validate", "harsh"}) {
     for (const char* f : {"-prediction.png", "-rmse.png", "-pdeform.png", "-map-roll.png",
-                          "-map-pitch.png", "-map-pdeform.png"}) {
+                          "-map-pitch.png", "-map-pdeform.png", "-map-hazard.png"}) {
       const std::string png = out + "/report/" + log + f;
       const cv::Mat img = cv::imread(png);
       EXPECT_FALSE(img.empty()) << png;

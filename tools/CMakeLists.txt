@@ -33,7 +33,8 @@ target_compile_options(r2d_sim PRIVATE ${R2D_WARNINGS})
 target_link_libraries(r2d_sim PUBLIC r2d_io r2d::opencv_imgcodecs assimp::assimp Threads::Threads)
 
 # Scoring r2d's outputs against simulator truth.
-add_library(r2d_eval color_separability.cpp map_accuracy.cpp map_export.cpp map_score.cpp)
+add_library(r2d_eval color_separability.cpp hazard_check.cpp map_accuracy.cpp map_export.cpp
+  map_score.cpp)
 target_include_directories(r2d_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(r2d_eval SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(r2d_eval PRIVATE ${R2D_WARNINGS})

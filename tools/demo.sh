@@ -86,8 +86,9 @@ logger=$!
 "$bin/onboard/r2d-onboard" --config "$(cfg_of harsh)" --model "$out/model" --lcm-url "$url" --quiet &
 onboard=$!
 # The planner: a goal 3 m ahead of the rover, re-planned on every map.
+rm -f "$out/plans.csv"
 "$bin/tools/planner_stub" --config "$(cfg_of harsh)" --lcm-url "$url" --maps 100000 --idle 15 \
-  --follow --goal-ahead 3 \
+  --follow --goal-ahead 3 --plans-out "$out/plans.csv" \
   --timeout 3600 > "$out/planner.txt" 2>&1 &
 planner=$!
 trap 'kill $logger $onboard $planner 2>/dev/null || true' EXIT
@@ -113,7 +114,7 @@ step "5. malformed input: 3 s of flat-ground traffic (depth and colour) plus 5 d
 step "6. report: RMSE tables and figures for 'validate' and 'harsh'"
 "$bin/trainer/r2d-train" report --model "$out/model" --config "$(cfg_of validate)" \
   --log "$out/validate.log" --onboard "$out/onboard-validate.log" \
-  --log "$out/harsh.log" --onboard "$out/onboard-harsh.log" \
+  --log "$out/harsh.log" --onboard "$out/onboard-harsh.log" --plans "$out/plans.csv" \
   --out "$out/report" --force | tee "$out/report.txt"
 
 step "7. the held-out study, quick: intervals, do-no-harm and calibration checks, the oracle"

@@ -18,6 +18,8 @@
 #include "color_separability.hpp"
 #include "core/config.hpp"
 #include "core/mapping/frame_aligner.hpp"
+#include "core/model/r2d_model.hpp"
+#include "hazard_check.hpp"
 #include "io/log_reader.hpp"
 #include "io/status_report.hpp"
 #include "map_accuracy.hpp"
@@ -34,6 +36,7 @@ const char* kUsage =
     "       r2d-logtool map-accuracy --config FILE LOG\n"
     "       r2d-logtool color-separability --config FILE LOG\n"
     "       r2d-logtool score-maps --config FILE --truth SIM.LOG ONBOARD.LOG\n"
+    "       r2d-logtool hazard-check --config FILE [--model DIR] [--horizon M] SIM.LOG\n"
     "       r2d-logtool export --config FILE LOG [--octomap F.bt] [--png F.png]\n"
     "                          [--mesh F.ply|F.obj|F.stl] [--color-png F.png] [--force]\n"
     "\n"
@@ -62,6 +65,13 @@ const char* kUsage =
     "         for each true state, the latest map resting on an earlier pose, at\n"
     "         the node nearest it - RMSE per angle and the share within the map's\n"
     "         1 sigma, on rigid and on deformable ground; the maps' age.\n"
+    "hazard-check  replay a simulated LOG through the onboard process and, after\n"
+    "         each refresh, ask about the poses the rover will truly drive over the\n"
+    "         next --horizon metres (default 4): the predicted tip-over margin\n"
+    "         against the truth's when the wheels get there, by distance ahead;\n"
+    "         verdicts against the limits the truth broke; how far ahead the first\n"
+    "         limit broken was called unsafe. --model: R2D-TTE (default: none,\n"
+    "         rigid predictions only).\n"
     "export   replay LOG through the onboard mapper and write the traverse as an\n"
     "         OctoMap (octovis), a colour-mapped elevation PNG with scale bars, and\n"
     "         a mesh (assimp, format by extension) for MeshLab or Blender.\n";
@@ -134,6 +144,70 @@ int summary(const r2d::Config& cfg, const std::string& path) {
   return in.ended_early() || in.skipped_bytes() > 0 ? 3 : 0;
 }
 
+double deg(double rad) { return rad * 180 / M_PI; }
+
+int hazard_check(const r2d::Config& cfg, const std::string& model_dir, const std::string& log,
+                 const r2d::HazardCheckOptions& opt) {
+  r2d::R2dModel model;
+  const r2d::R2dModel* mp = nullptr;
+  try {
+    if (!model_dir.empty()) {
+      model = r2d::load_r2d_model(model_dir, cfg);
+      mp = &model;
+    }
+    const r2d::HazardCheck h = r2d::check_hazards(cfg, mp, log, opt);
+    std::printf(
+        "%s: %lld truth states over %.2f m, %s; %lld refreshes, %lld answers about the path "
+        "ahead\n",
+        log.c_str(), h.truth_states, h.path_length,
+        mp ? ("model " + model.id).c_str() : "rigid predictions only", h.refreshes, h.answers);
+    std::printf(
+        "the truth: worst tip-over margin %.1f deg; %lld states broke a limit (tilt %lld, bogie "
+        "left %lld, right %lld, rocker %lld, tip-over margin %lld)\n",
+        deg(h.worst_truth_margin), h.broken_states, h.broken_by[0], h.broken_by[1], h.broken_by[2],
+        h.broken_by[3], h.broken_by[4]);
+    std::printf("%-9s %8s %7s %14s %10s %10s %12s %16s %18s\n", "ahead [m]", "answers", "known",
+                "margin RMSE", "bias", "mean sd", "below lower", "safe / broken", "unsafe / held");
+    for (int b = 0; b < r2d::HazardCheck::kBins; ++b) {
+      const r2d::HazardCheck::Bin& n = h.bins[static_cast<size_t>(b)];
+      std::printf(
+          "%d - %-5s %8lld %7lld %10.2f deg %6.2f deg %6.2f deg %11.1f%% %8lld / %-7lld %9lld / "
+          "%lld\n",
+          b, b + 1 < r2d::HazardCheck::kBins ? std::to_string(b + 1).c_str() : "", n.answers,
+          n.known, deg(n.margin_rmse), deg(n.margin_bias), deg(n.margin_sd), 100 * n.below_lower,
+          n.safe_on_broken, n.truth_broken, n.unsafe_on_held, n.truth_held);
+    }
+    std::printf(
+        "%-9s   angles against the truth, RMSE (bias) {mean sigma} [deg]: roll, pitch, bogie "
+        "left, right\n",
+        "ahead [m]");
+    for (int b = 0; b < r2d::HazardCheck::kBins; ++b) {
+      const r2d::HazardCheck::Bin& n = h.bins[static_cast<size_t>(b)];
+      std::printf("%d - %-5s", b,
+                  b + 1 < r2d::HazardCheck::kBins ? std::to_string(b + 1).c_str() : "");
+      for (int q = 0; q < 4; ++q)
+        std::printf("   %5.2f (%+5.2f) {%5.2f}", deg(n.angle_rmse[static_cast<size_t>(q)]),
+                    deg(n.angle_bias[static_cast<size_t>(q)]),
+                    deg(n.angle_sd[static_cast<size_t>(q)]));
+      std::printf("\n");
+    }
+    if (h.first_broken < 0) {
+      std::printf("no limit broken on the path\n");
+    } else {
+      std::printf(
+          "first limit broken %.2f m along the path: the stretch there (0.25 m) first called "
+          "unsafe %.2f m ahead, unsafe in "
+          "every refresh from %.2f m ahead (%lld answers about it); over every state that broke a "
+          "limit: %lld answers safe, the first unsafe answer a median %.2f m ahead\n",
+          h.first_broken_at, h.first_unsafe_ahead, h.always_unsafe_ahead, h.answers_on_first,
+          h.safe_on_broken, h.median_first_unsafe_ahead);
+    }
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -142,7 +216,8 @@ int main(int argc, char** argv) {
     return argc < 2 ? 1 : 0;
   }
   const std::string cmd = argv[1];
-  std::string config_path, out, positional, truth;
+  std::string config_path, out, positional, truth, model_dir;
+  r2d::HazardCheckOptions hz;
   r2d::ExportOptions ex;
   r2d::SynthOptions opt;
   bool force = false;
@@ -165,6 +240,10 @@ int main(int argc, char** argv) {
       ex.octomap = argv[++i];
     } else if (a == "--mesh" && has_value) {
       ex.mesh = argv[++i];
+    } else if (a == "--model" && has_value) {
+      model_dir = argv[++i];
+    } else if (a == "--horizon" && has_value) {
+      hz.horizon = std::atof(argv[++i]);
     } else if (a == "--truth" && i + 1 < argc) {
       truth = argv[++i];
     } else if (a == "--png") {
@@ -339,6 +418,11 @@ int main(int argc, char** argv) {
       return fail(e.what());
     }
     return 0;
+  }
+  if (cmd == "hazard-check") {
+    if (positional.empty()) return fail("hazard-check needs a log file");
+    if (!(hz.horizon > 0 && hz.horizon <= 20)) return fail("--horizon must be in (0, 20] m");
+    return hazard_check(cfg, model_dir, positional, hz);
   }
   if (cmd == "summary") {
     if (positional.empty()) return fail("summary needs a log file");

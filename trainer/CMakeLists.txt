@@ -11,7 +11,7 @@ add_library(r2d_trainer
             learn/pipeline.cpp
             eval/r2d_eval.cpp eval/rigid_eval.cpp eval/bootstrap.cpp
             study/study.cpp study/study_score.cpp study/study_report.cpp
-            output/report.cpp output/plot.cpp)
+            output/report.cpp output/plot.cpp output/planned_paths.cpp)
 target_include_directories(r2d_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(r2d_trainer PRIVATE ${R2D_WARNINGS})
 # r2d_sim: the true terrain beside a simulated log, for the rigid error split.

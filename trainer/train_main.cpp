@@ -83,8 +83,11 @@ const char* kUsage =
     "              --log LOG --eval-log LOG --config C --latent 1,2,3 [fit options]\n"
     "  report      eval tables, PNG figures and a Markdown summary for held-out logs;\n"
     "              with --onboard (r2d-onboard's replay output for the log of the same\n"
-    "              position) also maps of predicted roll, pitch and P(deform)\n"
+    "              position) also maps of predicted roll, pitch and P(deform) and of the\n"
+    "              hazard layer's verdicts; --plans (planner_stub --plans-out) draws a\n"
+    "              planner's paths on the hazard map of the --log before it\n"
     "              --model MODEL_DIR --log LOG (repeatable) [--onboard OUT.log ...]\n"
+    "              [--plans PLANS.csv ...]\n"
     "              --config C --out REPORT_DIR [--force]\n"
     "\n"
     "common options:\n"
@@ -111,6 +114,7 @@ const char* kUsage =
 struct Args {
   std::string command, config, out, kernel, model, eval_log;
   std::vector<std::string> logs, onboard_logs, train_logs, eval_logs, rows, sensitivity;
+  std::vector<std::pair<size_t, std::string>> plans;  // (the --log before it, file)
   bool quick = false, oracle = true, trees = true;
   std::string plant;
   double block_seconds = 5;
@@ -178,6 +182,9 @@ Args parse(int argc, char** argv) {
         usage_error("--exact-subset must be in 0..6000");
     } else if (o == "--onboard") {
       a.onboard_logs.push_back(value());
+    } else if (o == "--plans") {
+      if (a.logs.empty()) usage_error("--plans follows the --log it was planned on");
+      a.plans.emplace_back(a.logs.size() - 1, value());
     } else if (o == "--config") {
       a.config = value();
     } else if (o == "--out") {
@@ -447,7 +454,13 @@ int cmd_report(const Args& a) {
   const r2d::R2dModel m = r2d::load_r2d_model(a.model, cfg);
   std::vector<r2d::ReportLog> logs;
   for (size_t i = 0; i < a.logs.size(); ++i)
-    logs.push_back({a.logs[i], i < a.onboard_logs.size() ? a.onboard_logs[i] : ""});
+    logs.push_back({a.logs[i], i < a.onboard_logs.size() ? a.onboard_logs[i] : "", ""});
+  for (const auto& [i, file] : a.plans) {
+    if (logs[i].onboard_log.empty())
+      usage_error("report: --plans for " + logs[i].log + " needs its --onboard output");
+    if (!logs[i].plans.empty()) usage_error("report: two --plans for " + logs[i].log);
+    logs[i].plans = file;
+  }
   const r2d::ReportResult r =
       r2d::write_report(cfg, m, a.model, logs, a.out, a.force, [&](const std::string& line) {
         if (!a.quiet) std::fprintf(stderr, "[report] %s\n", line.c_str());

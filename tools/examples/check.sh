@@ -47,8 +47,9 @@ echo "== planner_stub against the installed r2d-onboard (live, ttl=0)"
 url="udpm://239.255.76.67:7683?ttl=0&recv_buf_size=4194304"
 "$prefix/bin/r2d-onboard" --config "$cfg" --lcm-url "$url" --quiet &
 onboard=$!
+rm -f "$work/plans.csv"
 "$work/planner_stub/planner_stub" --config "$cfg" --lcm-url "$url" --timeout 30 --maps 100 \
-  --idle 4 > "$work/stub.txt" 2>&1 &
+  --idle 4 --plans-out "$work/plans.csv" > "$work/stub.txt" 2>&1 &
 stub=$!
 trap 'kill $onboard $stub 2>/dev/null || true' EXIT
 sleep 0.5
@@ -73,6 +74,11 @@ grep -Eq "^re-planned ([3-9]|[1-9][0-9]+) times on [0-9]+ maps, [1-9][0-9]* path
   "$work/stub.txt"
 grep -Eq "^paths checked pose by pose with r2d's exact-at-pose verdicts: [1-9][0-9]* safe, 0 unsafe" \
   "$work/stub.txt"
+# The paths it found, written for r2d-train report --plans: the format line,
+# the columns, and a pose of a plan per row.
+head -1 "$work/plans.csv" | grep -q "^# r2d planned paths, format 1"
+sed -n 2p "$work/plans.csv" | grep -qx "plan,map_utime,x,y,heading"
+grep -Eq "^[1-9][0-9]*,[0-9]+,-?[0-9.]+,-?[0-9.]+,-?[0-9.]+$" "$work/plans.csv"
 
 echo "== map_to_png.py with the installed Python bindings and PyPI's lcm"
 python3 -m venv "$work/venv"

@@ -248,4 +248,60 @@ void colour_map(const std::string& path, const std::string& title, const std::st
   save(path, img);
 }
 
+void category_map(const std::string& path, const std::string& title, const MapImage& m,
+                  const std::vector<Category>& categories,
+                  const std::vector<std::array<double, 2>>& driven,
+                  const std::vector<std::vector<std::array<double, 2>>>& planned, int scale) {
+  if (m.rows <= 0 || m.cols <= 0) throw std::runtime_error(path + ": empty map");
+  const int top = 40, side = 190;
+  cv::Mat map(m.rows * scale, m.cols * scale, CV_8UC3, cv::Scalar(200, 200, 200));
+  for (int r = 0; r < m.rows; ++r) {
+    for (int c = 0; c < m.cols; ++c) {
+      const double v = m.value[static_cast<size_t>(r) * m.cols + c];
+      if (!std::isfinite(v) || v < 0 || v >= static_cast<double>(categories.size())) continue;
+      map(cv::Rect(c * scale, (m.rows - 1 - r) * scale, scale, scale))
+          .setTo(bgr(categories[static_cast<size_t>(v)].colour));
+    }
+  }
+  auto px = [&](const std::array<double, 2>& p) {
+    return cv::Point(static_cast<int>(std::lround((p[0] - m.x0) / m.res * scale)) + scale / 2,
+                     (m.rows - 1) * scale -
+                         static_cast<int>(std::lround((p[1] - m.y0) / m.res * scale)) + scale / 2);
+  };
+  auto polyline = [&](const std::vector<std::array<double, 2>>& line, cv::Scalar colour, int w) {
+    for (size_t i = 1; i < line.size(); ++i)
+      cv::line(map, px(line[i - 1]), px(line[i]), colour, w, cv::LINE_AA);
+  };
+  polyline(driven, kInk, 2);
+  for (size_t k = 0; k < planned.size(); ++k) {
+    // From light to dark blue in the order the paths were planned.
+    const double f =
+        planned.size() > 1 ? static_cast<double>(k) / static_cast<double>(planned.size() - 1) : 1.0;
+    polyline(planned[k], cv::Scalar(255, 200 - 150 * f, 120 - 100 * f), 1);
+  }
+  cv::Mat img(map.rows + top + 40, map.cols + side, CV_8UC3, kWhite);
+  map.copyTo(img(cv::Rect(0, top, map.cols, map.rows)));
+  text(img, title, cv::Point(5, 25), 0.55);
+  const int lx = map.cols + 15;
+  int ly = top + 10;
+  for (const Category& c : categories) {
+    cv::rectangle(img, cv::Rect(lx, ly - 10, 14, 14), bgr(c.colour), cv::FILLED);
+    text(img, c.label, cv::Point(lx + 20, ly + 2), 0.4);
+    ly += 22;
+  }
+  cv::rectangle(img, cv::Rect(lx, ly - 10, 14, 14), cv::Scalar(200, 200, 200), cv::FILLED);
+  text(img, "no node", cv::Point(lx + 20, ly + 2), 0.4);
+  ly += 22;
+  cv::line(img, cv::Point(lx, ly - 3), cv::Point(lx + 14, ly - 3), kInk, 2);
+  text(img, "driven", cv::Point(lx + 20, ly + 2), 0.4);
+  ly += 22;
+  cv::line(img, cv::Point(lx, ly - 3), cv::Point(lx + 14, ly - 3), cv::Scalar(255, 50, 20), 1);
+  text(img, "planned (" + std::to_string(planned.size()) + ")", cv::Point(lx + 20, ly + 2), 0.4);
+  const int pm = static_cast<int>(std::lround(scale / m.res));
+  const int sy = top + map.rows + 25;
+  cv::line(img, cv::Point(10, sy), cv::Point(10 + pm, sy), kInk, 2);
+  text(img, "1 m", cv::Point(20 + pm, sy + 5), 0.4);
+  save(path, img);
+}
+
 }  // namespace r2d::plot

@@ -61,4 +61,16 @@ void colour_map(const std::string& path, const std::string& title, const std::st
                 const MapImage& m, double lo, double hi,
                 const std::vector<std::array<double, 2>>& path_xy, int scale = 4);
 
+// A map of categories (value = the category's index, NaN: none, drawn
+// grey), with a legend, the driven path (black) and other paths (blue, e.g.
+// a planner's; later ones darker) drawn on top.
+struct Category {
+  std::string label;
+  Rgb colour;
+};
+void category_map(const std::string& path, const std::string& title, const MapImage& m,
+                  const std::vector<Category>& categories,
+                  const std::vector<std::array<double, 2>>& driven,
+                  const std::vector<std::vector<std::array<double, 2>>>& planned, int scale = 4);
+
 }  // namespace r2d::plot

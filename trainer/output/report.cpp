@@ -13,6 +13,7 @@
 #include "core/kinematics/rigid_predictor.hpp"
 #include "core/rocker_bogie.hpp"
 #include "io/log_reader.hpp"
+#include "output/planned_paths.hpp"
 #include "output/plot.hpp"
 
 namespace r2d {
@@ -108,7 +109,7 @@ void pdeform_figure(const std::string& path, const std::string& name, const Trac
 // The latest prediction at each published node, at the heading bin nearest
 // the rover's heading when that map was made.
 struct Mosaic {
-  plot::MapImage roll, pitch, p;
+  plot::MapImage roll, pitch, p, verdict;
 };
 
 Mosaic mosaic_of(const std::vector<traversability_map_t>& maps, const std::vector<pose_t>& poses) {
@@ -121,7 +122,7 @@ Mosaic mosaic_of(const std::vector<traversability_map_t>& maps, const std::vecto
     ix0 = std::min(ix0, ox), iy0 = std::min(iy0, oy);
     ix1 = std::max(ix1, ox + m.cols - 1), iy1 = std::max(iy1, oy + m.rows - 1);
   }
-  for (plot::MapImage* im : {&out.roll, &out.pitch, &out.p}) {
+  for (plot::MapImage* im : {&out.roll, &out.pitch, &out.p, &out.verdict}) {
     im->cols = static_cast<int>(ix1 - ix0 + 1);
     im->rows = static_cast<int>(iy1 - iy0 + 1);
     im->x0 = static_cast<double>(ix0) * res;
@@ -148,10 +149,20 @@ Mosaic mosaic_of(const std::vector<traversability_map_t>& maps, const std::vecto
         out.roll.value[o] = m.roll[k] * m.angle_scale * kDegPerRad;
         out.pitch.value[o] = m.pitch[k] * m.angle_scale * kDegPerRad;
         out.p.value[o] = m.p_deform[k] / 255.0;
+        // Maps from before the hazard layer have no verdicts.
+        if (k < m.verdict.size()) out.verdict.value[o] = m.verdict[k];
       }
     }
   }
   return out;
+}
+
+// What a map's verdicts were judged on.
+std::string bound_label(const traversability_map_t& m) {
+  char s[80];
+  std::snprintf(s, sizeof s, "bounds at %.0f %%%s", 100.0 * m.bound_confidence,
+                m.bounds == traversability_map_t::BOUNDS_NORMAL ? ", normal" : "");
+  return s;
 }
 
 double robust_extent(const std::vector<double>& v) {
@@ -253,6 +264,22 @@ ReportResult write_report(const Config& cfg, const R2dModel& model, const std::s
                          1, path);
         for (const char* f : {"-map-roll.png", "-map-pitch.png", "-map-pdeform.png"})
           figs.push_back(name + f);
+        // The hazard layer, with what a planner made of it.
+        std::vector<PlannedPath> plans;
+        if (!logs[i].plans.empty()) plans = read_planned_paths(logs[i].plans);
+        std::vector<std::vector<std::array<double, 2>>> planned;
+        size_t planned_poses = 0;
+        for (const PlannedPath& pp : plans) {
+          planned.emplace_back();
+          for (const auto& q : pp.poses) planned.back().push_back({q[0], q[1]});
+          planned_poses += pp.poses.size();
+        }
+        plot::category_map(
+            tmp + "/" + name + "-map-hazard.png",
+            name + ": verdicts (" + src + ", " + bound_label(maps.back()) + ")", m.verdict,
+            {{"safe", plot::kGreen}, {"unsafe", plot::kRed}, {"unknown", plot::kGrey}}, path,
+            planned);
+        figs.push_back(name + "-map-hazard.png");
         std::snprintf(
             line, sizeof line,
             "\nFrom r2d-onboard's replay (`%s`, %zu traversability maps, model %s): the latest "
@@ -262,6 +289,16 @@ ReportResult write_report(const Config& cfg, const R2dModel& model, const std::s
         md += line;
         md += "![roll](" + name + "-map-roll.png) ![pitch](" + name +
               "-map-pitch.png) ![P(deform)](" + name + "-map-pdeform.png)\n";
+        std::snprintf(line, sizeof line,
+                      "\nThe hazard layer: each node's latest verdict against the configured "
+                      "limits on its bounds, the rover's path in black%s.\n\n",
+                      logs[i].plans.empty() ? "" : ", a planner's paths in blue");
+        md += line;
+        if (!logs[i].plans.empty())
+          md += "Planned paths: " + std::to_string(plans.size()) + " (" +
+                std::to_string(planned_poses) + " poses) from `" + logs[i].plans +
+                "`, planned live on r2d-onboard's maps of the same log.\n\n";
+        md += "![hazard](" + name + "-map-hazard.png)\n";
       }
       res.files.insert(res.files.end(), figs.begin(), figs.end());
     }

@@ -3,7 +3,8 @@
 // paper's (prediction against experience with the 1 sigma band, RMSE bars,
 // the deformation probability against the label) and, from r2d-onboard's
 // replay of the same log, maps of predicted roll, pitch and P(deform) over
-// the terrain; a Markdown summary links them. The directory is written
+// the terrain and of the hazard layer's verdicts with the driven path and a
+// planner's paths; a Markdown summary links them. The directory is written
 // atomically and not replaced without force.
 #pragma once
 
@@ -20,6 +21,7 @@ namespace r2d {
 struct ReportLog {
   std::string log;          // simulated (or recorded) input log
   std::string onboard_log;  // r2d-onboard's outputs for it ("" = no maps)
+  std::string plans;        // a planner's paths on that log (planned_paths.hpp; "" = none)
 };
 
 struct ReportResult {

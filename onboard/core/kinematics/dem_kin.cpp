@@ -167,7 +167,12 @@ DemKin::Chain DemKin::chain(const std::array<double, 6>& contact_z) const {
     ch.rocker_incl[side] = gr;
     ch.bogie_incl[side] = gb;
   }
-  ch.roll_arg = std::clamp((ch.pivot_z[0] - ch.pivot_z[1]) / (2 * g_.half_track), -1.0, 1.0);
+  // The pivots' heights are taken over the level chassis' track, so their
+  // difference over it is the ground's cross slope, whose arctangent is the
+  // roll on ground planar across the track - where large rolls come from.
+  // (Its arcsine, the chassis' own rise over the track, assumed the tilted
+  // track's horizontal span unchanged: 37 deg of cross slope read as 50.)
+  ch.roll_arg = (ch.pivot_z[0] - ch.pivot_z[1]) / (2 * g_.half_track);
   return ch;
 }
 
@@ -176,7 +181,7 @@ void DemKin::solve(DemKinResult* out) const {
   const Chain ch = chain(r.contact_z);
   const double body_incl = 0.5 * (ch.rocker_incl[0] + ch.rocker_incl[1]);  // the differential
   r.pitch = -body_incl;
-  r.roll = std::asin(ch.roll_arg);
+  r.roll = std::atan(ch.roll_arg);
   r.rocker = 0.5 * (ch.rocker_incl[0] - ch.rocker_incl[1]);
   r.bogie_left = ch.bogie_incl[0] - ch.rocker_incl[0];
   r.bogie_right = ch.bogie_incl[1] - ch.rocker_incl[1];
@@ -186,7 +191,7 @@ void DemKin::solve(DemKinResult* out) const {
 DemKinJacobian DemKin::jacobian(const DemKinResult& r) const {
   // The chain rule through chain(): each asin's derivative is 1 / cos of
   // its angle, and 0 where the argument was clamped (a link at its limit
-  // does not follow its wheels).
+  // does not follow its wheels); the roll's atan's is 1 / (1 + arg^2).
   const Chain ch = chain(r.contact_z);
   auto dasin = [](double arg) {
     return std::fabs(arg) < 1.0 ? 1.0 / std::sqrt(1 - arg * arg) : 0.0;
@@ -211,7 +216,7 @@ DemKinJacobian DemKin::jacobian(const DemKinResult& r) const {
       dpiv[side][w] = (w == 0 ? 1.0 : 0.0) + arm * dgr[side][w];
     }
   }
-  const double kroll = dasin(ch.roll_arg) / (2 * g_.half_track);
+  const double kroll = 1.0 / ((1 + ch.roll_arg * ch.roll_arg) * 2 * g_.half_track);
   DemKinJacobian j{};
   for (int side = 0; side < 2; ++side)
     for (int w = 0; w < 3; ++w) {

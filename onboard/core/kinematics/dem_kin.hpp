@@ -5,9 +5,12 @@
 // highest cell under a flat patch); each bogie takes the inclination its two
 // wheels give it, each rocker the one its front wheel and bogie pivot give
 // it, and the body sits between the rockers (the differential) with the
-// roll their pivot heights give. Horizontal wheel positions are those of the
-// level chassis at the pose; the error that leaves is a few millimetres at
-// the inclinations a rover drives.
+// roll their pivot heights give (the arctangent of their difference over the
+// level track: exact on a cross slope however steep). Horizontal wheel
+// positions are those of the level chassis at the pose: a few millimetres
+// off under 10 deg of tilt; on a 30 deg flank the true contacts sit about
+// 0.1 m downhill of them, which moves nothing where the ground is planar
+// across the track and the wheelbase.
 //
 // Where a wheel's footprint holds no known cell, the result is unknown; where
 // only part of it is known, it is flagged by the known fraction - never
@@ -107,7 +110,8 @@ class DemKin {
   // From the six contact heights to the configuration, through the links'
   // inclinations and pivot heights (chain; jacobian() differentiates it).
   struct Chain {
-    double bogie_arg[2], rocker_arg[2], roll_arg;  // the asin arguments, clamped
+    double bogie_arg[2], rocker_arg[2];  // the asin arguments, clamped
+    double roll_arg;                     // the roll's tangent
     double bogie_incl[2], rocker_incl[2], pivot_z[2];
   };
   Chain chain(const std::array<double, 6>& contact_z) const;

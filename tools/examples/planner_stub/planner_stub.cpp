@@ -9,12 +9,15 @@
 // bus - reports the worst static tip-over margin the rover actually had.
 //
 //   planner_stub [--config /etc/r2d/r2d.yaml] [--lcm-url URL] [--timeout S]
-//                [--maps N] [--goal-ahead M] [--idle S]
+//                [--maps N] [--goal-ahead M] [--idle S] [--follow] [--plans-out FILE]
 //
 // --idle S: after the first plan, stop when no new map came for S seconds
 // (a replay ended) instead of waiting out the timeout. --follow: the goal
 // moves with the rover, --goal-ahead metres ahead of its latest pose at
 // each plan (a look-ahead along a traverse) instead of staying put.
+// --plans-out FILE: every path found, pose by pose, as CSV (written
+// atomically at the end, never over an existing file): what r2d-train report
+// --plans draws over the hazard layer.
 //
 // Exit: 0 answered (status OK), 1 usage or configuration, 2 no map or no
 // reply within the timeout, 3 r2d refused the query.
@@ -23,10 +26,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <string>
 
 #include "core/config.hpp"  // r2d::core: the configuration r2d-onboard runs with
+#include "core/file_output.hpp"
 #include "core/kinematics/tip_over.hpp"
 #include "core/verdict.hpp"  // the limits' names, by LIMIT_*
 #include "hazard_planner.hpp"
@@ -117,7 +122,7 @@ const char* limit_name(int8_t l) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path = "/etc/r2d/r2d.yaml", url;
+  std::string config_path = "/etc/r2d/r2d.yaml", url, plans_out;
   double timeout_s = 30.0, goal_ahead = 4.0, idle_s = -1;
   long long plans = 0;
   bool follow = false;
@@ -138,14 +143,20 @@ int main(int argc, char** argv) {
       follow = true;
     } else if (a == "--idle" && has_value) {
       idle_s = std::atof(argv[++i]);
+    } else if (a == "--plans-out" && has_value) {
+      plans_out = argv[++i];
     } else {
       std::fprintf(stderr,
                    "usage: planner_stub [--config FILE] [--lcm-url URL] [--timeout S] [--maps N] "
-                   "[--goal-ahead M] [--idle S] [--follow]\n");
+                   "[--goal-ahead M] [--idle S] [--follow] [--plans-out FILE]\n");
       return 1;
     }
   }
 
+  if (!plans_out.empty() && std::ifstream(plans_out).good()) {
+    std::fprintf(stderr, "planner_stub: %s exists: not replaced\n", plans_out.c_str());
+    return 1;
+  }
   r2d::Config cfg;
   try {
     cfg = r2d::load_config(config_path);
@@ -271,6 +282,11 @@ int main(int argc, char** argv) {
   };
   r2d_example::PlanResult last;
   long long done = 0, found = 0;
+  // The paths found, in the format r2d-train report --plans reads.
+  std::string plan_rows =
+      "# r2d planned paths, format 1: each path planner_stub found, pose by pose in driving "
+      "order; plan counts the plans made, map_utime is the map it was planned on (us), x and y "
+      "in m, heading in rad\nplan,map_utime,x,y,heading\n";
   long long seen = planner.maps;
   while (done < plans) {
     const r2d::traversability_map_t& mp = planner.map;
@@ -297,6 +313,13 @@ int main(int argc, char** argv) {
     std::printf("), %lld unknown poses\n", verdicts[2]);
     found += last.found;
     if (last.found) check_path(last);
+    for (size_t i = 0; last.found && i < last.path.size(); ++i) {
+      char row[160];
+      std::snprintf(row, sizeof row, "%lld,%lld,%.4f,%.4f,%.5f\n", done,
+                    static_cast<long long>(mp.utime), last.path[i].x, last.path[i].y,
+                    last.path[i].heading);
+      plan_rows += row;
+    }
     if (last.found)
       std::printf(
           "plan %lld (map %lld): %s path %.2f m, %zu poses, %d turns, least slack %.2f; refused "
@@ -322,6 +345,15 @@ int main(int argc, char** argv) {
     seen = planner.maps;
   }
   std::printf("re-planned %lld times on %lld maps, %lld paths found\n", done - 1, done, found);
+  if (!plans_out.empty()) {
+    try {
+      r2d::write_file_atomically(plans_out, plan_rows, false);
+      std::printf("paths written to %s\n", plans_out.c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "planner_stub: %s\n", e.what());
+      return 1;
+    }
+  }
   std::printf(
       "paths checked pose by pose with r2d's exact-at-pose verdicts: %lld safe, %lld unsafe, %lld "
       "unknown\n",
