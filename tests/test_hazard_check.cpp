@@ -42,6 +42,10 @@ TEST(HazardCheck, OnASteepeningFlankNoPoseTheTruthBreaksIsCalledSafeAndTheMargin
   ASSERT_GT(rep.truths, 500);
 
   const r2d::HazardCheck h = r2d::check_hazards(sim_cfg, nullptr, o.out, {});
+  EXPECT_EQ(h.queries_refused, 0);
+  // One query per refresh, at traversability.refresh_rate over the log.
+  EXPECT_NEAR(static_cast<double>(h.refreshes), rep.sim_seconds * cfg.traversability.refresh_rate,
+              2.0);
   // The scenario does what it says: the truth breaks the tilt limit and
   // comes within a few degrees of the 10 deg margin.
   ASSERT_GT(h.broken_states, 100);

@@ -73,22 +73,73 @@ struct Answer {
   int8_t verdict;
 };
 
-// The poses of the true path within `horizon` ahead of state k, `spacing` apart.
-void ask_ahead(const std::vector<TruthState>& truth, size_t k, const HazardCheckOptions& opt,
-               int max_poses, pose_query_t* q, std::vector<size_t>* asked) {
-  q->poses.clear();
-  asked->clear();
-  double last = -1e9;
-  for (size_t i = k + 1; i < truth.size() && static_cast<int>(asked->size()) < max_poses; ++i) {
-    const double d = truth[i].s - truth[k].s;
-    if (d > opt.horizon) break;
-    if (d - last < opt.spacing) continue;
-    last = d;
-    q->poses.push_back(query_pose_t{truth[i].x, truth[i].y, truth[i].heading});
-    asked->push_back(i);
+// Asks the process, as a planner would, about the poses of the true path
+// within `horizon` ahead of state k (`spacing` apart), and keeps each answer
+// with how far ahead of the rover it was given.
+class Questions {
+ public:
+  Questions(const Config& cfg, const std::vector<TruthState>& truth, const HazardCheckOptions& opt)
+      : cfg_(cfg), truth_(truth), opt_(opt) {}
+
+  void ask(OnboardProcess& proc, size_t k, int64_t now, long long refresh) {
+    choose_poses(k);
+    if (asked_.empty()) return;
+    q_.utime = now;
+    q_.request_id = refresh;
+    buf_.resize(static_cast<size_t>(q_.getEncodedSize()));
+    q_.encode(buf_.data(), 0, static_cast<int>(buf_.size()));
+    proc.handle(cfg_.channels.query.c_str(), buf_.data(), buf_.size(), now);
+    const bool replied = proc.reply_pending();
+    const EncodedMessage m = replied ? proc.take_reply() : EncodedMessage{nullptr, 0};
+    if (!replied ||
+        reply_.decode(m.data, 0, static_cast<int>(m.size)) != static_cast<int>(m.size) ||
+        reply_.status != pose_reply_t::STATUS_OK || reply_.nposes != q_.nposes) {
+      ++refused;
+      return;
+    }
+    for (size_t j = 0; j < asked_.size(); ++j) {
+      const config_estimate_t& c = reply_.deform[j];
+      answers.push_back(Answer{refresh,
+                               asked_[j],
+                               truth_[asked_[j]].s - truth_[k].s,
+                               reply_.verdict[j] != pose_reply_t::VERDICT_UNKNOWN,
+                               reply_.tip_margin[j],
+                               reply_.tip_margin_std[j],
+                               reply_.tip_margin_lower[j],
+                               {c.roll, c.pitch, c.bogie_left, c.bogie_right},
+                               {c.roll_std, c.pitch_std, c.bogie_left_std, c.bogie_right_std},
+                               reply_.verdict[j]});
+    }
   }
-  q->nposes = static_cast<int32_t>(q->poses.size());
-}
+
+  std::vector<Answer> answers;
+  long long refused = 0;  // queries without an answer (no reply, or not STATUS_OK)
+
+ private:
+  void choose_poses(size_t k) {
+    q_.poses.clear();
+    asked_.clear();
+    double last = -1e9;
+    for (size_t i = k + 1; i < truth_.size(); ++i) {
+      if (static_cast<int>(asked_.size()) >= cfg_.onboard.max_query_poses) break;
+      const double d = truth_[i].s - truth_[k].s;
+      if (d > opt_.horizon) break;
+      if (d - last < opt_.spacing) continue;
+      last = d;
+      q_.poses.push_back(query_pose_t{truth_[i].x, truth_[i].y, truth_[i].heading});
+      asked_.push_back(i);
+    }
+    q_.nposes = static_cast<int32_t>(q_.poses.size());
+  }
+
+  const Config& cfg_;
+  const std::vector<TruthState>& truth_;
+  const HazardCheckOptions opt_;
+  pose_query_t q_;
+  pose_reply_t reply_;
+  std::vector<size_t> asked_;
+  std::vector<uint8_t> buf_;
+};
 
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -203,14 +254,10 @@ HazardCheck check_hazards(const Config& cfg, const R2dModel* model, const std::s
   const std::vector<TruthState> truth = read_truth(cfg, log);
   LogReader in(log, static_cast<size_t>(cfg.max_image_bytes()) + 4096);
   OnboardProcess proc(cfg, status_t::MODE_REPLAY, nullptr, model);
-  std::vector<Answer> answers;
-  pose_query_t q;
-  pose_reply_t reply;
-  std::vector<size_t> asked;
-  std::vector<uint8_t> buf;
+  Questions questions(cfg, truth, opt);
   HazardCheck r;
   size_t k = 0;  // the truth state at or before now
-  int64_t now = 0, request = 0;
+  int64_t now = 0;
   bool started = false;
   LogEvent ev;
   while (in.next(&ev)) {
@@ -223,41 +270,14 @@ HazardCheck check_hazards(const Config& cfg, const R2dModel* model, const std::s
       proc.encode_traversability(now);
       ++r.refreshes;
       while (k + 1 < truth.size() && truth[k + 1].utime <= now) ++k;
-      ask_ahead(truth, k, opt, cfg.onboard.max_query_poses, &q, &asked);
-      if (!asked.empty()) {
-        q.utime = now;
-        q.request_id = ++request;
-        buf.resize(static_cast<size_t>(q.getEncodedSize()));
-        q.encode(buf.data(), 0, static_cast<int>(buf.size()));
-        proc.handle(cfg.channels.query.c_str(), buf.data(), buf.size(), now);
-        if (proc.reply_pending()) {
-          const EncodedMessage m = proc.take_reply();
-          if (reply.decode(m.data, 0, static_cast<int>(m.size)) == static_cast<int>(m.size) &&
-              reply.status == pose_reply_t::STATUS_OK && reply.nposes == q.nposes) {
-            for (size_t j = 0; j < asked.size(); ++j) {
-              const bool known = reply.verdict[j] != pose_reply_t::VERDICT_UNKNOWN;
-              const config_estimate_t& c = reply.deform[j];
-              answers.push_back(
-                  Answer{r.refreshes,
-                         asked[j],
-                         truth[asked[j]].s - truth[k].s,
-                         known,
-                         reply.tip_margin[j],
-                         reply.tip_margin_std[j],
-                         reply.tip_margin_lower[j],
-                         {c.roll, c.pitch, c.bogie_left, c.bogie_right},
-                         {c.roll_std, c.pitch_std, c.bogie_left_std, c.bogie_right_std},
-                         reply.verdict[j]});
-            }
-          }
-        }
-      }
+      questions.ask(proc, k, now, r.refreshes);
     }
     proc.handle(ev.channel, ev.data, ev.size, now);
     if (proc.reply_pending()) proc.take_reply();
   }
   if (in.ended_early()) throw std::runtime_error(log + ": " + in.error());
-  summarise(truth, answers, &r);
+  r.queries_refused = questions.refused;
+  summarise(truth, questions.answers, &r);
   return r;
 }
 

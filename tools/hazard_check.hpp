@@ -28,7 +28,8 @@ struct HazardCheckOptions {
 
 struct HazardCheck {
   long long truth_states = 0, refreshes = 0, answers = 0;
-  double path_length = 0;  // m, of the truth's path
+  long long queries_refused = 0;  // refreshes whose query got no answer (0 on a sound log)
+  double path_length = 0;         // m, of the truth's path
   // By distance ahead of the rover when the answer was given: [0, 1), [1, 2), ... m.
   static constexpr int kBins = 4;
   struct Bin {

@@ -158,9 +158,10 @@ int hazard_check(const r2d::Config& cfg, const std::string& model_dir, const std
     const r2d::HazardCheck h = r2d::check_hazards(cfg, mp, log, opt);
     std::printf(
         "%s: %lld truth states over %.2f m, %s; %lld refreshes, %lld answers about the path "
-        "ahead\n",
+        "ahead (%lld queries unanswered)\n",
         log.c_str(), h.truth_states, h.path_length,
-        mp ? ("model " + model.id).c_str() : "rigid predictions only", h.refreshes, h.answers);
+        mp ? ("model " + model.id).c_str() : "rigid predictions only", h.refreshes, h.answers,
+        h.queries_refused);
     std::printf(
         "the truth: worst tip-over margin %.1f deg; %lld states broke a limit (tilt %lld, bogie "
         "left %lld, right %lld, rocker %lld, tip-over margin %lld)\n",
