@@ -70,6 +70,7 @@ struct Answer {
   double margin, sd, lower;
   std::array<double, 4> angles;  // the answer's (R2D-TTE's, or Kin-GP-VE's without a model)
   std::array<double, 4> angle_sd;
+  std::array<double, 4> half;  // the bound's half-width
   int8_t verdict;
 };
 
@@ -99,16 +100,18 @@ class Questions {
     }
     for (size_t j = 0; j < asked_.size(); ++j) {
       const config_estimate_t& c = reply_.deform[j];
-      answers.push_back(Answer{refresh,
-                               asked_[j],
-                               truth_[asked_[j]].s - truth_[k].s,
-                               reply_.verdict[j] != pose_reply_t::VERDICT_UNKNOWN,
-                               reply_.tip_margin[j],
-                               reply_.tip_margin_std[j],
-                               reply_.tip_margin_lower[j],
-                               {c.roll, c.pitch, c.bogie_left, c.bogie_right},
-                               {c.roll_std, c.pitch_std, c.bogie_left_std, c.bogie_right_std},
-                               reply_.verdict[j]});
+      answers.push_back(
+          Answer{refresh,
+                 asked_[j],
+                 truth_[asked_[j]].s - truth_[k].s,
+                 reply_.verdict[j] != pose_reply_t::VERDICT_UNKNOWN,
+                 reply_.tip_margin[j],
+                 reply_.tip_margin_std[j],
+                 reply_.tip_margin_lower[j],
+                 {c.roll, c.pitch, c.bogie_left, c.bogie_right},
+                 {c.roll_std, c.pitch_std, c.bogie_left_std, c.bogie_right_std},
+                 {reply_.bound[j][0], reply_.bound[j][1], reply_.bound[j][2], reply_.bound[j][3]},
+                 reply_.verdict[j]});
     }
   }
 
@@ -164,7 +167,8 @@ void summarise(const std::vector<TruthState>& truth, const std::vector<Answer>& 
     }
   }
   std::array<double, HazardCheck::kBins> se{}, bias{}, sd{}, below{};
-  std::array<std::array<double, 4>, HazardCheck::kBins> angle_se{}, angle_bias{}, angle_sd{};
+  std::array<std::array<double, 4>, HazardCheck::kBins> angle_se{}, angle_bias{}, angle_sd{},
+      outside{};
   // Per broken state: how far ahead its first (farthest) unsafe answer came.
   std::vector<double> first_unsafe(truth.size(), -1);
   for (const Answer& a : answers) {
@@ -190,6 +194,7 @@ void summarise(const std::vector<TruthState>& truth, const std::vector<Answer>& 
       angle_se[b][q] += ea * ea;
       angle_bias[b][q] += ea;
       angle_sd[b][q] += a.angle_sd[q];
+      outside[b][q] += std::fabs(ea) > a.half[q];
     }
     if (t.any_broken) {
       ++bin.truth_broken;
@@ -211,6 +216,7 @@ void summarise(const std::vector<TruthState>& truth, const std::vector<Answer>& 
       bin.angle_rmse[q] = std::sqrt(angle_se[b][q] / n);
       bin.angle_bias[q] = angle_bias[b][q] / n;
       bin.angle_sd[q] = angle_sd[b][q] / n;
+      bin.outside_bound[q] = outside[b][q] / n;
     }
   }
   std::vector<double> firsts;

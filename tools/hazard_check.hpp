@@ -39,7 +39,8 @@ struct HazardCheck {
     double margin_sd = 0;                     // rad, mean of the predicted sigma
     // The answers' roll, pitch, bogie left and right against the truth's (rad).
     std::array<double, 4> angle_rmse{}, angle_bias{};
-    std::array<double, 4> angle_sd{};  // rad, the answers' mean sigma
+    std::array<double, 4> angle_sd{};       // rad, the answers' mean sigma
+    std::array<double, 4> outside_bound{};  // share of the truth outside mean +- the bound
     double below_lower = 0;        // share of the known whose truth margin is below the lower bound
     long long truth_broken = 0;    // known answers at poses where the truth broke a limit
     long long safe_on_broken = 0;  // ... of them judged safe (must be 0)

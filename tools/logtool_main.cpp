@@ -179,17 +179,18 @@ int hazard_check(const r2d::Config& cfg, const std::string& model_dir, const std
           n.safe_on_broken, n.truth_broken, n.unsafe_on_held, n.truth_held);
     }
     std::printf(
-        "%-9s   angles against the truth, RMSE (bias) {mean sigma} [deg]: roll, pitch, bogie "
-        "left, right\n",
+        "%-9s   angles against the truth, RMSE (bias) {mean sigma} [deg] <%% outside the "
+        "bound>: roll, pitch, bogie left, right\n",
         "ahead [m]");
     for (int b = 0; b < r2d::HazardCheck::kBins; ++b) {
       const r2d::HazardCheck::Bin& n = h.bins[static_cast<size_t>(b)];
       std::printf("%d - %-5s", b,
                   b + 1 < r2d::HazardCheck::kBins ? std::to_string(b + 1).c_str() : "");
       for (int q = 0; q < 4; ++q)
-        std::printf("   %5.2f (%+5.2f) {%5.2f}", deg(n.angle_rmse[static_cast<size_t>(q)]),
+        std::printf("   %5.2f (%+5.2f) {%5.2f} <%4.1f>", deg(n.angle_rmse[static_cast<size_t>(q)]),
                     deg(n.angle_bias[static_cast<size_t>(q)]),
-                    deg(n.angle_sd[static_cast<size_t>(q)]));
+                    deg(n.angle_sd[static_cast<size_t>(q)]),
+                    100 * n.outside_bound[static_cast<size_t>(q)]);
       std::printf("\n");
     }
     if (h.first_broken < 0) {
