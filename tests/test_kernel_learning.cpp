@@ -161,6 +161,57 @@ TEST(KernelLearning, SigmaModelRecoversAPlantedDependenceOnTheGroundUnderTheWhee
   EXPECT_NEAR(g.sd_var / (floor_var + base), 1.0, 0.05);
 }
 
+// The bogies' σ model: one footprint gain for both sides, each side its own
+// constant. Drawn from that model with the left side on rougher ground (its
+// footprint spreads 10x the right's), 8 000 residuals a side: the shared fit
+// recovers the gain and both constants. Planted nothing on either side: no
+// gain, each side its own constant.
+TEST(KernelLearning, TheBogiesShareTheSigmaModelsGainsAndKeepTheirConstants) {
+  std::mt19937 rng(12);
+  std::normal_distribution<double> z(0, 1);
+  std::uniform_real_distribution<double> rough(-6, -4), smooth(-7, -5), ug(-2, 1);
+  const double floor_var = std::pow(0.1 * M_PI / 180, 2), gain = 3;
+  const double base[2] = {1e-4, 4e-4};
+  std::vector<double> res[2], mv[2], fv[2], gv[2];
+  for (int side = 0; side < 2; ++side) {
+    for (int i = 0; i < 8000; ++i) {
+      mv[side].push_back(std::pow(10.0, smooth(rng)));
+      fv[side].push_back(std::pow(10.0, side == 0 ? rough(rng) : smooth(rng)));
+      gv[side].push_back(std::pow(10.0, ug(rng)) * 1e-8);
+      res[side].push_back(std::sqrt(floor_var + base[side] + gain * fv[side].back()) * z(rng));
+    }
+  }
+  auto fit = [&] {
+    return r2d::fit_sd_model_shared({{res[0], mv[0], fv[0], gv[0]}, {res[1], mv[1], fv[1], gv[1]}},
+                                    floor_var);
+  };
+  const std::vector<r2d::SdModelFit> f = fit();
+  ASSERT_EQ(f.size(), 2u);
+  for (int side = 0; side < 2; ++side) {
+    EXPECT_NEAR(f[side].footprint_gain / gain, 1.0, 0.15) << side;
+    EXPECT_NEAR((f[side].sd_var - floor_var) / base[side], 1.0, 0.15) << side;
+    EXPECT_LT(f[side].map_gain, 0.3) << side;
+  }
+  EXPECT_EQ(f[0].footprint_gain, f[1].footprint_gain);
+  EXPECT_EQ(f[0].map_gain, f[1].map_gain);
+  EXPECT_EQ(f[0].pose_gain, f[1].pose_gain);
+  // One group is the single fit.
+  const r2d::SdModelFit one = r2d::fit_sd_model(res[0], mv[0], fv[0], gv[0], floor_var);
+  const r2d::SdModelFit alone =
+      r2d::fit_sd_model_shared({{res[0], mv[0], fv[0], gv[0]}}, floor_var)[0];
+  EXPECT_EQ(one.footprint_gain, alone.footprint_gain);
+  EXPECT_EQ(one.sd_var, alone.sd_var);
+  // Nothing planted: the constants, each side's own.
+  for (int side = 0; side < 2; ++side)
+    for (double& r : res[side]) r = std::sqrt(floor_var + base[side]) * z(rng);
+  const std::vector<r2d::SdModelFit> g = fit();
+  for (int side = 0; side < 2; ++side) {
+    EXPECT_EQ(g[side].footprint_gain, 0) << side;
+    EXPECT_EQ(g[side].map_gain, 0) << side;
+    EXPECT_NEAR(g[side].sd_var / (floor_var + base[side]), 1.0, 0.06) << side;
+  }
+}
+
 namespace {
 
 r2d::KinGpVeFile sample_file() {

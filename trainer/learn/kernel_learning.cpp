@@ -195,68 +195,123 @@ StateKernel fit_state_kernel(const EmpiricalCovariance& c, int angle, const Kern
 
 namespace {
 
+// The σ model's samples of several angles that share its gains, each with a
+// constant of its own: x = [log c_0 .. log c_{G-1}, log map, log footprint,
+// log pose]; n counts the gains in use (0: the constants alone).
 struct SdCtx {
-  const std::vector<double>*r, *m, *f, *g;
+  const std::vector<SdSamples>* groups;
   double floor_var;
+  int gains;
 };
 
-double sd_nll(unsigned n, const double* x, double*, void* data) {
+double sd_nll(unsigned, const double* x, double*, void* data) {
   const SdCtx& c = *static_cast<const SdCtx*>(data);
-  const double s = c.floor_var + std::exp(x[0]);
-  const double gm = n > 1 ? std::exp(x[1]) : 0, gf = n > 2 ? std::exp(x[2]) : 0,
-               gg = n > 3 ? std::exp(x[3]) : 0;
+  const size_t G = c.groups->size();
+  const double gm = c.gains > 0 ? std::exp(x[G]) : 0, gf = c.gains > 1 ? std::exp(x[G + 1]) : 0,
+               gg = c.gains > 2 ? std::exp(x[G + 2]) : 0;
   double sum = 0;
-  for (size_t i = 0; i < c.r->size(); ++i) {
-    const double v = s + gm * (*c.m)[i] + gf * (*c.f)[i] + gg * (*c.g)[i];
-    sum += std::log(v) + (*c.r)[i] * (*c.r)[i] / v;
+  size_t n = 0;
+  for (size_t k = 0; k < G; ++k) {
+    const SdSamples& q = (*c.groups)[k];
+    const double s = c.floor_var + std::exp(x[k]);
+    for (size_t i = 0; i < q.res.size(); ++i) {
+      const double v = s + gm * q.map_var[i] + gf * q.footprint_var[i] + gg * q.field_grad2[i];
+      sum += std::log(v) + q.res[i] * q.res[i] / v;
+    }
+    n += q.res.size();
   }
-  return 0.5 * sum / static_cast<double>(std::max<size_t>(1, c.r->size()));
+  return 0.5 * sum / static_cast<double>(std::max<size_t>(1, n));
+}
+
+double mean_square(const std::vector<double>& r, double otherwise) {
+  double m = 0;
+  for (double v : r) m += v * v;
+  return r.empty() ? otherwise : m / static_cast<double>(r.size());
 }
 
 }  // namespace
 
-SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
-                        const std::vector<double>& footprint_var,
-                        const std::vector<double>& field_grad2, double floor_var) {
-  SdModelFit out;
-  double mean2 = 0;
-  for (double r : res) mean2 += r * r;
-  mean2 = res.empty() ? floor_var : mean2 / static_cast<double>(res.size());
-  SdCtx ctx{&res, &map_var, &footprint_var, &field_grad2, floor_var};
-  // The constant alone has its closed form (the mean square, above the floor).
-  double x0 = std::log(std::max(mean2 - floor_var, 1e-12 * (floor_var + 1e-12)) + 1e-30);
-  out.nll_constant = sd_nll(1, &x0, nullptr, &ctx);
-  out.sd_var = floor_var + std::exp(x0);
-  out.nll = out.nll_constant;
-  if (res.size() < 10) return out;
+std::vector<SdModelFit> fit_sd_model_shared(const std::vector<SdSamples>& groups,
+                                            double floor_var) {
+  const size_t G = groups.size();
+  std::vector<SdModelFit> out(G);
+  if (G == 0) return out;
+  // The constants alone have their closed form (each group's mean square,
+  // above the floor).
+  std::vector<double> x(G + 3), lb(G + 3), ub(G + 3);
+  size_t n = 0;
+  for (size_t k = 0; k < G; ++k) {
+    const double m2 = mean_square(groups[k].res, floor_var);
+    x[k] = std::log(std::max(m2 - floor_var, 1e-12 * (floor_var + 1e-12)) + 1e-30);
+    lb[k] = std::log(1e-12);
+    ub[k] = std::log(4.0 * m2 + 1e-12);
+    n += groups[k].res.size();
+  }
+  double nll_constant = 0;
+  {
+    SdCtx ctx{&groups, floor_var, 0};
+    nll_constant = sd_nll(0, x.data(), nullptr, &ctx);
+  }
+  // Each group's own mean NLL at its constant, for the report.
+  for (size_t k = 0; k < G; ++k) {
+    const std::vector<SdSamples> one = {groups[k]};
+    SdCtx ck{&one, floor_var, 0};
+    out[k].nll_constant = out[k].nll = sd_nll(0, &x[k], nullptr, &ck);
+    out[k].sd_var = floor_var + std::exp(x[k]);
+  }
+  if (n < 10) return out;
   // Gains in log space up to their ceilings (1e3; 1 m^2 for the pose's)
   // and down to 1e-8 (1e-10 m^2), which is 0 for any term a grid holds; a
   // few starts.
-  const double lb[4] = {std::log(1e-12), std::log(1e-8), std::log(1e-8), std::log(1e-10)};
-  const double ub[4] = {std::log(4.0 * mean2 + 1e-12), std::log(1e3), std::log(1e3), 0.0};
+  lb[G] = lb[G + 1] = std::log(1e-8);
+  lb[G + 2] = std::log(1e-10);
+  ub[G] = ub[G + 1] = std::log(1e3);
+  ub[G + 2] = 0.0;
+  SdCtx ctx{&groups, floor_var, 3};
+  double best = nll_constant;
+  std::vector<double> best_x;
   for (const double g0 : {1e-2, 1.0, 10.0}) {
-    double x[4] = {std::clamp(std::log(0.5 * mean2 + 1e-12), lb[0], ub[0]), std::log(g0),
-                   std::log(g0), std::log(1e-4 * g0)};
-    nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, 4);
-    nlopt_set_lower_bounds(opt, lb);
-    nlopt_set_upper_bounds(opt, ub);
+    std::vector<double> y(G + 3);
+    for (size_t k = 0; k < G; ++k)
+      y[k] =
+          std::clamp(std::log(0.5 * mean_square(groups[k].res, floor_var) + 1e-12), lb[k], ub[k]);
+    y[G] = y[G + 1] = std::log(g0);
+    y[G + 2] = std::log(1e-4 * g0);
+    nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, static_cast<unsigned>(G + 3));
+    nlopt_set_lower_bounds(opt, lb.data());
+    nlopt_set_upper_bounds(opt, ub.data());
     nlopt_set_min_objective(opt, sd_nll, &ctx);
     nlopt_set_xtol_rel(opt, 1e-6);
-    nlopt_set_maxeval(opt, 2000);
+    nlopt_set_maxeval(opt, 2000 * static_cast<int>(G));
     double f = 0;
-    const nlopt_result rc = nlopt_optimize(opt, x, &f);
+    const nlopt_result rc = nlopt_optimize(opt, y.data(), &f);
     nlopt_destroy(opt);
     // Kept only if the map explains the residuals' spread measurably (a
-    // thousandth of a nat per residual); otherwise the constant.
-    if (rc > 0 && f < out.nll && f < out.nll_constant - 1e-3) {
-      out.nll = f;
-      out.sd_var = floor_var + std::exp(x[0]);
-      out.map_gain = std::exp(x[1]);
-      out.footprint_gain = std::exp(x[2]);
-      out.pose_gain = std::exp(x[3]);
+    // thousandth of a nat per residual); otherwise the constants.
+    if (rc > 0 && f < best && f < nll_constant - 1e-3) {
+      best = f;
+      best_x = y;
     }
   }
+  if (best_x.empty()) return out;
+  for (size_t k = 0; k < G; ++k) {
+    SdModelFit& o = out[k];
+    o.sd_var = floor_var + std::exp(best_x[k]);
+    o.map_gain = std::exp(best_x[G]);
+    o.footprint_gain = std::exp(best_x[G + 1]);
+    o.pose_gain = std::exp(best_x[G + 2]);
+    const std::vector<SdSamples> one = {groups[k]};
+    SdCtx ck{&one, floor_var, 3};
+    const double xk[4] = {best_x[k], best_x[G], best_x[G + 1], best_x[G + 2]};
+    o.nll = sd_nll(0, xk, nullptr, &ck);
+  }
   return out;
+}
+
+SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
+                        const std::vector<double>& footprint_var,
+                        const std::vector<double>& field_grad2, double floor_var) {
+  return fit_sd_model_shared({SdSamples{res, map_var, footprint_var, field_grad2}}, floor_var)[0];
 }
 
 KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
@@ -296,17 +351,31 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
     // A floor of 0.1 degree: no map and no encoder is better than that.
     const double floor_var = std::pow(0.1 * M_PI / 180, 2);
     k.noise_var = std::max({sigma * sigma, 1e-6 * k.signal_var, floor_var});
-    // The σ: how far DEM-Kin lands from experience, as the map under the
-    // wheels makes it likely - not the robust spread the GP conditions on
-    // (that one discounts the tails a rough patch produces).
-    if (o.sd_model) {
-      rep.sd[a] = fit_sd_model(res[a], map_var[a], foot_var[a], grad2[a], floor_var);
+    p.kernel[a] = k;
+  }
+  // The σ: how far DEM-Kin lands from experience, as the map under the
+  // wheels makes it likely - not the robust spread the GP conditions on
+  // (that one discounts the tails a rough patch produces). The two bogies
+  // share the map's gains: the chassis is mirror-symmetric, so what a
+  // wheel's map and footprint uncertainty does to its bogie is one relation,
+  // and fitted per side it followed each side's terrain in the training log
+  // (train: footprint gain 2.68 left, 1.21 right); each keeps its own
+  // constant (its encoder and linkage).
+  if (o.sd_model) {
+    const double floor_var = std::pow(0.1 * M_PI / 180, 2);
+    auto residuals_of = [&](int a) { return SdSamples{res[a], map_var[a], foot_var[a], grad2[a]}; };
+    for (int a : {0, 1}) rep.sd[a] = fit_sd_model_shared({residuals_of(a)}, floor_var)[0];
+    const std::vector<SdModelFit> bogies =
+        fit_sd_model_shared({residuals_of(2), residuals_of(3)}, floor_var);
+    rep.sd[2] = bogies[0];
+    rep.sd[3] = bogies[1];
+    for (int a = 0; a < kNumAngles; ++a) {
+      StateKernel& k = p.kernel[a];
       k.sd_var = rep.sd[a].sd_var;
       k.map_gain = rep.sd[a].map_gain;
       k.footprint_gain = rep.sd[a].footprint_gain;
       k.pose_gain = rep.sd[a].pose_gain;
     }
-    p.kernel[a] = k;
   }
   if (report) *report = rep;
   return p;

@@ -88,6 +88,16 @@ struct SdModelFit {
 SdModelFit fit_sd_model(const std::vector<double>& res, const std::vector<double>& map_var,
                         const std::vector<double>& footprint_var,
                         const std::vector<double>& field_grad2, double floor_var);
+// The same over several angles that share the gains, each with its own
+// constant (the two bogies); one fit per group, in order. Kept only if the
+// gains explain the pooled residuals' spread measurably.
+struct SdSamples {
+  const std::vector<double>& res;
+  const std::vector<double>& map_var;
+  const std::vector<double>& footprint_var;
+  const std::vector<double>& field_grad2;
+};
+std::vector<SdModelFit> fit_sd_model_shared(const std::vector<SdSamples>& groups, double floor_var);
 
 struct KinGpVeLearnReport {
   long long states = 0, pairs = 0, residuals = 0;
