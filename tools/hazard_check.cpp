@@ -263,15 +263,10 @@ HazardCheck check_hazards(const Config& cfg, const R2dModel* model, const std::s
   Questions questions(cfg, truth, opt);
   HazardCheck r;
   size_t k = 0;  // the truth state at or before now
-  int64_t now = 0;
-  bool started = false;
+  ReplayClock clock;
   LogEvent ev;
   while (in.next(&ev)) {
-    if (!started) {
-      proc.start(ev.timestamp);
-      started = true;
-    }
-    now = std::max(now, ev.timestamp);
+    const int64_t now = clock.advance(proc, ev.timestamp);
     if (proc.traversability_due(now)) {
       proc.encode_traversability(now);
       ++r.refreshes;

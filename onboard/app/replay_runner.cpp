@@ -23,15 +23,11 @@ ReplayResult replay_events(LogReader& in, OnboardProcess& proc, LogWriter& out,
                            const Channels& channels, status_t* final_status) {
   const std::string& status_channel = channels.status;
   ReplayResult res;
+  ReplayClock clock;
   int64_t now = 0;
-  bool started = false;
   LogEvent ev;
   while (in.next(&ev)) {
-    if (!started) {
-      proc.start(ev.timestamp);
-      started = true;
-    }
-    now = ev.timestamp > now ? ev.timestamp : now;
+    now = clock.advance(proc, ev.timestamp);
     if (proc.status_due(now)) {
       const EncodedMessage m = proc.encode_status(now, false);
       out.write_raw(status_channel, now, m.data, m.size);

@@ -193,4 +193,24 @@ class OnboardProcess {
   std::vector<uint8_t> status_buf_;
 };
 
+// A replay's clock: the log's own time. The process starts at the first
+// event, and the clock never runs back (an event older than the latest
+// keeps it where it is), so schedules and staleness follow the log.
+class ReplayClock {
+ public:
+  int64_t advance(OnboardProcess& proc, int64_t event_utime) {
+    if (!started_) {
+      proc.start(event_utime);
+      started_ = true;
+    }
+    if (event_utime > now_) now_ = event_utime;
+    return now_;
+  }
+  int64_t now() const { return now_; }
+
+ private:
+  bool started_ = false;
+  int64_t now_ = 0;
+};
+
 }  // namespace r2d
