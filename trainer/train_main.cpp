@@ -22,6 +22,7 @@
 #include "learn/kernel_learning.hpp"
 #include "learn/pipeline.hpp"
 #include "learn/train.hpp"
+#include "output/planned_paths.hpp"
 #include "output/report.hpp"
 #include "study/study.hpp"
 
@@ -459,6 +460,7 @@ int cmd_report(const Args& a) {
     if (logs[i].onboard_log.empty())
       usage_error("report: --plans for " + logs[i].log + " needs its --onboard output");
     if (!logs[i].plans.empty()) usage_error("report: two --plans for " + logs[i].log);
+    r2d::read_planned_paths(file);  // refused now, not after the replays
     logs[i].plans = file;
   }
   const r2d::ReportResult r =
