@@ -197,7 +197,7 @@ namespace {
 
 // The σ model's samples of several angles that share its gains, each with a
 // constant of its own: x = [log c_0 .. log c_{G-1}, log map, log footprint,
-// log pose]; n counts the gains in use (0: the constants alone).
+// log pose]; `gains` counts the gains in use (0: the constants alone).
 struct SdCtx {
   const std::vector<SdSamples>* groups;
   double floor_var;
@@ -342,14 +342,15 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
     }
   }
   rep.residuals = static_cast<long long>(res[0].size());
+  // A floor of 0.1 degree, for the sample noise and the σ: no map and no
+  // encoder is better than that.
+  const double floor_var = std::pow(0.1 * M_PI / 180, 2);
   for (int a = 0; a < kNumAngles; ++a) {
     StateKernel k = fit_state_kernel(c, a, o.fit, &rep.fit[a]);
     const double med = median(res[a]);
     std::vector<double> dev(res[a].size());
     for (size_t i = 0; i < dev.size(); ++i) dev[i] = std::fabs(res[a][i] - med);
     const double sigma = 1.4826 * median(dev);
-    // A floor of 0.1 degree: no map and no encoder is better than that.
-    const double floor_var = std::pow(0.1 * M_PI / 180, 2);
     k.noise_var = std::max({sigma * sigma, 1e-6 * k.signal_var, floor_var});
     p.kernel[a] = k;
   }
@@ -362,7 +363,6 @@ KinGpVeParams learn_kin_gp_ve(const std::vector<ExperienceRecord>& recs,
   // (train: footprint gain 2.68 left, 1.21 right); each keeps its own
   // constant (its encoder and linkage).
   if (o.sd_model) {
-    const double floor_var = std::pow(0.1 * M_PI / 180, 2);
     auto residuals_of = [&](int a) { return SdSamples{res[a], map_var[a], foot_var[a], grad2[a]}; };
     for (int a : {0, 1}) rep.sd[a] = fit_sd_model_shared({residuals_of(a)}, floor_var)[0];
     const std::vector<SdModelFit> bogies =
